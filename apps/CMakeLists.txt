@@ -1,0 +1,5 @@
+foreach(tool hdrgamma hdrdither)
+  add_executable(${tool} ${tool}.cpp)
+  target_link_libraries(${tool} PRIVATE hdrfilm)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endforeach()

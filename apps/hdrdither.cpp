@@ -1,0 +1,71 @@
+// hdrdither: display-encoded values -> integer code values, dithered before
+// quantizing.  The algorithm is lib/dither.cpp.
+#include "hdrfilm/dither.h"
+#include "hdrfilm/tool.h"
+
+#include <OpenImageIO/strutil.h>
+
+using namespace hdrfilm;
+
+int main(int argc, const char** argv)
+{
+    Tool tool("hdrdither", "map display values to code values and dither before quantizing",
+              "hdrgamma render.exr | hdrdither --bits 8 -o frame.png");
+    std::string bits, maxval, method = "bluenoise", amplitude = "0.5", seed;
+    auto& ap = tool.args();
+    ap.separator("hdrdither options (1.0 in = the maximum code value):");
+    ap.arg("--bits %s:B", &bits).help("Bits per sample: 8 (default), 10, 12 or 16");
+    ap.arg("--max-value %s:V", &maxval)
+        .help("Maximum code value instead of --bits (pbrt's maxDisplayValue, e.g. 255)");
+    ap.arg("--method %s:M", &method)
+        .help("none, uniform, tpdf, ordered, bluenoise (default), floyd-steinberg");
+    ap.arg("--amplitude %s:A", &amplitude)
+        .help("Noise amplitude in code values: adds 2*A*(U-0.5) (default 0.5)");
+    ap.arg("--seed %s:N", &seed).help("Noise seed (default: derived from the output name)");
+    tool.parse(argc, argv);
+
+    DitherParams p;
+    if (!bits.empty() && !maxval.empty())
+        tool.usage_error("--bits and --max-value are alternatives; give one");
+    if (!maxval.empty()) {
+        p.max_value = int(tool.integer("--max-value", maxval, 1, 65535));
+    } else if (!bits.empty()) {
+        int b = int(tool.integer("--bits", bits, 1, 16));
+        if (b != 8 && b != 10 && b != 12 && b != 16)
+            tool.usage_error("--bits: " + bits + " is not 8, 10, 12 or 16");
+        p.max_value = (1 << b) - 1;
+    }
+    if (!parse_dither_method(method, p.method))
+        tool.usage_error("--method: '" + method + "' is not none, uniform, tpdf, ordered, "
+                         "bluenoise or floyd-steinberg");
+    p.amplitude = float(tool.number("--amplitude", amplitude, 0, 16));
+    p.seed = seed.empty() ? seed_from_string(tool.output())
+                          : uint64_t(tool.integer("--seed", seed, 0, INT64_MAX));
+
+    // The container: 8 bits up to 255 levels, else 16; the file stores q.
+    WriteOptions wo;
+    wo.format = tool.output() == "-" ? (tool.format().empty() ? "png" : tool.format()) : "";
+    std::string fmt = wo.format.empty() ? format_from_extension(tool.output()) : wo.format;
+    const bool float_file = fmt == "exr" || fmt == "pfm" || fmt == "hdr";
+    if (!float_file) {
+        wo.dtype = p.max_value <= 255 ? OIIO::TypeUInt8 : OIIO::TypeUInt16;
+        int b = 0;
+        while ((1 << b) - 1 < p.max_value)
+            ++b;
+        if (b != 8 && b != 16 && (fmt == "dpx" || fmt == "tiff"))
+            wo.bits = b;
+        if (fmt == "jpeg" && p.max_value > 255)
+            tool.usage_error("JPEG holds 8 bits; use --bits 8 or a .png, .tif or .dpx output");
+    }
+
+    OIIO::ImageBuf img = tool.read_input();
+    if (tool.verbose())
+        std::fprintf(stderr, "hdrdither: method %s, max value %d, amplitude %g, seed %llu\n",
+                     dither_method_name(p.method), p.max_value, p.amplitude,
+                     (unsigned long long)p.seed);
+    if (!dither(img, img, p, tool.threads()))
+        tool.fail(tool.input(), img.geterror());
+    tool.mark("dither");
+    tool.write_output(img, wo);
+    return kExitOk;
+}

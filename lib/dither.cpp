@@ -1,0 +1,324 @@
+#include "hdrfilm/dither.h"
+
+#include <OpenImageIO/imagebufalgo_util.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+namespace hdrfilm {
+
+using namespace OIIO;
+
+bool parse_dither_method(const std::string& s, DitherMethod& m)
+{
+    static const struct { const char* name; DitherMethod m; } table[] = {
+        {"none", DitherMethod::None},       {"uniform", DitherMethod::Uniform},
+        {"tpdf", DitherMethod::TPDF},       {"ordered", DitherMethod::Ordered},
+        {"bluenoise", DitherMethod::BlueNoise},
+        {"floyd-steinberg", DitherMethod::FloydSteinberg},
+    };
+    for (const auto& t : table)
+        if (s == t.name) {
+            m = t.m;
+            return true;
+        }
+    return false;
+}
+
+const char* dither_method_name(DitherMethod m)
+{
+    switch (m) {
+    case DitherMethod::None: return "none";
+    case DitherMethod::Uniform: return "uniform";
+    case DitherMethod::TPDF: return "tpdf";
+    case DitherMethod::Ordered: return "ordered";
+    case DitherMethod::BlueNoise: return "bluenoise";
+    case DitherMethod::FloydSteinberg: return "floyd-steinberg";
+    }
+    return "?";
+}
+
+uint64_t seed_from_string(const std::string& s)
+{
+    uint64_t h = 1469598103934665603ull;  // FNV-1a
+    for (unsigned char c : s)
+        h = (h ^ c) * 1099511628211ull;
+    return h;
+}
+
+namespace {
+
+// SplitMix64 finaliser: a counter-based generator, so every pixel's noise
+// depends only on (seed, x, y, channel) -- the same bytes for any thread count.
+inline uint64_t mix(uint64_t z)
+{
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+// Uniform in [0,1), 24 bits.
+inline float unit(uint64_t h) { return float(h >> 40) * (1.0f / 16777216.0f); }
+
+// Bayer's 8x8 ordered-dither index matrix, made by the recursive rule
+// M(2n) = [4M, 4M+2; 4M+3, 4M+1].
+struct Bayer8 {
+    int m[8][8];
+    Bayer8()
+    {
+        m[0][0] = 0;
+        for (int n = 1; n < 8; n *= 2)
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    int v = 4 * m[y][x];
+                    m[y][x] = v;
+                    m[y][x + n] = v + 2;
+                    m[y + n][x] = v + 3;
+                    m[y + n][x + n] = v + 1;
+                }
+    }
+};
+
+// Void-and-cluster (Ulichney, "The void-and-cluster method for dither array
+// generation", SPIE 1993): energy is a toroidal Gaussian (sigma 1.5) sum over
+// the set pixels; the tightest cluster is the set pixel of highest energy,
+// the largest void the empty pixel of lowest.
+std::vector<uint16_t> make_blue_noise()
+{
+    constexpr int S = kBlueNoiseSize, N = S * S;
+    constexpr double sigma = 1.5;
+    std::vector<float> kernel(N);
+    for (int dy = 0; dy < S; ++dy)
+        for (int dx = 0; dx < S; ++dx) {
+            int ddx = std::min(dx, S - dx), ddy = std::min(dy, S - dy);
+            kernel[dy * S + dx] = float(std::exp(-(ddx * ddx + ddy * ddy) / (2 * sigma * sigma)));
+        }
+    std::vector<uint8_t> on(N, 0);
+    std::vector<float> energy(N, 0.0f);
+    auto toggle = [&](int i, float sign) {
+        const int iy = i / S, ix = i % S;
+        for (int y = 0; y < S; ++y) {
+            const float* krow = &kernel[((y - iy + S) % S) * S];
+            float* erow = &energy[y * S];
+            for (int x = 0; x < S; ++x)
+                erow[x] += sign * krow[(x - ix + S) % S];
+        }
+    };
+    auto extreme = [&](uint8_t want, bool highest) {
+        int best = -1;
+        for (int i = 0; i < N; ++i)
+            if (on[i] == want
+                && (best < 0 || (highest ? energy[i] > energy[best] : energy[i] < energy[best])))
+                best = i;
+        return best;
+    };
+
+    // Initial binary pattern: 10% of the pixels, at random (fixed seed),
+    // then moved from tightest cluster to largest void until stable.
+    const int ones = N / 10;
+    int placed = 0;
+    for (uint64_t k = 0; placed < ones; ++k) {
+        int i = int(mix(k) % N);
+        if (!on[i]) {
+            on[i] = 1;
+            toggle(i, +1);
+            ++placed;
+        }
+    }
+    for (int iter = 0; iter < 4 * N; ++iter) {
+        int cluster = extreme(1, true);
+        on[cluster] = 0;
+        toggle(cluster, -1);
+        int v = extreme(0, false);
+        on[v] = 1;
+        toggle(v, +1);
+        if (v == cluster)
+            break;
+    }
+    const std::vector<uint8_t> initial = on;
+    const std::vector<float> initial_energy = energy;
+    std::vector<uint16_t> rank(N, 0);
+
+    // Phase 1: remove tightest clusters, ranks ones-1 .. 0.
+    for (int r = ones - 1; r >= 0; --r) {
+        int c = extreme(1, true);
+        on[c] = 0;
+        toggle(c, -1);
+        rank[c] = uint16_t(r);
+    }
+    // Phase 2: fill largest voids up to half, ranks ones .. N/2-1.
+    on = initial;
+    energy = initial_energy;
+    for (int r = ones; r < N / 2; ++r) {
+        int v = extreme(0, false);
+        on[v] = 1;
+        toggle(v, +1);
+        rank[v] = uint16_t(r);
+    }
+    // Phase 3: past half, the empty pixels are the minority: fill the
+    // tightest cluster of empty pixels, with energy taken over them.
+    std::fill(energy.begin(), energy.end(), 0.0f);
+    for (int i = 0; i < N; ++i)
+        if (!on[i])
+            toggle(i, +1);
+    for (int r = N / 2; r < N; ++r) {
+        int c = extreme(0, true);
+        on[c] = 1;
+        toggle(c, -1);
+        rank[c] = uint16_t(r);
+    }
+    return rank;
+}
+
+}  // namespace
+
+const std::vector<uint16_t>& blue_noise_mask()
+{
+    static std::once_flag once;
+    static std::vector<uint16_t> mask;
+    std::call_once(once, [] { mask = make_blue_noise(); });
+    return mask;
+}
+
+namespace {
+
+inline float quantize(float v, float maxv)
+{
+    // Round to nearest, clamp to [0, max]; NaN (not produced from finite
+    // input) becomes 0.
+    float q = std::floor(v + 0.5f);
+    return q >= 0.0f ? std::min(q, maxv) : 0.0f;
+}
+
+void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, float maxv, int nthreads)
+{
+    const ROI roi = src.roi();
+    const int w = roi.width(), h = roi.height(), nch = src.nchannels();
+    // Channels are independent: one thread per channel.
+    parallel_for(int64_t(0), int64_t(nch), [&](int64_t c) {
+        std::vector<float> cur(w + 2, 0.0f), next(w + 2, 0.0f);  // error, 1-padded
+        for (int j = 0; j < h; ++j) {
+            const int y = roi.ybegin + j;
+            const bool ltr = (j % 2) == 0;  // serpentine scan
+            const bool last_row = j == h - 1;
+            for (int k = 0; k < w; ++k) {
+                const int i = ltr ? k : w - 1 - k;
+                const int x = roi.xbegin + i;
+                const float in = static_cast<const float*>(src.pixeladdr(x, y))[c] * maxv;
+                const float want = in + cur[i + 1];
+                const float q = quantize(want, maxv);
+                static_cast<float*>(dst.pixeladdr(x, y))[c] = q / maxv;
+                const float e = want - q;
+                // Weights 7/16 ahead, 3/16 behind-below, 5/16 below,
+                // 1/16 ahead-below; those falling off the image are dropped
+                // and the rest renormalised, so the total is conserved.
+                const int d = ltr ? 1 : -1;
+                const bool ahead = ltr ? i + 1 < w : i - 1 >= 0;
+                const bool behind = ltr ? i - 1 >= 0 : i + 1 < w;
+                float wa = ahead ? 7.f : 0.f;
+                float wbb = (!last_row && behind) ? 3.f : 0.f;
+                float wb = !last_row ? 5.f : 0.f;
+                float wab = (!last_row && ahead) ? 1.f : 0.f;
+                const float total = wa + wbb + wb + wab;
+                if (total > 0) {
+                    const float s = e / total;
+                    cur[i + 1 + d] += wa * s;
+                    next[i + 1 - d] += wbb * s;
+                    next[i + 1] += wb * s;
+                    next[i + 1 + d] += wab * s;
+                }
+            }
+            std::swap(cur, next);
+            std::fill(next.begin(), next.end(), 0.0f);
+        }
+    }, paropt(nthreads));
+}
+
+}  // namespace
+
+bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, int nthreads)
+{
+    const ImageSpec& spec = src.spec();
+    if (spec.format != TypeFloat) {
+        dst.errorfmt("dither: source must be float");
+        return false;
+    }
+    if (dst.spec().format != TypeFloat || dst.roi() != src.roi()
+        || dst.nchannels() != src.nchannels()) {
+        if (&dst != &src)
+            dst.reset(spec);
+    }
+    const float maxv = float(p.max_value);
+    if (p.method == DitherMethod::FloydSteinberg) {
+        if (&dst == &src) {  // error diffusion reads ahead of where it writes
+            ImageBuf copy = src.copy(TypeFloat);
+            floyd_steinberg(dst, copy, maxv, nthreads);
+        } else {
+            floyd_steinberg(dst, src, maxv, nthreads);
+        }
+        return true;
+    }
+    static const Bayer8 bayer;
+    const std::vector<uint16_t>* mask
+        = p.method == DitherMethod::BlueNoise ? &blue_noise_mask() : nullptr;
+    const float a2 = 2.0f * p.amplitude;
+    const int nch = spec.nchannels;
+    // Per channel, a different toroidal offset of the mask (decorrelates the
+    // channels' noise), derived from the seed.
+    int ox[16], oy[16];
+    for (int c = 0; c < 16; ++c) {
+        uint64_t h = mix(p.seed * 16 + uint64_t(c));
+        ox[c] = int(h % kBlueNoiseSize);
+        oy[c] = int((h >> 32) % kBlueNoiseSize);
+    }
+    ImageBufAlgo::parallel_image(src.roi(), paropt(nthreads), [&](ROI roi) {
+        for (int y = roi.ybegin; y < roi.yend; ++y) {
+            const float* in = static_cast<const float*>(src.pixeladdr(roi.xbegin, y));
+            float* out = static_cast<float*>(dst.pixeladdr(roi.xbegin, y));
+            for (int x = roi.xbegin; x < roi.xend; ++x, in += nch, out += nch) {
+                for (int c = 0; c < nch; ++c) {
+                    float noise = 0;
+                    switch (p.method) {
+                    case DitherMethod::None: break;
+                    case DitherMethod::Uniform: {
+                        uint64_t h = mix(p.seed ^ mix((uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 16 + c));
+                        noise = a2 * (unit(h) - 0.5f);
+                        break;
+                    }
+                    case DitherMethod::TPDF: {
+                        uint64_t h = mix(p.seed ^ mix((uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 16 + c));
+                        uint64_t h2 = mix(h);
+                        noise = a2 * (unit(h) - 0.5f) + a2 * (unit(h2) - 0.5f);
+                        break;
+                    }
+                    case DitherMethod::Ordered: {
+                        float t = (bayer.m[y & 7][x & 7] + 0.5f) / 64.0f;
+                        noise = a2 * (t - 0.5f);
+                        break;
+                    }
+                    case DitherMethod::BlueNoise: {
+                        const int cc = c & 15;
+                        const int mx = (x + ox[cc]) & (kBlueNoiseSize - 1);
+                        const int my = (y + oy[cc]) & (kBlueNoiseSize - 1);
+                        float t = ((*mask)[my * kBlueNoiseSize + mx] + 0.5f)
+                                  / float(kBlueNoiseSize * kBlueNoiseSize);
+                        noise = a2 * (t - 0.5f);
+                        break;
+                    }
+                    case DitherMethod::FloydSteinberg: break;
+                    }
+                    float v = in[c];
+                    v = std::isfinite(v) ? v : (v > 0 ? 1.0f : 0.0f);
+                    // Clamp before scaling so huge values cannot overflow.
+                    v = std::clamp(v, -1.0f, 2.0f) * maxv;
+                    out[c] = quantize(v + noise, maxv) / maxv;
+                }
+            }
+        }
+    });
+    return true;
+}
+
+}  // namespace hdrfilm

@@ -1,0 +1,520 @@
+// Image I/O through files and pipes.  See imageio.h.
+#include "hdrfilm/imageio.h"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/fmath.h>
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/strutil.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <limits>
+#include <memory>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace hdrfilm {
+
+using namespace OIIO;
+
+namespace {
+
+// Path of the temporary file being written, so that a signal handler can
+// remove it (see remove_pending_temporary()).
+char g_pending_temp[4096] = {0};
+
+struct FormatInfo {
+    const char* name;  // our name, as in --format
+    const char* ext;   // an extension OIIO maps to its plugin
+};
+
+const FormatInfo kFormats[] = {
+    {"exr", "exr"}, {"pfm", "pfm"},   {"hdr", "hdr"}, {"tiff", "tif"},
+    {"png", "png"}, {"jpeg", "jpg"},  {"pnm", "ppm"}, {"dpx", "dpx"},
+};
+
+const char* extension_for(const std::string& format)
+{
+    for (const auto& f : kFormats)
+        if (format == f.name)
+            return f.ext;
+    return nullptr;
+}
+
+// The first line of an OIIO error message, without a leading "file: ".
+std::string tidy_error(std::string msg, const std::string& fallback)
+{
+    msg = Strutil::strip(msg);
+    if (auto nl = msg.find('\n'); nl != std::string::npos)
+        msg = Strutil::strip(msg.substr(0, nl));
+    return msg.empty() ? fallback : msg;
+}
+
+bool read_all_stdin(std::vector<unsigned char>& bytes, std::string& err)
+{
+    bytes.clear();
+    struct stat st;
+    if (fstat(0, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
+        bytes.reserve(size_t(st.st_size));
+    unsigned char chunk[1 << 16];
+    for (;;) {
+        ssize_t n = ::read(0, chunk, sizeof(chunk));
+        if (n > 0) {
+            bytes.insert(bytes.end(), chunk, chunk + n);
+        } else if (n == 0) {
+            return true;
+        } else if (errno != EINTR) {
+            err = std::string("cannot read standard input: ") + strerror(errno);
+            return false;
+        }
+    }
+}
+
+// Checks that need only the header; done before any pixel is allocated.
+bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
+{
+    if (spec.deep) {
+        err = "deep images are not supported";
+        return false;
+    }
+    if (spec.width < 1 || spec.height < 1 || spec.depth < 1 || spec.nchannels < 1) {
+        err = Strutil::fmt::format("invalid image size {}x{} with {} channels",
+                                   spec.width, spec.height, spec.nchannels);
+        return false;
+    }
+    // Overflow-safe: each factor is positive and at most INT_MAX.
+    const double pixels = double(spec.width) * spec.height * spec.depth;
+    if (pixels > double(opt.max_pixels)) {
+        err = Strutil::fmt::format(
+            "image is {}x{} ({:.4g} pixels), more than --max-pixels {}",
+            spec.width, spec.height, pixels, opt.max_pixels);
+        return false;
+    }
+    return true;
+}
+
+// Reads the first subimage of an opened ImageInput as float pixels.
+bool read_opened(ImageInput& in, ImageBuf& dst, std::string& err,
+                 const ReadOptions& opt)
+{
+    ImageSpec spec = in.spec();
+    if (!check_spec(spec, opt, err))
+        return false;
+    const std::string cs_tag = spec.get_string_attribute(kColorSpaceAttr);
+    spec.set_format(TypeFloat);
+    spec.channelformats.clear();
+    // What the next writer decides afresh, not metadata of the picture.
+    for (const char* a : {"compression", "oiio:subimages", "oiio:BitsPerSample",
+                          "openexr:dwaCompressionLevel", kColorSpaceAttr})
+        spec.erase_attribute(a);
+    std::string cs = cs_tag.empty() ? std::string(spec.get_string_attribute("oiio:ColorSpace"))
+                                    : cs_tag;
+    // OIIO's readers say "Linear" for any float file they know nothing of.
+    if (cs.empty() || Strutil::iequals(cs, "linear"))
+        cs = kDefaultColorSpace;
+    spec.attribute("oiio:ColorSpace", cs);
+
+    dst.reset(spec);
+    if (!in.read_image(0, 0, 0, spec.nchannels, TypeFloat, dst.localpixels())) {
+        err = tidy_error(in.geterror(), "cannot read the pixels");
+        dst.clear();
+        return false;
+    }
+    return true;
+}
+
+// Opens `name` (through `proxy` if given) with the plugin for `fmt`.
+//
+// OpenEXR's core library (OIIO's "openexr:core") reads uncompressed EXR, the
+// stream between tools, 2-3x faster with identical pixels, but OIIO 2.4.7's
+// core path fails on DWAB files ("Some scanline chunks were missing or
+// corrupted").  So the header is read first, and the core path is used only
+// for the compressions tests/test_imageio.cpp checks give identical pixels.
+std::unique_ptr<ImageInput> open_input(const std::string& fmt, const std::string& name,
+                                       Filesystem::IOProxy* proxy, std::string& err)
+{
+    auto open = [&](bool core) -> std::unique_ptr<ImageInput> {
+        OIIO::attribute("openexr:core", int(core));
+        ImageSpec config;
+        if (proxy) {
+            proxy->seek(0);
+            config.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
+        }
+        auto in = ImageInput::create(extension_for(fmt == "openexr" ? "exr" : fmt), false,
+                                     &config, proxy);
+        if (!in || (proxy && !in->supports("ioproxy"))) {
+            err = "cannot decode " + fmt + " data" + (proxy ? " from a pipe" : "");
+            return nullptr;
+        }
+        ImageSpec spec;
+        if (!in->open(name, spec, config)) {
+            err = tidy_error(in->geterror(), "cannot open as " + fmt);
+            OIIO::attribute("openexr:core", 0);
+            return nullptr;
+        }
+        OIIO::attribute("openexr:core", 0);
+        return in;
+    };
+    auto in = open(false);
+    if (in && fmt == "openexr") {
+        std::string comp = in->spec().get_string_attribute("compression", "none");
+        if (comp == "none" || comp == "zip" || comp == "zips") {
+            in->close();
+            in = open(true);
+        }
+    }
+    return in;
+}
+
+}  // namespace
+
+void remove_pending_temporary() noexcept
+{
+    if (g_pending_temp[0])
+        ::unlink(g_pending_temp);
+}
+
+std::string detect_format(const unsigned char* b, size_t n)
+{
+    auto starts = [&](const char* magic, size_t len) {
+        return n >= len && memcmp(b, magic, len) == 0;
+    };
+    auto space = [](unsigned char c) {
+        return c == ' ' || c == '\n' || c == '\r' || c == '\t';
+    };
+    if (starts("\x76\x2f\x31\x01", 4))
+        return "openexr";
+    if (starts("#?", 2))  // #?RADIANCE, #?RGBE
+        return "hdr";
+    if (n >= 3 && b[0] == 'P' && (b[1] == 'F' || b[1] == 'f') && space(b[2]))
+        return "pfm";
+    if (starts("II*\0", 4) || starts("MM\0*", 4) || starts("II+\0", 4)
+        || starts("MM\0+", 4))
+        return "tiff";
+    if (starts("\x89PNG\r\n\x1a\n", 8))
+        return "png";
+    if (starts("\xff\xd8\xff", 3))
+        return "jpeg";
+    if (n >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6' && space(b[2]))
+        return "pnm";
+    if (starts("SDPX", 4) || starts("XPDS", 4))
+        return "dpx";
+    return "";
+}
+
+std::string format_from_extension(const std::string& path)
+{
+    std::string ext = Strutil::lower(Filesystem::extension(path, false));
+    if (ext == "exr" || ext == "sxr" || ext == "mxr")
+        return "exr";
+    if (ext == "hdr" || ext == "rgbe" || ext == "pic")
+        return "hdr";
+    if (ext == "tif" || ext == "tiff")
+        return "tiff";
+    if (ext == "jpg" || ext == "jpeg")
+        return "jpeg";
+    if (ext == "ppm" || ext == "pgm" || ext == "pnm")
+        return "pnm";
+    if (ext == "pfm" || ext == "png" || ext == "dpx")
+        return ext;
+    return "";
+}
+
+bool read_image_from_memory(const std::vector<unsigned char>& bytes,
+                            ImageBuf& dst, std::string& err,
+                            const ReadOptions& opt)
+{
+    if (bytes.empty()) {
+        err = "empty input";
+        return false;
+    }
+    std::string fmt = detect_format(bytes.data(), bytes.size());
+    if (fmt.empty()) {
+        err = "not an image (unrecognised data: expected OpenEXR, Radiance HDR, "
+              "PFM, TIFF, PNG, JPEG, PNM or DPX)";
+        return false;
+    }
+    const std::string fake = std::string("stdin.")
+                             + extension_for(fmt == "openexr" ? "exr" : fmt);
+    Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+    auto in = open_input(fmt, fake, &proxy, err);
+    if (!in)
+        return false;
+    bool ok = read_opened(*in, dst, err, opt);
+    in->close();
+    return ok;
+}
+
+bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
+                const ReadOptions& opt)
+{
+    if (path == "-") {
+        if (isatty(0)) {
+            err = "no input: standard input is a terminal "
+                  "(give a file name, or pipe an image in)";
+            return false;
+        }
+        std::vector<unsigned char> bytes;
+        if (!read_all_stdin(bytes, err))
+            return false;
+        if (bytes.empty()) {
+            err = "empty input (nothing on standard input)";
+            return false;
+        }
+        return read_image_from_memory(bytes, dst, err, opt);
+    }
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) {
+        err = errno == ENOENT ? "no such file" : strerror(errno);
+        return false;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        err = "is a folder, not an image";
+        return false;
+    }
+    if (S_ISREG(st.st_mode) && st.st_size == 0) {
+        err = "empty file";
+        return false;
+    }
+    // Pick the reader by content, not by name: a PFM called .exr still reads.
+    unsigned char head[16] = {0};
+    size_t got = 0;
+    if (FILE* f = fopen(path.c_str(), "rb")) {
+        got = fread(head, 1, sizeof(head), f);
+        fclose(f);
+    } else {
+        err = strerror(errno);
+        return false;
+    }
+    std::string fmt = detect_format(head, got);
+    if (fmt.empty()) {
+        err = "not an image (unrecognised data: expected OpenEXR, Radiance HDR, "
+              "PFM, TIFF, PNG, JPEG, PNM or DPX)";
+        return false;
+    }
+    auto in = open_input(fmt, path, nullptr, err);
+    if (!in)
+        return false;
+    bool ok = read_opened(*in, dst, err, opt);
+    in->close();
+    return ok;
+}
+
+// ---------------------------------------------------------------- writing
+
+namespace {
+
+std::string resolve_format(const std::string& path, const WriteOptions& opt,
+                           std::string& err)
+{
+    std::string fmt = opt.format;
+    if (fmt.empty())
+        fmt = path == "-" ? "exr" : format_from_extension(path);
+    if (fmt == "openexr")
+        fmt = "exr";
+    if (fmt == "tif")
+        fmt = "tiff";
+    if (fmt == "jpg")
+        fmt = "jpeg";
+    if (fmt.empty() || !extension_for(fmt)) {
+        err = path == "-" || !opt.format.empty()
+                  ? "unknown output format '" + opt.format + "'"
+                  : "cannot tell the output format from the name (use .exr, "
+                    ".pfm, .hdr, .tif, .png, .jpg, .ppm or .dpx)";
+        return "";
+    }
+    return fmt;
+}
+
+ImageSpec output_spec(const ImageSpec& src, const std::string& fmt,
+                      const WriteOptions& opt, bool to_stream)
+{
+    ImageSpec spec = src;
+    TypeDesc t = opt.dtype;
+    if (t == TypeUnknown)
+        t = (fmt == "png" || fmt == "jpeg" || fmt == "pnm" || fmt == "dpx")
+                ? TypeUInt8 : TypeFloat;
+    spec.set_format(t);
+    spec.channelformats.clear();
+    if (opt.bits > 0)
+        spec.attribute("oiio:BitsPerSample", opt.bits);
+    if (fmt == "exr") {
+        std::string comp = opt.compression;
+        if (comp.empty())
+            comp = to_stream ? "none" : "zip";
+        spec.attribute("compression", comp);
+        std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+        if (!cs.empty())
+            spec.attribute(kColorSpaceAttr, cs);
+    }
+    return spec;
+}
+
+bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
+                      const WriteOptions& opt, const std::string& filename,
+                      Filesystem::IOProxy* proxy, std::string& err)
+{
+    auto out = ImageOutput::create(extension_for(fmt));
+    if (!out) {
+        err = "no writer for " + fmt;
+        return false;
+    }
+    if (proxy && !out->set_ioproxy(proxy)) {
+        err = "the " + fmt + " writer cannot write to a stream";
+        return false;
+    }
+    ImageSpec spec = output_spec(img.spec(), fmt, opt, proxy != nullptr);
+    if (!out->open(filename, spec)) {
+        err = tidy_error(out->geterror(), "cannot write " + fmt);
+        return false;
+    }
+    bool ok = img.write(out.get());
+    if (!ok)
+        err = tidy_error(img.geterror(), "cannot write " + fmt);
+    if (!out->close() && ok) {
+        err = tidy_error(out->geterror(), "cannot finish writing " + fmt);
+        ok = false;
+    }
+    return ok;
+}
+
+}  // namespace
+
+bool write_all(int fd, const unsigned char* data, size_t size, std::string& err)
+{
+    while (size > 0) {
+        ssize_t n = ::write(fd, data, size);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            err = errno == EPIPE ? "broken pipe (the reading end was closed)"
+                                 : std::string("write failed: ") + strerror(errno);
+            return false;
+        }
+        data += n;
+        size -= size_t(n);
+    }
+    return true;
+}
+
+bool encode_pfm(const ImageBuf& img, std::vector<unsigned char>& bytes,
+                std::string& err)
+{
+    const ImageSpec& spec = img.spec();
+    const int nch = spec.nchannels;
+    if (nch != 1 && nch < 3) {
+        err = "PFM holds 1 or 3 channels, the image has 2";
+        return false;
+    }
+    const int outch = nch == 1 ? 1 : 3;
+    const int w = spec.width, h = spec.height;
+    std::string header = Strutil::fmt::format("{}\n{} {}\n-1.0\n",
+                                              outch == 1 ? "Pf" : "PF", w, h);
+    bytes.assign(header.begin(), header.end());
+    const size_t rowbytes = size_t(w) * outch * sizeof(float);
+    const size_t start = bytes.size();
+    bytes.resize(start + rowbytes * size_t(h));
+    // PFM stores the bottom row first.
+    ROI roi = spec.roi();
+    roi.chend = outch;
+    for (int j = 0; j < h; ++j) {
+        ROI row = roi;
+        row.ybegin = spec.y + (h - 1 - j);
+        row.yend = row.ybegin + 1;
+        float* dst = reinterpret_cast<float*>(bytes.data() + start + rowbytes * j);
+        if (!img.get_pixels(row, TypeFloat, dst)) {
+            err = "cannot read pixels for PFM";
+            return false;
+        }
+        if (!littleendian())  // negative scale = little-endian data
+            swap_endian(dst, w * outch);
+    }
+    return true;
+}
+
+bool encode_image(const ImageBuf& img, const WriteOptions& opt,
+                  std::vector<unsigned char>& bytes, std::string& err)
+{
+    std::string fmt = resolve_format("-", opt, err);
+    if (fmt.empty())
+        return false;
+    if (fmt == "pfm")
+        return encode_pfm(img, bytes, err);
+    bytes.clear();
+    Filesystem::IOVecOutput proxy(bytes);
+    return encode_with_oiio(img, fmt, opt, std::string("stdout.") + extension_for(fmt),
+                            &proxy, err);
+}
+
+bool write_image(const ImageBuf& img, const std::string& path,
+                 const WriteOptions& opt, std::string& err)
+{
+    if (path == "-") {
+        if (isatty(1)) {
+            err = "refusing to write image data to a terminal "
+                  "(redirect it, pipe it, or give -o FILE)";
+            return false;
+        }
+        std::vector<unsigned char> bytes;
+        if (!encode_image(img, opt, bytes, err))
+            return false;
+        return write_all(1, bytes.data(), bytes.size(), err);
+    }
+
+    std::string fmt = resolve_format(path, opt, err);
+    if (fmt.empty())
+        return false;
+    if (Filesystem::is_directory(path)) {
+        err = "is a folder";
+        return false;
+    }
+    std::string dir = Filesystem::parent_path(path);
+    if (dir.empty())
+        dir = ".";
+    if (!Filesystem::is_directory(dir)) {
+        err = "cannot write: folder '" + dir + "' does not exist";
+        return false;
+    }
+    // A hidden temporary beside the target, renamed over it when complete.
+    std::string tmpl = dir + "/." + Filesystem::filename(path) + ".XXXXXX";
+    if (tmpl.size() >= sizeof(g_pending_temp)) {
+        err = "path too long";
+        return false;
+    }
+    std::vector<char> name(tmpl.begin(), tmpl.end());
+    name.push_back('\0');
+    int fd = mkstemp(name.data());
+    if (fd < 0) {
+        err = std::string("cannot write in '") + dir + "': " + strerror(errno);
+        return false;
+    }
+    const std::string tmp(name.data());
+    strncpy(g_pending_temp, tmp.c_str(), sizeof(g_pending_temp) - 1);
+    mode_t mask = umask(0);
+    umask(mask);
+    fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode
+
+    bool ok;
+    if (fmt == "pfm") {
+        std::vector<unsigned char> bytes;
+        ok = encode_pfm(img, bytes, err) && write_all(fd, bytes.data(), bytes.size(), err);
+        if (::close(fd) != 0 && ok) {
+            err = std::string("write failed: ") + strerror(errno);
+            ok = false;
+        }
+    } else {
+        ::close(fd);
+        ok = encode_with_oiio(img, fmt, opt, tmp, nullptr, err);
+    }
+    if (ok && ::rename(tmp.c_str(), path.c_str()) != 0) {
+        err = std::string("cannot rename into place: ") + strerror(errno);
+        ok = false;
+    }
+    if (!ok)
+        ::unlink(tmp.c_str());
+    g_pending_temp[0] = '\0';
+    return ok;
+}
+
+}  // namespace hdrfilm

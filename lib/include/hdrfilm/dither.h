@@ -1,0 +1,45 @@
+// The last step of pbrt's imaging pipeline (hdrdither): map display-encoded
+// values to the display's code range [0, max_value] (pbrt's
+// maxDisplayValue), add dither, round to nearest and clamp.
+#pragma once
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hdrfilm {
+
+enum class DitherMethod { None, Uniform, TPDF, Ordered, BlueNoise, FloydSteinberg };
+
+/// "none", "uniform", "tpdf", "ordered", "bluenoise", "floyd-steinberg".
+bool parse_dither_method(const std::string& s, DitherMethod& m);
+const char* dither_method_name(DitherMethod m);
+
+struct DitherParams {
+    int max_value = 255;  ///< code value of display white (2^bits - 1)
+    DitherMethod method = DitherMethod::BlueNoise;
+    /// Noise amplitude in code values: pbrt adds 2*A*(U - 0.5), U uniform
+    /// in [0,1).  tpdf adds two such terms; ordered and bluenoise use a
+    /// threshold mask in place of U.  Unused by floyd-steinberg.
+    float amplitude = 0.5f;
+    uint64_t seed = 0;
+};
+
+/// A seed derived from a string (the output name): same name, same seed.
+uint64_t seed_from_string(const std::string& s);
+
+/// The project's blue-noise threshold mask, 64x64 ranks 0..4095, made once
+/// per process by Ulichney's void-and-cluster method (1993) on a torus.
+const std::vector<uint16_t>& blue_noise_mask();
+inline constexpr int kBlueNoiseSize = 64;
+
+/// ImageBufAlgo-shaped: quantizes every channel of float `src` (1.0 =
+/// max_value) to integer code values, stored in `dst` as float q/max_value,
+/// exact for max_value < 2^24, so writing to an integer file of 2^bits - 1
+/// levels stores q itself.  Finite values in [0, max] out.
+bool dither(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DitherParams& p,
+            int nthreads = 0);
+
+}  // namespace hdrfilm

@@ -1,0 +1,86 @@
+// Image I/O for hdrfilm: files and pipes.
+//
+// Every tool reads one image (a file, or "-" for standard input) into a
+// float ImageBuf and writes one (a file, written atomically, or "-" for
+// standard output).  Between tools the stream is uncompressed float32
+// OpenEXR, which any OpenEXR reader accepts.
+#pragma once
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hdrfilm {
+
+/// The colour-space tag given to images that carry none.
+inline constexpr const char* kDefaultColorSpace = "lin_rec709";
+
+/// The EXR header attribute that carries the colour-space tag between tools
+/// (OIIO 2.4's EXR writer does not store `oiio:ColorSpace`).
+inline constexpr const char* kColorSpaceAttr = "hdrfilm:ColorSpace";
+
+struct ReadOptions {
+    /// Refuse images with more pixels than this, before allocating.
+    int64_t max_pixels = int64_t(1) << 30;
+};
+
+/// Detect an image format from its first bytes: "openexr", "hdr", "pfm",
+/// "tiff", "png", "jpeg", "pnm", "dpx", or "" when unrecognised.
+std::string detect_format(const unsigned char* bytes, size_t size);
+
+/// Read `path` ("-" = standard input) into `dst` as float, all channels,
+/// first subimage.  The spec keeps the file's metadata; `oiio:ColorSpace`
+/// is set (kDefaultColorSpace when untagged).  On failure returns false and
+/// sets `err` to a one-line reason (without the file name).
+bool read_image(const std::string& path, OIIO::ImageBuf& dst, std::string& err,
+                const ReadOptions& opt = {});
+
+/// Read an image held in memory (the bytes of a whole file).
+bool read_image_from_memory(const std::vector<unsigned char>& bytes,
+                            OIIO::ImageBuf& dst, std::string& err,
+                            const ReadOptions& opt = {});
+
+struct WriteOptions {
+    /// "exr", "pfm", "hdr", "tiff", "png", "jpeg", "pnm", "dpx"; empty:
+    /// from the file name's extension, or "exr" for standard output.
+    std::string format;
+    /// Pixel data type in the file; TypeUnknown = float (or uint8 for
+    /// formats without float).
+    OIIO::TypeDesc dtype = OIIO::TypeUnknown;
+    /// Bits per sample for formats that store fewer than their container
+    /// (DPX and TIFF at 10 or 12 bits); 0 = the container's.
+    int bits = 0;
+    /// EXR compression; empty = "none" for standard output, "zip" for files.
+    std::string compression;
+};
+
+/// The format a path's extension names ("exr", "png", ...), or "".
+std::string format_from_extension(const std::string& path);
+
+/// Encode `img` in memory as a complete file of `opt.format`.
+bool encode_image(const OIIO::ImageBuf& img, const WriteOptions& opt,
+                  std::vector<unsigned char>& bytes, std::string& err);
+
+/// Write `img` to `path` ("-" = standard output).  A file is written to a
+/// temporary name in the same folder and renamed into place, so on any
+/// failure an existing file is untouched and no partial file is left.
+bool write_image(const OIIO::ImageBuf& img, const std::string& path,
+                 const WriteOptions& opt, std::string& err);
+
+/// PFM encoder (OIIO 2.4 reads PFM but has no writer): "PF" for three
+/// channels, "Pf" for one, little-endian (negative scale), rows stored
+/// bottom to top as the format requires.  Images with 4+ channels keep
+/// their first three; 2-channel images are refused.
+bool encode_pfm(const OIIO::ImageBuf& img, std::vector<unsigned char>& bytes,
+                std::string& err);
+
+/// Remove the temporary file write_image() is writing, if any.  Safe to call
+/// from a signal handler.
+void remove_pending_temporary() noexcept;
+
+/// Write all of `bytes` to file descriptor `fd`, retrying short writes.
+bool write_all(int fd, const unsigned char* data, size_t size, std::string& err);
+
+}  // namespace hdrfilm

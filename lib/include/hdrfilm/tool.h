@@ -1,0 +1,96 @@
+// The command-line conventions every hdrfilm tool shares:
+//
+//   TOOL [options] [INPUT] [-o OUTPUT]      (INPUT and OUTPUT default to "-")
+//
+// --help, --version, -v, --threads, --colorconfig, --colorspace,
+// --nonfinite, --max-pixels, --format; exit codes 0 (success), 1 (bad input
+// or I/O), 2 (usage); errors are one line: "tool: file: what is wrong".
+#pragma once
+
+#include "hdrfilm/color.h"
+#include "hdrfilm/imageio.h"
+#include "hdrfilm/nonfinite.h"
+
+#include <OpenImageIO/argparse.h>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/timer.h>
+
+#include <cstdint>
+#include <string>
+
+namespace hdrfilm {
+
+enum ExitCode { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
+
+/// hdrfilm's version, "MAJOR.MINOR.PATCH".
+const char* version();
+
+class Tool {
+public:
+    /// `example` is a pipeline shown at the end of --help.
+    Tool(std::string name, std::string summary, std::string example);
+
+    /// The parser, for the tool's own options (add them before parse()).
+    OIIO::ArgParse& args() { return m_ap; }
+
+    /// Parses the command line; --help and --version exit 0, usage errors
+    /// exit 2.  Sets up threads, signal handling and OIIO's attributes.
+    void parse(int argc, const char** argv);
+
+    // Number options: a usage error (exit 2) unless `text` is a number in
+    // [lo, hi].  `option` names the option in the message.
+    double number(const char* option, const std::string& text, double lo, double hi) const;
+    int64_t integer(const char* option, const std::string& text, int64_t lo, int64_t hi) const;
+
+    /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
+    /// warning naming the count), reports under -v.  Exits 1 on failure.
+    OIIO::ImageBuf read_input();
+
+    /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
+    void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
+
+    /// The colour config (--colorconfig, else default_config_path()),
+    /// loaded on first use.  Exits 1 if it cannot be loaded.
+    const ColorConfig& colors();
+
+    /// The input's colour space, resolved in the config (exits 1 if unknown).
+    std::string input_colorspace(const OIIO::ImageBuf& img);
+
+    [[noreturn]] void fail(const std::string& file, const std::string& what) const;
+    [[noreturn]] void usage_error(const std::string& what) const;
+    void warn(const std::string& what) const;
+
+    /// Under -v: one line with the time since the previous mark.
+    void mark(const std::string& stage);
+    /// Under -v: size, channels, colour space and per-channel min/mean/max.
+    void describe(const std::string& label, const OIIO::ImageBuf& img) const;
+
+    const std::string& name() const { return m_name; }
+    bool verbose() const { return m_verbose; }
+    int threads() const { return m_threads; }
+    const std::string& input() const { return m_input; }
+    const std::string& output() const { return m_output; }
+    /// "" when --format was not given.
+    const std::string& format() const { return m_format; }
+    /// The file name to print for INPUT / OUTPUT ("-" is shown as such).
+    std::string input_label() const { return m_input; }
+
+private:
+    std::string m_name, m_summary, m_example;
+    OIIO::ArgParse m_ap;
+    std::vector<std::string> m_positional;
+    std::string m_input = "-", m_output = "-";
+    std::string m_threads_text = "0", m_colorconfig, m_colorspace;
+    std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";
+    std::string m_format;
+    bool m_verbose = false, m_version = false, m_help = false;
+    int m_threads = 0;
+    Nonfinite m_nonfinite = Nonfinite::Fix;
+    int64_t m_max_pixels = int64_t(1) << 30;
+    ColorConfig m_colors;
+    bool m_colors_loaded = false;
+    OIIO::Timer m_timer;
+    double m_last_mark = 0;
+};
+
+}  // namespace hdrfilm

@@ -1,0 +1,244 @@
+#include "hdrfilm/tool.h"
+
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/strutil.h>
+#include <OpenImageIO/sysutil.h>
+
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+
+#ifndef HDRFILM_VERSION
+#    define HDRFILM_VERSION "0.0.0"
+#endif
+
+namespace hdrfilm {
+
+using namespace OIIO;
+
+const char* version() { return HDRFILM_VERSION; }
+
+namespace {
+
+extern "C" void on_fatal_signal(int sig)
+{
+    remove_pending_temporary();
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
+}  // namespace
+
+Tool::Tool(std::string name, std::string summary, std::string example)
+    : m_name(std::move(name)), m_summary(std::move(summary)), m_example(std::move(example))
+{
+    m_ap.prog(m_name)
+        .intro(m_name + " -- " + m_summary)
+        .usage(m_name + " [options] [INPUT] [-o OUTPUT]")
+        .exit_on_error(false)
+        .add_help(false);
+    m_ap.arg("filename").hidden().action(
+        [this](cspan<const char*> a) { m_positional.emplace_back(a[0]); });
+    m_ap.separator("Common options (INPUT and OUTPUT may be - for standard input/output, the default):");
+    m_ap.arg("--help", &m_help).help("Print this help and exit");
+    m_ap.arg("-o %s:OUTPUT", &m_output).help("Output file (default -, standard output); format from the extension");
+    m_ap.arg("--format %s:FMT", &m_format)
+        .help("Format on standard output: exr (float32, uncompressed; the default), pfm, hdr, tiff, png");
+    m_ap.arg("-v", &m_verbose).help("Verbose: per-stage timings and image statistics on stderr");
+    m_ap.arg("--threads %s:N", &m_threads_text).help("Threads to use (default 0 = all cores)");
+    m_ap.arg("--colorconfig %s:FILE", &m_colorconfig)
+        .help("OCIO config (default $OCIO, else hdrfilm's ocio/config.ocio)");
+    m_ap.arg("--colorspace %s:NAME", &m_colorspace)
+        .help("Colour space of the input, overriding its tag (untagged: lin_rec709)");
+    m_ap.arg("--nonfinite %s:MODE", &m_nonfinite_text)
+        .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
+    m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
+        .help("Refuse larger images before allocating (default 2^30)");
+    m_ap.arg("--version", &m_version).help("Print the version and exit");
+}
+
+void Tool::parse(int argc, const char** argv)
+{
+    m_ap.epilog("\nExample:\n    " + m_example + "\n\n");
+    if (m_ap.parse_args(argc, argv) < 0)
+        usage_error(m_ap.geterror());
+    if (m_help) {
+        m_ap.print_help();
+        std::exit(kExitOk);
+    }
+    if (m_version) {
+        std::printf("%s (hdrfilm) %s\n", m_name.c_str(), version());
+        std::exit(kExitOk);
+    }
+    if (m_positional.size() > 1)
+        usage_error("one input at a time (got '" + m_positional[0] + "' and '"
+                    + m_positional[1] + "')");
+    if (!m_positional.empty())
+        m_input = m_positional[0];
+    if (m_output.empty())
+        usage_error("-o needs a file name (or - for standard output)");
+    if (!parse_nonfinite(m_nonfinite_text, m_nonfinite))
+        usage_error("--nonfinite: '" + m_nonfinite_text + "' is not fix, black, error or keep");
+    m_threads = int(integer("--threads", m_threads_text, 0, 1024));
+    m_max_pixels = integer("--max-pixels", m_max_pixels_text, 1, int64_t(1) << 40);
+    if (!m_format.empty()) {
+        std::string f = Strutil::lower(m_format);
+        if (f == "tif")
+            f = "tiff";
+        if (f == "jpg")
+            f = "jpeg";
+        if (f != "exr" && f != "pfm" && f != "hdr" && f != "tiff" && f != "png"
+            && f != "jpeg" && f != "pnm" && f != "dpx")
+            usage_error("--format: '" + m_format + "' is not exr, pfm, hdr, tiff, png, jpeg, pnm or dpx");
+        m_format = f;
+    }
+
+    std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is reported as EPIPE
+    for (int sig : {SIGINT, SIGTERM, SIGHUP})
+        std::signal(sig, on_fatal_signal);
+    OIIO::attribute("threads", m_threads);
+    OIIO::attribute("exr_threads", m_threads);
+    m_timer.start();
+}
+
+double Tool::number(const char* option, const std::string& text, double lo, double hi) const
+{
+    char* end = nullptr;
+    double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end == text.c_str() || *end != '\0' || !std::isfinite(v))
+        usage_error(std::string(option) + ": '" + text + "' is not a number");
+    if (v < lo || v > hi)
+        usage_error(Strutil::fmt::format("{}: {} is out of range [{}, {}]", option, text, lo, hi));
+    return v;
+}
+
+int64_t Tool::integer(const char* option, const std::string& text, int64_t lo, int64_t hi) const
+{
+    char* end = nullptr;
+    errno = 0;
+    long long v = std::strtoll(text.c_str(), &end, 10);
+    if (text.empty() || end == text.c_str() || *end != '\0' || errno == ERANGE)
+        usage_error(std::string(option) + ": '" + text + "' is not a whole number");
+    if (v < lo || v > hi)
+        usage_error(Strutil::fmt::format("{}: {} is out of range [{}, {}]", option, text, lo, hi));
+    return v;
+}
+
+void Tool::fail(const std::string& file, const std::string& what) const
+{
+    std::fprintf(stderr, "%s: %s: %s\n", m_name.c_str(), file.c_str(), what.c_str());
+    std::exit(kExitRuntime);
+}
+
+void Tool::usage_error(const std::string& what) const
+{
+    std::fprintf(stderr, "%s: %s (try '%s --help')\n", m_name.c_str(), what.c_str(),
+                 m_name.c_str());
+    std::exit(kExitUsage);
+}
+
+void Tool::warn(const std::string& what) const
+{
+    std::fprintf(stderr, "%s: warning: %s\n", m_name.c_str(), what.c_str());
+}
+
+void Tool::mark(const std::string& stage)
+{
+    double now = m_timer();
+    if (m_verbose)
+        std::fprintf(stderr, "%s: %-28s %8.1f ms\n", m_name.c_str(), stage.c_str(),
+                     1000.0 * (now - m_last_mark));
+    m_last_mark = now;
+}
+
+void Tool::describe(const std::string& label, const ImageBuf& img) const
+{
+    if (!m_verbose)
+        return;
+    const ImageSpec& s = img.spec();
+    std::fprintf(stderr, "%s: %s: %dx%d, %d channels (%s), %s\n", m_name.c_str(),
+                 label.c_str(), s.width, s.height, s.nchannels,
+                 Strutil::join(s.channelnames, ",").c_str(),
+                 s.get_string_attribute("oiio:ColorSpace").c_str());
+    auto st = ImageBufAlgo::computePixelStats(img, {}, m_threads);
+    for (int c = 0; c < s.nchannels; ++c)
+        std::fprintf(stderr, "%s:   %-4s min %-12.6g mean %-12.6g max %-12.6g\n",
+                     m_name.c_str(), s.channel_name(c).c_str(), st.min[c], st.avg[c],
+                     st.max[c]);
+}
+
+const ColorConfig& Tool::colors()
+{
+    if (!m_colors_loaded) {
+        std::string path = m_colorconfig.empty() ? default_config_path() : m_colorconfig;
+        std::string err;
+        if (!m_colors.load(path, err))
+            fail(path, err);
+        m_colors_loaded = true;
+        if (m_verbose)
+            std::fprintf(stderr, "%s: colour config %s\n", m_name.c_str(), path.c_str());
+    }
+    return m_colors;
+}
+
+std::string Tool::input_colorspace(const ImageBuf& img)
+{
+    std::string tag = img.spec().get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
+    std::string cs = colors().find(tag);
+    if (cs.empty())
+        fail(m_input, "unknown colour space '" + tag + "' (not in " + colors().path() + ")");
+    return cs;
+}
+
+ImageBuf Tool::read_input()
+{
+    ImageBuf img;
+    std::string err;
+    ReadOptions ro;
+    ro.max_pixels = m_max_pixels;
+    if (!read_image(m_input, img, err, ro))
+        fail(m_input, err);
+    if (!m_colorspace.empty())
+        img.specmod().attribute("oiio:ColorSpace", m_colorspace);
+    mark("read " + m_input);
+    int64_t bad = repair_nonfinite(img, m_nonfinite, m_threads);
+    if (bad > 0) {
+        switch (m_nonfinite) {
+        case Nonfinite::Error:
+            fail(m_input, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error)", bad));
+        case Nonfinite::Keep:
+            warn(Strutil::fmt::format("{}: {} pixels are NaN or Inf, kept (--nonfinite keep)", m_input, bad));
+            break;
+        case Nonfinite::Fix:
+            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels replaced by their finite 3x3 mean", m_input, bad));
+            break;
+        case Nonfinite::Black:
+            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels set to black", m_input, bad));
+            break;
+        }
+    }
+    mark("check non-finite");
+    describe("input " + m_input, img);
+    return img;
+}
+
+void Tool::write_output(const ImageBuf& img, WriteOptions opt)
+{
+    if (m_output == "-" && opt.format.empty())
+        opt.format = m_format;
+    std::string fmt = opt.format.empty() ? (m_output == "-" ? "exr" : format_from_extension(m_output))
+                                         : opt.format;
+    if (fmt == "pfm" && img.nchannels() > 3)
+        warn(Strutil::fmt::format("PFM holds 1 or 3 channels: writing the first 3 of {}",
+                                  img.nchannels()));
+    describe("output " + m_output, img);
+    std::string err;
+    if (!write_image(img, m_output, opt, err))
+        fail(m_output, err);
+    mark("write " + m_output);
+}
+
+}  // namespace hdrfilm

@@ -95,8 +95,8 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
 }
 
 // Reads the first subimage of an opened ImageInput as float pixels.
-bool read_opened(ImageInput& in, ImageBuf& dst, std::string& err,
-                 const ReadOptions& opt)
+bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
+                 std::string& err, const ReadOptions& opt)
 {
     ImageSpec spec = in.spec();
     if (!check_spec(spec, opt, err))
@@ -110,8 +110,11 @@ bool read_opened(ImageInput& in, ImageBuf& dst, std::string& err,
         spec.erase_attribute(a);
     std::string cs = cs_tag.empty() ? std::string(spec.get_string_attribute("oiio:ColorSpace"))
                                     : cs_tag;
-    // OIIO's readers say "Linear" for any float file they know nothing of.
-    if (cs.empty() || Strutil::iequals(cs, "linear"))
+    // OIIO's readers guess a tag for files that carry none: "Linear" for
+    // EXR, "linear" for HDR, "Rec709" (a transfer curve) for PFM.  The float
+    // formats are linear; only hdrfilm's own tag says which primaries.
+    const bool float_format = fmt == "openexr" || fmt == "hdr" || fmt == "pfm";
+    if (cs.empty() || Strutil::iequals(cs, "linear") || (float_format && cs_tag.empty()))
         cs = kDefaultColorSpace;
     spec.attribute("oiio:ColorSpace", cs);
 
@@ -241,7 +244,7 @@ bool read_image_from_memory(const std::vector<unsigned char>& bytes,
     auto in = open_input(fmt, fake, &proxy, err);
     if (!in)
         return false;
-    bool ok = read_opened(*in, dst, err, opt);
+    bool ok = read_opened(*in, fmt, dst, err, opt);
     in->close();
     return ok;
 }
@@ -296,7 +299,7 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
     auto in = open_input(fmt, path, nullptr, err);
     if (!in)
         return false;
-    bool ok = read_opened(*in, dst, err, opt);
+    bool ok = read_opened(*in, fmt, dst, err, opt);
     in->close();
     return ok;
 }

@@ -1,1 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+set(HDRFILM_TEST_CONFIG ${PROJECT_BINARY_DIR}/${HDRFILM_DATADIR}/ocio/config.ocio)
+
+foreach(t imageio nonfinite display dither)
+  add_executable(test_${t} test_${t}.cpp)
+  target_link_libraries(test_${t} PRIVATE hdrfilm GTest::gtest_main)
+  target_compile_definitions(test_${t} PRIVATE
+    HDRFILM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    HDRFILM_TEST_CONFIG="${HDRFILM_TEST_CONFIG}")
+  gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# The tools as a user runs them: pipes, files, bad input, exit codes.
+add_test(NAME cli_tools
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tools.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
+add_test(NAME ocio_config_valid
+         COMMAND bash -c "out=$(ociocheck --iconfig '${PROJECT_SOURCE_DIR}/ocio/config.ocio' 2>&1) && echo \"$out\" | tail -3 && echo \"$out\" | grep -q '^passed' && ! echo \"$out\" | grep -q ERROR")

@@ -1,0 +1,244 @@
+// hdrgamma's display step against independent formulas.
+#include "hdrfilm/display.h"
+#include "util.h"
+
+#include <cfloat>
+
+using namespace hdrfilm;
+using namespace hdrfilm_test;
+
+namespace {
+
+// IEC 61966-2-1 sRGB encoding, written out.
+double srgb_encode(double v)
+{
+    return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
+}
+
+// SMPTE ST 2084 inverse EOTF of L cd/m^2.
+double pq_encode(double nits)
+{
+    const double m1 = 2610.0 / 16384, m2 = 2523.0 / 4096 * 128;
+    const double c1 = 3424.0 / 4096, c2 = 2413.0 / 4096 * 32, c3 = 2392.0 / 4096 * 32;
+    double y = std::pow(nits / 10000.0, m1);
+    return std::pow((c1 + c2 * y) / (1 + c3 * y), m2);
+}
+
+// pbrt's RGBToXYZ (Rec.709 primaries, D65).
+void pbrt_rgb_to_xyz(const float rgb[3], float xyz[3])
+{
+    xyz[0] = 0.412453f * rgb[0] + 0.357580f * rgb[1] + 0.180423f * rgb[2];
+    xyz[1] = 0.212671f * rgb[0] + 0.715160f * rgb[1] + 0.072169f * rgb[2];
+    xyz[2] = 0.019334f * rgb[0] + 0.119193f * rgb[1] + 0.950227f * rgb[2];
+}
+
+OIIO::ImageBuf encode(OIIO::ImageBuf img, const std::string& cs, const DisplayParams& p,
+                      int nthreads = 0)
+{
+    std::string err;
+    EXPECT_TRUE(display_encode(img, test_config(), cs, p, err, nthreads)) << err;
+    return img;
+}
+
+OIIO::ImageBuf one_pixel(float r, float g, float b)
+{
+    return make_image(1, 1, 3, [=](int, int, int c) { return c == 0 ? r : c == 1 ? g : b; });
+}
+
+}  // namespace
+
+TEST(Display, D65WhiteInXYZIsDisplayWhite)
+{
+    OIIO::ImageBuf out = encode(one_pixel(0.95047f, 1.0f, 1.08883f), "CIE-XYZ-D65", {});
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(px(out, 0, 0, c), 1.0f, 2e-4) << c;
+    EXPECT_EQ(out.spec().get_string_attribute("oiio:ColorSpace"), "sRGB - Display");
+}
+
+TEST(Display, EighteenPercentGreyOnSRGB)
+{
+    OIIO::ImageBuf out = encode(one_pixel(0.18f, 0.18f, 0.18f), "lin_rec709", {});
+    EXPECT_NEAR(srgb_encode(0.18), 0.4613, 1e-4);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(px(out, 0, 0, c), 0.4613f, 1e-4);
+}
+
+TEST(Display, SRGBRampAgainstExactFormula)
+{
+    OIIO::ImageBuf ramp = make_image(1001, 1, 3, [](int x, int, int) { return x / 1000.0f; });
+    OIIO::ImageBuf out = encode(ramp, "lin_rec709", {});
+    double worst = 0;
+    for (int x = 0; x <= 1000; ++x)
+        for (int c = 0; c < 3; ++c)
+            worst = std::max(worst, std::abs(px(out, x, 0, c) - srgb_encode(x / 1000.0)));
+    // pbrt's Rec.709 matrix against OCIO's builtin one differ by ~1e-4.
+    EXPECT_LT(worst, 3e-4);
+}
+
+TEST(Display, SameSceneInXYZAndRec709GivesSameOutput)
+{
+    OIIO::ImageBuf rgb = make_image(32, 8, 3, [](int x, int y, int c) {
+        return 2.0f * hash01(x, y, c);  // partly out of [0,1]: gamut scale engages
+    });
+    OIIO::ImageBuf xyz = rgb.copy(OIIO::TypeFloat);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 32; ++x)
+            pbrt_rgb_to_xyz(static_cast<float*>(rgb.pixeladdr(x, y)),
+                            static_cast<float*>(xyz.pixeladdr(x, y)));
+    for (const char* display : {"sRGB", "Rec.1886", "Display-P3", "Rec.2100-PQ"}) {
+        DisplayParams p;
+        p.display = display;
+        OIIO::ImageBuf a = encode(rgb, "lin_rec709", p);
+        OIIO::ImageBuf b = encode(xyz, "CIE-XYZ-D65", p);
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 32; ++x)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_NEAR(px(a, x, y, c), px(b, x, y, c), 1e-4) << display;
+    }
+}
+
+TEST(Display, GamutScaleIsPbrtsRule)
+{
+    // (2, 0.5, -0.1): max 2 > 1 -> (1, 0.25, -0.05) -> negatives to 0.
+    OIIO::ImageBuf out = encode(one_pixel(2.0f, 0.5f, -0.1f), "lin_rec709", {});
+    EXPECT_NEAR(px(out, 0, 0, 0), srgb_encode(1.0), 3e-4);
+    EXPECT_NEAR(px(out, 0, 0, 1), srgb_encode(0.25), 3e-4);
+    EXPECT_NEAR(px(out, 0, 0, 2), 0.0, 3e-4);
+    // In gamut: untouched.
+    OIIO::ImageBuf in = encode(one_pixel(0.5f, 0.25f, 0.125f), "lin_rec709", {});
+    EXPECT_NEAR(px(in, 0, 0, 0), srgb_encode(0.5), 3e-4);
+    EXPECT_NEAR(px(in, 0, 0, 2), srgb_encode(0.125), 3e-4);
+}
+
+TEST(Display, GamutClipClampsEachChannel)
+{
+    DisplayParams p;
+    p.gamut = Gamut::Clip;
+    OIIO::ImageBuf out = encode(one_pixel(2.0f, 0.5f, -0.1f), "lin_rec709", p);
+    EXPECT_NEAR(px(out, 0, 0, 0), 1.0, 3e-4);
+    EXPECT_NEAR(px(out, 0, 0, 1), srgb_encode(0.5), 3e-4);
+    EXPECT_NEAR(px(out, 0, 0, 2), 0.0, 3e-4);
+}
+
+TEST(Display, InGamutEqualsTheSingleOCIOTransform)
+{
+    auto cfg = test_config().config();
+    auto dvt = OCIO::DisplayViewTransform::Create();
+    dvt->setSrc("ACEScg");
+    dvt->setDisplay("Display-P3");
+    dvt->setView("Standard");
+    auto single = cfg->getProcessor(dvt)->getDefaultCPUProcessor();
+    // Small values: in gamut of P3 after conversion from ACEScg.
+    OIIO::ImageBuf img = make_image(16, 16, 3, [](int x, int y, int c) {
+        return 0.2f + 0.3f * hash01(x, y, c);
+    });
+    for (Gamut g : {Gamut::Scale, Gamut::None}) {
+        DisplayParams p;
+        p.display = "Display-P3";
+        p.gamut = g;
+        OIIO::ImageBuf out = encode(img, "ACEScg", p);
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 16; ++x) {
+                float rgb[3] = {px(img, x, y, 0), px(img, x, y, 1), px(img, x, y, 2)};
+                single->applyRGB(rgb);
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_NEAR(px(out, x, y, c), rgb[c], 2e-5);
+            }
+    }
+}
+
+TEST(Display, PQPeakNits)
+{
+    DisplayParams p;
+    p.display = "Rec.2100-PQ";
+    OIIO::ImageBuf a = encode(one_pixel(1, 1, 1), "lin_rec2020", p);
+    EXPECT_NEAR(px(a, 0, 0, 1), pq_encode(100), 1e-3);
+    p.peak_nits = 1000;
+    OIIO::ImageBuf b = encode(one_pixel(1, 1, 1), "lin_rec2020", p);
+    EXPECT_NEAR(px(b, 0, 0, 1), pq_encode(1000), 1e-3);
+    OIIO::ImageBuf c = encode(one_pixel(0.5f, 0.5f, 0.5f), "lin_rec2020", p);
+    EXPECT_NEAR(px(c, 0, 0, 0), pq_encode(500), 1e-3);
+}
+
+TEST(Display, PlainGammaIsPowerLaw)
+{
+    DisplayParams p;
+    p.gamma = 2.2f;
+    OIIO::ImageBuf img = make_image(50, 1, 3, [](int x, int, int c) { return (x + c) / 52.0f; });
+    OIIO::ImageBuf out = encode(img, "lin_rec709", p);
+    for (int x = 0; x < 50; ++x)
+        for (int c = 0; c < 3; ++c)
+            ASSERT_NEAR(px(out, x, 0, c), std::pow((x + c) / 52.0, 1 / 2.2), 2e-6);
+}
+
+TEST(Display, FiniteInputGivesFiniteOutput)
+{
+    OIIO::ImageBuf img = make_image(6, 1, 3, [](int x, int, int c) {
+        const float v[6] = {FLT_MAX, -FLT_MAX, 1e-42f, 0.0f, -1e30f, 3e38f};
+        return v[(x + c) % 6];
+    });
+    for (const char* cs : {"CIE-XYZ-D65", "ACES2065-1", "lin_rec709"})
+        for (Gamut g : {Gamut::Scale, Gamut::Clip, Gamut::None})
+            for (const char* d : {"sRGB", "Rec.2100-PQ", "Rec.2100-HLG", "P3-D65"}) {
+                DisplayParams p;
+                p.display = d;
+                p.gamut = g;
+                OIIO::ImageBuf out = encode(img, cs, p);
+                for (int x = 0; x < 6; ++x)
+                    for (int c = 0; c < 3; ++c)
+                        ASSERT_TRUE(std::isfinite(px(out, x, 0, c))) << cs << " " << d;
+            }
+}
+
+TEST(Display, AlphaAndThreadsUntouched)
+{
+    OIIO::ImageBuf img = make_image(97, 41, 4, [](int x, int y, int c) {
+        return c == 3 ? hash01(y, x, 9) : 3.0f * hash01(x, y, c);
+    });
+    OIIO::ImageBuf one = encode(img, "lin_rec709", {}, 1);
+    OIIO::ImageBuf two = encode(img, "lin_rec709", {}, 2);
+    for (int y = 0; y < 41; ++y)
+        for (int x = 0; x < 97; ++x) {
+            ASSERT_EQ(px(one, x, y, 3), px(img, x, y, 3));
+            for (int c = 0; c < 4; ++c)
+                ASSERT_EQ(px(one, x, y, c), px(two, x, y, c));
+        }
+}
+
+TEST(Display, UnknownNamesAreErrors)
+{
+    OIIO::ImageBuf img = one_pixel(1, 1, 1);
+    std::string err;
+    DisplayParams p;
+    p.display = "Nope";
+    EXPECT_FALSE(display_encode(img, test_config(), "lin_rec709", p, err));
+    EXPECT_NE(err.find("unknown display 'Nope'"), std::string::npos) << err;
+    EXPECT_NE(err.find("Rec.2100-PQ"), std::string::npos) << err;
+    p.display = "sRGB";
+    p.view = "Fancy";
+    EXPECT_FALSE(display_encode(img, test_config(), "lin_rec709", p, err));
+    p.view = "Standard";
+    EXPECT_FALSE(display_encode(img, test_config(), "not_a_space", p, err));
+    EXPECT_NE(err.find("not_a_space"), std::string::npos) << err;
+}
+
+TEST(Color, LuminanceWeightsFromTheConfig)
+{
+    float w[3];
+    std::string err;
+    ASSERT_TRUE(test_config().luminance_weights("lin_rec709", w, err)) << err;
+    EXPECT_NEAR(w[0], 0.212671f, 1e-6);
+    EXPECT_NEAR(w[1], 0.715160f, 1e-6);
+    EXPECT_NEAR(w[2], 0.072169f, 1e-6);
+    ASSERT_TRUE(test_config().luminance_weights("CIE-XYZ-D65", w, err)) << err;
+    EXPECT_NEAR(w[0], 0.0f, 1e-7);
+    EXPECT_NEAR(w[1], 1.0f, 1e-7);
+    EXPECT_NEAR(w[2], 0.0f, 1e-7);
+    for (const char* cs : {"lin_rec2020", "lin_p3d65", "ACEScg", "ACES2065-1"}) {
+        ASSERT_TRUE(test_config().luminance_weights(cs, w, err)) << err;
+        EXPECT_NEAR(w[0] + w[1] + w[2], 1.0f, 1e-4) << cs;  // D65 white has Y = 1
+    }
+    EXPECT_EQ(test_config().find("linear"), "lin_rec709");
+    EXPECT_EQ(test_config().find("scene_linear"), "lin_rec709");
+    EXPECT_EQ(test_config().find("nope"), "");
+}

@@ -1,0 +1,171 @@
+// hdrdither: quantization properties of every method.
+#include "hdrfilm/dither.h"
+#include "util.h"
+
+#include <set>
+
+using namespace hdrfilm;
+using namespace hdrfilm_test;
+
+namespace {
+
+const DitherMethod kDithering[] = {DitherMethod::Uniform, DitherMethod::TPDF,
+                                   DitherMethod::Ordered, DitherMethod::BlueNoise,
+                                   DitherMethod::FloydSteinberg};
+
+OIIO::ImageBuf run(const OIIO::ImageBuf& src, DitherMethod m, int maxv = 255,
+                   uint64_t seed = 1, int nthreads = 0)
+{
+    DitherParams p;
+    p.method = m;
+    p.max_value = maxv;
+    p.seed = seed;
+    OIIO::ImageBuf dst;
+    EXPECT_TRUE(dither(dst, src, p, nthreads));
+    return dst;
+}
+
+double mean_code(const OIIO::ImageBuf& img, int c, int maxv)
+{
+    double s = 0;
+    const int w = img.spec().width, h = img.spec().height;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            s += px(img, x, y, c) * maxv;
+    return s / (double(w) * h);
+}
+
+}  // namespace
+
+TEST(Dither, OutputIsIntegerCodeValuesInRange)
+{
+    OIIO::ImageBuf src = make_image(64, 32, 3, [](int x, int y, int c) {
+        return 1.4f * hash01(x, y, c) - 0.2f;  // some below 0, some above 1
+    });
+    for (int maxv : {255, 1023, 65535})
+        for (DitherMethod m : kDithering) {
+            OIIO::ImageBuf out = run(src, m, maxv);
+            for (int y = 0; y < 32; ++y)
+                for (int x = 0; x < 64; ++x)
+                    for (int c = 0; c < 3; ++c) {
+                        float q = px(out, x, y, c) * maxv;
+                        ASSERT_NEAR(q, std::round(q), 1e-3 * (maxv / 255.0));
+                        ASSERT_GE(q, 0.0f);
+                        ASSERT_LE(q, maxv + 1e-3f);
+                    }
+        }
+}
+
+TEST(Dither, MeanOfConstantFieldIsPreserved)
+{
+    for (float code : {100.3f, 37.77f, 200.5f, 128.0f, 12.1f}) {
+        OIIO::ImageBuf src = make_image(256, 256, 3, [&](int, int, int) { return code / 255.0f; });
+        for (DitherMethod m : kDithering) {
+            OIIO::ImageBuf out = run(src, m);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(mean_code(out, c, 255), code, 0.02)
+                    << dither_method_name(m) << " at " << code;
+        }
+        // Without dither the mean is the rounded value.
+        OIIO::ImageBuf none = run(src, DitherMethod::None);
+        EXPECT_NEAR(mean_code(none, 0, 255), std::round(code), 1e-4);
+    }
+}
+
+TEST(Dither, NoBandingOnASlowGradient)
+{
+    // 0.30 .. 0.31 over 1024 pixels: 2.55 code values, bands ~400 px wide.
+    const int w = 1024, h = 64;
+    OIIO::ImageBuf src = make_image(w, h, 1, [&](int x, int, int) {
+        return 0.30f + 0.01f * x / (w - 1);
+    });
+    // RMS of the quantization error seen through a 32x32 box (the eye's
+    // low-pass), in code values.
+    auto lowpass_error = [&](const OIIO::ImageBuf& out) {
+        double sum2 = 0;
+        int n = 0;
+        for (int by = 0; by + 32 <= h; by += 32)
+            for (int bx = 0; bx + 32 <= w; bx += 8) {
+                double e = 0;
+                for (int y = by; y < by + 32; ++y)
+                    for (int x = bx; x < bx + 32; ++x)
+                        e += (px(out, x, y, 0) - px(src, x, y, 0)) * 255.0;
+                e /= 1024;
+                sum2 += e * e;
+                ++n;
+            }
+        return std::sqrt(sum2 / n);
+    };
+    double banded = lowpass_error(run(src, DitherMethod::None));
+    EXPECT_GT(banded, 0.2);  // the undithered error is a visible sawtooth
+    for (DitherMethod m : kDithering)
+        EXPECT_LT(lowpass_error(run(src, m)), 0.1 * banded) << dither_method_name(m);
+}
+
+TEST(Dither, FloydSteinbergConservesTheTotal)
+{
+    OIIO::ImageBuf src = make_image(123, 77, 3, [](int x, int y, int c) {
+        return 0.05f + 0.9f * hash01(x, y, c);
+    });
+    OIIO::ImageBuf out = run(src, DitherMethod::FloydSteinberg);
+    for (int c = 0; c < 3; ++c) {
+        double in = 0, sum = 0;
+        for (int y = 0; y < 77; ++y)
+            for (int x = 0; x < 123; ++x) {
+                in += px(src, x, y, c) * 255.0;
+                sum += std::round(px(out, x, y, c) * 255.0);
+            }
+        // Only the last pixel's error (< 1/2) leaves the image; float
+        // accumulation adds a little.
+        EXPECT_NEAR(sum, in, 0.6) << c;
+    }
+}
+
+TEST(Dither, SameSeedSameBytesAnyThreadCount)
+{
+    OIIO::ImageBuf src = make_image(131, 67, 3, [](int x, int y, int c) { return hash01(x, y, c); });
+    for (DitherMethod m : kDithering) {
+        OIIO::ImageBuf a = run(src, m, 255, 42, 1), b = run(src, m, 255, 42, 2);
+        for (int y = 0; y < 67; ++y)
+            for (int x = 0; x < 131; ++x)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_EQ(px(a, x, y, c), px(b, x, y, c)) << dither_method_name(m);
+    }
+    // A different seed changes the random noise.
+    OIIO::ImageBuf a = run(src, DitherMethod::TPDF, 255, 1), b = run(src, DitherMethod::TPDF, 255, 2);
+    int diff = 0;
+    for (int y = 0; y < 67; ++y)
+        for (int x = 0; x < 131; ++x)
+            diff += px(a, x, y, 0) != px(b, x, y, 0);
+    EXPECT_GT(diff, 100);
+    EXPECT_NE(seed_from_string("a.png"), seed_from_string("b.png"));
+    EXPECT_EQ(seed_from_string("a.png"), seed_from_string("a.png"));
+}
+
+TEST(BlueNoise, MaskIsAPermutationWithoutLowFrequencies)
+{
+    const auto& mask = blue_noise_mask();
+    const int S = kBlueNoiseSize, N = S * S;
+    ASSERT_EQ(int(mask.size()), N);
+    std::set<int> ranks(mask.begin(), mask.end());
+    EXPECT_EQ(int(ranks.size()), N);
+    EXPECT_EQ(*ranks.begin(), 0);
+    EXPECT_EQ(*ranks.rbegin(), N - 1);
+    // Thresholded at any level, the dots are spread evenly: the count in
+    // every 4x4 window (toroidal) varies much less than for white noise
+    // (binomial variance 16 p (1-p)).
+    for (int level : {N / 8, N / 4, N / 2, 3 * N / 4}) {
+        const double p = double(level) / N;
+        double var = 0;
+        for (int y = 0; y < S; ++y)
+            for (int x = 0; x < S; ++x) {
+                int n = 0;
+                for (int dy = 0; dy < 4; ++dy)
+                    for (int dx = 0; dx < 4; ++dx)
+                        n += mask[((y + dy) % S) * S + (x + dx) % S] < level;
+                var += (n - 16 * p) * (n - 16 * p);
+            }
+        var /= N;
+        EXPECT_LT(var, 0.25 * 16 * p * (1 - p)) << "level " << level;
+    }
+}

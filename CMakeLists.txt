@@ -42,7 +42,8 @@ install(DIRECTORY ocio DESTINATION ${HDRFILM_DATADIR})
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/hdrfilmConfig.cmake.in
   ${PROJECT_BINARY_DIR}/hdrfilmConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hdrfilm)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hdrfilm
+  PATH_VARS HDRFILM_DATADIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/hdrfilmConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/hdrfilmConfig.cmake

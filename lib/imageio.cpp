@@ -465,13 +465,13 @@ bool write_image(const ImageBuf& img, const std::string& path,
         return write_all(1, bytes.data(), bytes.size(), err);
     }
 
-    std::string fmt = resolve_format(path, opt, err);
-    if (fmt.empty())
-        return false;
     if (Filesystem::is_directory(path)) {
         err = "is a folder";
         return false;
     }
+    std::string fmt = resolve_format(path, opt, err);
+    if (fmt.empty())
+        return false;
     std::string dir = Filesystem::parent_path(path);
     if (dir.empty())
         dir = ".";

@@ -18,3 +18,6 @@ add_test(NAME cli_tools
                       ${PROJECT_SOURCE_DIR})
 add_test(NAME ocio_config_valid
          COMMAND bash -c "out=$(ociocheck --iconfig '${PROJECT_SOURCE_DIR}/ocio/config.ocio' 2>&1) && echo \"$out\" | tail -3 && echo \"$out\" | grep -q '^passed' && ! echo \"$out\" | grep -q ERROR")
+add_test(NAME install_and_find_package
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_install.sh ${PROJECT_BINARY_DIR}
+                      ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# The tools as a user runs them: pipes, files, formats, bad input, exit codes.
+#   tests/cli/test_tools.sh BINDIR SOURCEDIR
+set -u
+BIN=$1
+SRC=$2
+IMG=$SRC/data/courtyard.exr
+T=$(mktemp -d /tmp/hdrfilm-cli-XXXXXX)
+trap 'rm -rf "$T"' EXIT
+export PATH="$BIN:$PATH"
+unset OCIO
+
+pass=0 fail=0
+ok()  { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+check() {  # check DESCRIPTION COMMAND...: passes when the command succeeds
+    local what=$1; shift
+    if "$@"; then ok; else bad "$what"; fi
+}
+
+# expect_error CODE PATTERN OUTPUT -- COMMAND...: the command exits CODE, prints
+# exactly one line on stderr matching PATTERN, and leaves no OUTPUT file.
+expect_error() {
+    local code=$1 pattern=$2 out=$3; shift 4
+    local err rc
+    err=$("$@" 2>&1 >/dev/null); rc=$?
+    local lines; lines=$(printf '%s\n' "$err" | grep -c .)
+    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
+    if [ "$lines" -ne 1 ]; then bad "$lines stderr lines, wanted 1: $* -> $err"; return; fi
+    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
+    if [ -n "$out" ] && [ -e "$out" ]; then bad "output $out was written: $*"; return; fi
+    ok
+}
+
+no_temporaries() { ! ls -A "$1" | grep -q '^\.'; }
+
+# --- help, version, usage errors -------------------------------------------
+for tool in hdrgamma hdrdither; do
+    check "$tool --help" bash -c "$tool --help | grep -q 'Example:' && $tool --help | grep -q '|'"
+    check "$tool --version" bash -c "$tool --version | grep -qE '^$tool \(hdrfilm\) [0-9]+\.[0-9]+'"
+    expect_error 2 "^$tool: Invalid option \"--bogus\"" "" -- $tool --bogus
+    expect_error 2 "^$tool: --threads: 'abc' is not a whole number" "" -- $tool --threads abc "$IMG"
+    expect_error 2 "^$tool: one input at a time" "" -- $tool a.exr b.exr
+    expect_error 2 "^$tool: --nonfinite: 'maybe'" "" -- $tool --nonfinite maybe "$IMG"
+done
+expect_error 2 "^hdrgamma: --gamut: 'wide' is not" "" -- hdrgamma --gamut wide "$IMG"
+expect_error 2 "^hdrgamma: --gamma: 0 is out of range" "" -- hdrgamma --gamma 0 "$IMG"
+expect_error 2 "^hdrdither: --bits: 9 is not 8, 10, 12 or 16" "" -- hdrdither --bits 9 "$IMG"
+expect_error 2 "^hdrdither: JPEG holds 8 bits" "$T/x.jpg" -- hdrdither --bits 16 "$IMG" -o "$T/x.jpg"
+
+# --- the pipeline, through real pipes -------------------------------------
+check "pipeline to png" bash -c "hdrgamma '$IMG' --display sRGB | hdrdither --bits 8 -o '$T/demo.png'"
+check "png is 8-bit 1024x512" bash -c "iinfo '$T/demo.png' | grep -q '1024 x  512, 3 channel, uint8 png'"
+check "stdout is a valid float EXR" bash -c "hdrgamma '$IMG' > '$T/s.exr' && iinfo -v '$T/s.exr' | grep -q 'float openexr' && iinfo -v '$T/s.exr' | grep -q 'compression: \"none\"'"
+check "file and stdout give the same pixels" bash -c "hdrgamma '$IMG' -o '$T/f.exr' && idiff -q -a '$T/s.exr' '$T/f.exr' >/dev/null"
+check "exr through stdin" bash -c "hdrgamma - < '$IMG' -o '$T/stdin.exr' && idiff -q -a '$T/f.exr' '$T/stdin.exr' >/dev/null"
+# The colour-space tag travels with the stream: 709 -> 2020 -> 709 is the identity.
+check "colour-space tag survives a pipe" bash -c "hdrgamma --to lin_rec2020 '$IMG' | hdrgamma --to lin_rec709 -o '$T/back.exr' && idiff -q -fail 1e-5 -failpercent 0 '$IMG' '$T/back.exr' >/dev/null"
+check "tag is written into the EXR" bash -c "hdrgamma --to ACEScg '$IMG' | iinfo -v - 2>/dev/null | grep -q 'ACEScg' || (hdrgamma --to ACEScg '$IMG' > '$T/acescg.exr' && iinfo -v '$T/acescg.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"')"
+check "pfm to stdout" bash -c "hdrgamma --format pfm '$IMG' 2>/dev/null | head -c 3 | grep -q '^PF'"
+check "pfm in through a pipe" bash -c "hdrgamma --format pfm --to lin_rec709 '$IMG' | hdrgamma --to lin_rec709 -o '$T/p.exr' && idiff -q -a '$IMG' '$T/p.exr' >/dev/null"
+check "hdr file in" bash -c "hdrgamma --format hdr --to lin_rec709 '$IMG' > '$T/x.hdr' && hdrgamma '$T/x.hdr' | hdrdither -o '$T/x.png'"
+check "dither stdout is png" bash -c "hdrgamma '$IMG' | hdrdither 2>/dev/null | head -c 4 | grep -q PNG"
+check "16-bit png" bash -c "hdrgamma '$IMG' | hdrdither --bits 16 -o '$T/x16.png' && iinfo '$T/x16.png' | grep -q uint16"
+check "10-bit dpx" bash -c "hdrgamma '$IMG' | hdrdither --bits 10 -o '$T/x.dpx' && iinfo -v '$T/x.dpx' | grep -q 'oiio:BitsPerSample: 10'"
+check "same command, same bytes" bash -c "hdrgamma '$IMG' | hdrdither -o '$T/a.png' && mv '$T/a.png' '$T/first.png' && hdrgamma '$IMG' | hdrdither -o '$T/a.png' && cmp -s '$T/a.png' '$T/first.png'"
+check "threads do not change the bytes" bash -c "hdrgamma --threads 1 '$IMG' | hdrdither --threads 1 --seed 7 > '$T/t1.png' && hdrgamma --threads 2 '$IMG' | hdrdither --threads 2 --seed 7 > '$T/t2.png' && cmp -s '$T/t1.png' '$T/t2.png'"
+check "every display encodes" bash -c "for d in sRGB Rec.1886 G2.2-Rec.709 Display-P3 P3-D65 Rec.2100-PQ Rec.2100-HLG; do hdrgamma --display \$d '$IMG' > /dev/null || exit 1; done"
+check "-v reports stages on stderr" bash -c "hdrgamma -v '$IMG' 2>&1 >/dev/null | grep -q 'display transform'"
+
+# --- hard inputs ------------------------------------------------------------
+# 1x1 PFM, and a 2x1 PFM holding NaN and 1.0 (little-endian floats).
+f1='\000\000\200\077' fnan='\000\000\300\177'
+printf "PF\n1 1\n-1.0\n$f1$f1$f1" > "$T/one.pfm"
+check "1x1 image" bash -c "hdrgamma '$T/one.pfm' | hdrdither -o '$T/one.png' && iinfo '$T/one.png' | grep -q '1 x    1'"
+printf "PF\n2 1\n-1.0\n$fnan$f1$f1$f1$f1$f1" > "$T/nan.pfm"
+check "NaN fixed with one warning" bash -c "[ \"\$(hdrgamma '$T/nan.pfm' 2>&1 >'$T/nan.exr' | grep -c 'warning: .*1 NaN/Inf pixels replaced')\" = 1 ]"
+check "fixed pixel is finite" bash -c "oiiotool '$T/nan.exr' --printstats 2>/dev/null | grep -q 'NanCount: 0 0 0'"
+expect_error 1 "^hdrgamma: .*nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\)" "$T/e.exr" -- hdrgamma --nonfinite error "$T/nan.pfm" -o "$T/e.exr"
+
+# --- bad input: one line, exit 1, no output ---------------------------------
+expect_error 1 "^hdrgamma: $T/nope.exr: no such file$" "$T/o.png" -- hdrgamma "$T/nope.exr" -o "$T/o.png"
+expect_error 1 "^hdrgamma: -: empty input" "$T/o.png" -- bash -c "hdrgamma -o '$T/o.png' < /dev/null"
+expect_error 1 "^hdrdither: -: empty input" "$T/o.png" -- bash -c "true | hdrdither -o '$T/o.png'"
+hdrgamma "$IMG" > "$T/full.exr"
+head -c 3000000 "$T/full.exr" > "$T/trunc.exr"
+expect_error 1 "^hdrgamma: $T/trunc.exr: " "$T/o.exr" -- hdrgamma "$T/trunc.exr" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: -: " "$T/o.exr" -- bash -c "hdrgamma -o '$T/o.exr' < '$T/trunc.exr'"
+head -c 5000 /dev/urandom | tr -d '\166#P' > "$T/garbage.bin"
+expect_error 1 "^hdrgamma: $T/garbage.bin: not an image" "$T/o.exr" -- hdrgamma "$T/garbage.bin" -o "$T/o.exr"
+printf 'PF\n100000 100000\n-1.0\n0000' > "$T/huge.pfm"
+expect_error 1 "^hdrgamma: $T/huge.pfm: image is 100000x100000 .*--max-pixels" "$T/o.exr" -- hdrgamma "$T/huge.pfm" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: -: image is 100000x100000" "" -- bash -c "hdrgamma < '$T/huge.pfm' > /dev/null"
+expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --colorspace nope "$IMG" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --to nope "$IMG" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: .*: unknown display 'Cinema'" "$T/o.exr" -- hdrgamma --display Cinema "$IMG" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: $T/missing.ocio: colour config not found" "$T/o.exr" -- hdrgamma --colorconfig "$T/missing.ocio" "$IMG" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: $T/no/such/dir/o.png: cannot write: folder '$T/no/such/dir' does not exist" "" -- hdrgamma "$IMG" -o "$T/no/such/dir/o.png"
+expect_error 1 "^hdrgamma: $T/o.xyz: cannot tell the output format" "$T/o.xyz" -- hdrgamma "$IMG" -o "$T/o.xyz"
+expect_error 1 "^hdrgamma: $T: is a folder" "" -- hdrgamma "$IMG" -o "$T"
+
+# An existing output is untouched by a failing run, and no temporary is left.
+printf 'precious' > "$T/keep.png"
+expect_error 1 "no such file" "" -- hdrgamma "$T/nope.exr" -o "$T/keep.png"
+expect_error 1 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/keep.png"
+check "existing output untouched" bash -c "[ \"\$(cat '$T/keep.png')\" = precious ]"
+check "no temporaries left" no_temporaries "$T"
+
+# A closed pipe: a clear error, exit 1, not a crash.
+err=$(hdrgamma "$IMG" 2>"$T/epipe.txt" | head -c 100 > /dev/null; echo "${PIPESTATUS[0]}")
+check "broken pipe exits 1" [ "$err" = 1 ]
+check "broken pipe message" grep -q "^hdrgamma: -: broken pipe" "$T/epipe.txt"
+
+# A terminal: binary output refused, and no waiting on a terminal for input.
+if command -v python3 >/dev/null 2>&1; then
+    check "refuses binary to a terminal" python3 - "$BIN/hdrgamma" "$IMG" <<'PY'
+import os, pty, sys
+pid, fd = pty.fork()
+if pid == 0:
+    os.execv(sys.argv[1], [sys.argv[1], sys.argv[2]])
+out = b""
+while True:
+    try:
+        chunk = os.read(fd, 4096)
+    except OSError:
+        break
+    if not chunk:
+        break
+    out += chunk
+_, status = os.waitpid(pid, 0)
+sys.exit(0 if os.WEXITSTATUS(status) == 1 and b"refusing to write image data to a terminal" in out and len(out) < 300 else 1)
+PY
+    check "no input from a terminal" python3 - "$BIN/hdrgamma" "$T" <<'PY'
+import os, pty, sys
+pid, fd = pty.fork()
+if pid == 0:
+    os.execv(sys.argv[1], [sys.argv[1], "-o", sys.argv[2] + "/tty.exr"])
+out = b""
+while True:
+    try:
+        chunk = os.read(fd, 4096)
+    except OSError:
+        break
+    if not chunk:
+        break
+    out += chunk
+_, status = os.waitpid(pid, 0)
+sys.exit(0 if os.WEXITSTATUS(status) == 1 and b"standard input is a terminal" in out else 1)
+PY
+fi
+
+echo "cli: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

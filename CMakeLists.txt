@@ -31,6 +31,7 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 add_subdirectory(lib)
 add_subdirectory(apps)
+add_subdirectory(bench)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,4 +1,15 @@
+# The blue-noise mask is made once, at build time.
+add_executable(gen_blue_noise gen_blue_noise.cpp blue_noise.cpp)
+target_include_directories(gen_blue_noise PRIVATE include)
+set_target_properties(gen_blue_noise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
+  COMMAND gen_blue_noise ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
+  DEPENDS gen_blue_noise
+  COMMENT "Making the blue-noise mask")
+
 add_library(hdrfilm SHARED
+  ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
+  blue_noise.cpp
   color.cpp
   display.cpp
   dither.cpp
@@ -10,6 +21,7 @@ add_library(hdrfilm::hdrfilm ALIAS hdrfilm)
 target_include_directories(hdrfilm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(hdrfilm PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO
                                      Threads::Threads)
 target_compile_definitions(hdrfilm PRIVATE

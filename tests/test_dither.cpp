@@ -142,6 +142,11 @@ TEST(Dither, SameSeedSameBytesAnyThreadCount)
     EXPECT_EQ(seed_from_string("a.png"), seed_from_string("a.png"));
 }
 
+TEST(BlueNoise, ShippedTableIsTheGeneratorsOutput)
+{
+    EXPECT_EQ(blue_noise_mask(), make_blue_noise_mask());
+}
+
 TEST(BlueNoise, MaskIsAPermutationWithoutLowFrequencies)
 {
     const auto& mask = blue_noise_mask();

@@ -30,10 +30,14 @@ struct DitherParams {
 /// A seed derived from a string (the output name): same name, same seed.
 uint64_t seed_from_string(const std::string& s);
 
-/// The project's blue-noise threshold mask, 64x64 ranks 0..4095, made once
-/// per process by Ulichney's void-and-cluster method (1993) on a torus.
-const std::vector<uint16_t>& blue_noise_mask();
 inline constexpr int kBlueNoiseSize = 64;
+
+/// The project's blue-noise threshold mask, 64x64 ranks 0..4095, made by
+/// Ulichney's void-and-cluster method (1993) on a torus, at build time.
+const std::vector<uint16_t>& blue_noise_mask();
+
+/// Makes that mask afresh (the build runs this; tests compare the two).
+std::vector<uint16_t> make_blue_noise_mask();
 
 /// ImageBufAlgo-shaped: quantizes every channel of float `src` (1.0 =
 /// max_value) to integer code values, stored in `dst` as float q/max_value,

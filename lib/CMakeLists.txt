@@ -16,6 +16,18 @@ add_library(hdrfilm SHARED
   imageio.cpp
   nonfinite.cpp
   tool.cpp
+  tonemap/blur.cpp
+  tonemap/common.cpp
+  tonemap/drago03.cpp
+  tonemap/durand02.cpp
+  tonemap/highcontrast.cpp
+  tonemap/linear.cpp
+  tonemap/maxwhite.cpp
+  tonemap/nonlinear.cpp
+  tonemap/reinhard02.cpp
+  tonemap/reinhard02_local.cpp
+  tonemap/ward94.cpp
+  tonemap/ward97.cpp
 )
 add_library(hdrfilm::hdrfilm ALIAS hdrfilm)
 target_include_directories(hdrfilm PUBLIC

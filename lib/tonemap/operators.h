@@ -1,0 +1,50 @@
+// Internal: one function per operator, each in its own file, computing the
+// per-pixel scale (out = rgb * scale) from the luminance and statistics.
+#pragma once
+
+#include "hdrfilm/tonemap.h"
+
+#include <OpenImageIO/parallel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numeric>
+
+namespace hdrfilm::tmo {
+
+using Scale = std::vector<float>;
+
+// Smallest luminance used as a divisor: scale = Ld(Y) / Y is evaluated at
+// max(Y, kTiny), where every operator here has a finite limit.
+inline constexpr double kTiny = 1e-30;
+
+/// scale[i] = f(Yr[i]) for a global operator, in parallel; non-finite or
+/// negative results become 0.
+inline void map_global(const Luminance& L, Scale& scale, int nthreads,
+                       const std::function<double(double)>& f)
+{
+    scale.resize(L.Yr.size());
+    OIIO::parallel_for_chunked(0, int64_t(L.Yr.size()), 1 << 16,
+                               [&](int64_t b, int64_t e) {
+                                   for (int64_t i = b; i < e; ++i) {
+                                       double s = f(double(L.Yr[i]));
+                                       scale[i] = std::isfinite(s) && s > 0
+                                                      ? float(std::min(s, 3.0e38)) : 0.0f;
+                                   }
+                               },
+                               OIIO::paropt(nthreads));
+}
+
+void linear(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void maxwhite(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void ward94(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void highcontrast(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void nonlinear(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void reinhard02(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void reinhard02_local(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void drago03(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void durand02(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void ward97(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+
+}  // namespace hdrfilm::tmo

@@ -1,2 +1,4 @@
 add_executable(bench_display bench_display.cpp)
 target_link_libraries(bench_display PRIVATE hdrfilm)
+add_executable(bench_tonemap bench_tonemap.cpp)
+target_link_libraries(bench_tonemap PRIVATE hdrfilm)

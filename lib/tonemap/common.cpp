@@ -2,6 +2,7 @@
 // operator table, and applying a scale.  See tonemap.h and docs/tonemap.md.
 #include "operators.h"
 
+#include <OpenImageIO/fmath.h>
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/strutil.h>
 
@@ -99,7 +100,8 @@ void hist_add(std::vector<double>& h, int64_t& zeros, double Y)
         ++zeros;
         return;
     }
-    double b = (std::log10(Y) - ToneStats::kLogLo) / step;
+    // fast_log10: 3.8e-6 max error (fmath.h), far inside one 0.005-decade bin.
+    double b = (double(fast_log10(float(std::min(Y, 3.0e38)))) - ToneStats::kLogLo) / step;
     if (b < 0) {
         ++zeros;
         return;
@@ -121,7 +123,9 @@ ToneStats compute_stats(const Luminance& L, double K, int nthreads)
         double lmin = std::numeric_limits<double>::infinity(), lmax = 0, lsum = 0;
         for (int64_t i = b; i < e; ++i) {
             double Y = K * L.Yr[i];
-            lsum += std::log(ToneStats::kDelta + Y);
+            // fast_log: 7.6e-6 max absolute error (fmath.h), so the
+            // log-average is within 7.6e-6 relative of the exact one.
+            lsum += fast_log(float(std::min(ToneStats::kDelta + Y, 3.0e38)));
             if (Y > 0)
                 lmin = std::min(lmin, Y);
             lmax = std::max(lmax, Y);

@@ -78,6 +78,31 @@ check "NaN fixed with one warning" bash -c "[ \"\$(hdrgamma '$T/nan.pfm' 2>&1 >'
 check "fixed pixel is finite" bash -c "oiiotool '$T/nan.exr' --printstats 2>/dev/null | grep -q 'NanCount: 0 0 0'"
 expect_error 1 "^hdrgamma: .*nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\)" "$T/e.exr" -- hdrgamma --nonfinite error "$T/nan.pfm" -o "$T/e.exr"
 
+# --- hdrtonemap -------------------------------------------------------------
+check "hdrtonemap --help" bash -c "hdrtonemap --help | grep -q 'reinhard02-local'"
+expect_error 2 "^hdrtonemap: --op: 'magic' is not an operator" "" -- hdrtonemap --op magic "$IMG"
+expect_error 2 "^hdrtonemap: --accuracy: 'perfect'" "" -- hdrtonemap --accuracy perfect "$IMG"
+expect_error 2 "^hdrtonemap: --stats-in needs at least one" "" -- hdrtonemap "$IMG" --stats-in
+check "every operator through a pipe" bash -c "for op in linear maxwhite contrast highcontrast nonlinear reinhard02 reinhard02-local drago03 durand02 ward97; do hdrtonemap --op \$op '$IMG' | hdrgamma | hdrdither -o '$T/tm.png' || exit 1; done"
+check "tone-mapped demo chain" bash -c "hdrtonemap --op reinhard02 '$IMG' | hdrgamma | hdrdither -o '$T/tmdemo.png' && iinfo '$T/tmdemo.png' | grep -q '1024 x  512'"
+check "-v prints the statistics used" bash -c "hdrtonemap -v '$IMG' 2>&1 >/dev/null | grep -q 'log-average .* cd/m^2'"
+check "hdrtonemap keeps the colour-space tag" bash -c "hdrgamma --to ACEScg '$IMG' | hdrtonemap > '$T/acg.exr' && iinfo -v '$T/acg.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"'"
+# A shot: one stats job per frame, then tone mapping with all of them.
+hdrgamma --to lin_rec709 "$IMG" > "$T/f1.exr"
+hdrtonemap --op linear --exposure 1 "$IMG" > "$T/f2.exr"
+check "stats job writes only the stats" bash -c "hdrtonemap '$T/f1.exr' --stats-out '$T/f1.json' > '$T/none.out' && [ ! -s '$T/none.out' ] && grep -q '\"log_average\"' '$T/f1.json'"
+hdrtonemap "$T/f2.exr" --stats-out "$T/f2.json"
+check "own stats give the same frame" bash -c "hdrtonemap '$T/f1.exr' -o '$T/own.exr' && hdrtonemap '$T/f1.exr' --stats-in '$T/f1.json' -o '$T/in.exr' && idiff -q -fail 1e-6 '$T/own.exr' '$T/in.exr' >/dev/null"
+# maxwhite with the shot's maximum: frame 2 (one stop brighter) stays exactly
+# twice frame 1; with their own statistics both would reach white.
+check "shot stats are shared by both frames" bash -c "hdrtonemap --op maxwhite '$T/f1.exr' --stats-in '$T/f1.json' '$T/f2.json' -o '$T/s1.exr' && hdrtonemap --op maxwhite '$T/f2.exr' --stats-in '$T/f1.json' '$T/f2.json' -o '$T/s2.exr' && oiiotool '$T/s2.exr' --mulc 0.5 -o '$T/half.exr' && idiff -q -fail 1e-6 '$T/half.exr' '$T/s1.exr' >/dev/null"
+check "own stats differ from shot stats" bash -c "hdrtonemap --op maxwhite '$T/f1.exr' -o '$T/own1.exr' && ! idiff -q -fail 1e-3 '$T/own1.exr' '$T/s1.exr' >/dev/null"
+check "ward97 with shot stats" bash -c "hdrtonemap --op ward97 '$T/f1.exr' --stats-in '$T/f1.json' '$T/f2.json' > /dev/null"
+printf '{"count": 3}' > "$T/bad.json"
+expect_error 1 "^hdrtonemap: $T/bad.json: incomplete statistics" "$T/o.exr" -- hdrtonemap "$IMG" --stats-in "$T/bad.json" -o "$T/o.exr"
+expect_error 1 "^hdrtonemap: $T/nope.json: cannot read" "$T/o.exr" -- hdrtonemap "$IMG" --stats-in "$T/nope.json" -o "$T/o.exr"
+check "NaN input tone maps finite" bash -c "hdrtonemap --op durand02 '$T/nan.pfm' 2>/dev/null | oiiotool - --printstats 2>/dev/null | grep -q 'NanCount: 0 0 0' || hdrtonemap --op durand02 '$T/nan.pfm' -o '$T/nan_tm.exr' 2>/dev/null && oiiotool '$T/nan_tm.exr' --printstats | grep -q 'NanCount: 0 0 0'"
+
 # --- bad input: one line, exit 1, no output ---------------------------------
 expect_error 1 "^hdrgamma: $T/nope.exr: no such file$" "$T/o.png" -- hdrgamma "$T/nope.exr" -o "$T/o.png"
 expect_error 1 "^hdrgamma: -: empty input" "$T/o.png" -- bash -c "hdrgamma -o '$T/o.png' < /dev/null"

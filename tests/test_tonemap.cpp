@@ -1,0 +1,366 @@
+// hdrtonemap: operators against independent evaluations of their formulas,
+// invariants, hard inputs, exact-versus-fast, shot statistics.
+#include "hdrfilm/tonemap.h"
+#include "util.h"
+
+#include <algorithm>
+#include <cfloat>
+#include <limits>
+
+using namespace hdrfilm;
+using namespace hdrfilm_test;
+
+namespace {
+
+const float kW709[3] = {0.212671f, 0.715160f, 0.072169f};
+const ToneOp kAllOps[] = {ToneOp::Linear,       ToneOp::MaxWhite,  ToneOp::Contrast,
+                          ToneOp::HighContrast, ToneOp::Nonlinear, ToneOp::Reinhard02,
+                          ToneOp::Reinhard02Local, ToneOp::Drago03, ToneOp::Durand02,
+                          ToneOp::Ward97};
+
+// An HDR test scene: values spread over six decades, a little colour.
+OIIO::ImageBuf scene(int w = 48, int h = 32)
+{
+    return make_image(w, h, 3, [](int x, int y, int c) {
+        double e = -3 + 6 * hash01(x, y, 7);
+        return float(std::pow(10.0, e) * (0.6 + 0.8 * hash01(x, y, c)));
+    });
+}
+
+OIIO::ImageBuf run(const OIIO::ImageBuf& src, const ToneParams& p, const float* w = kW709)
+{
+    OIIO::ImageBuf img = src.copy(OIIO::TypeFloat);
+    Luminance L = luminance(img, w);
+    ToneStats s = compute_stats(L, p.scene_nits);
+    tonemap(img, w, s, p);
+    return img;
+}
+
+double Yr(const OIIO::ImageBuf& img, int x, int y)
+{
+    return std::max(0.0, 0.212671 * px(img, x, y, 0) + 0.715160 * px(img, x, y, 1)
+                             + 0.072169 * px(img, x, y, 2));
+}
+
+// Independent: the log-average of absolute luminance, delta 1e-4 cd/m^2.
+double log_average(const OIIO::ImageBuf& img, double K)
+{
+    double s = 0;
+    const int w = img.spec().width, h = img.spec().height;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            s += std::log(1e-4 + K * Yr(img, x, y));
+    return std::exp(s / (double(w) * h));
+}
+
+double max_Yr(const OIIO::ImageBuf& img)
+{
+    double m = 0;
+    for (int y = 0; y < img.spec().height; ++y)
+        for (int x = 0; x < img.spec().width; ++x)
+            m = std::max(m, Yr(img, x, y));
+    return m;
+}
+
+// Compares tonemap() output with rgb * expected_scale(Yr) for every pixel.
+void expect_scale(const OIIO::ImageBuf& src, const ToneParams& p,
+                  const std::function<double(double)>& expected)
+{
+    OIIO::ImageBuf out = run(src, p);
+    for (int y = 0; y < src.spec().height; ++y)
+        for (int x = 0; x < src.spec().width; ++x) {
+            double k = expected(Yr(src, x, y));
+            for (int c = 0; c < 3; ++c) {
+                double want = px(src, x, y, c) * k;
+                ASSERT_NEAR(px(out, x, y, c), want, 1e-5 * std::abs(want) + 1e-30)
+                    << tone_op_name(p.op) << " at " << x << "," << y;
+            }
+        }
+}
+
+}  // namespace
+
+TEST(ToneFormulas, Linear)
+{
+    ToneParams p;
+    p.op = ToneOp::Linear;
+    p.exposure = 1.5;
+    expect_scale(scene(), p, [](double) { return std::pow(2.0, 1.5); });
+}
+
+TEST(ToneFormulas, MaxWhite)
+{
+    OIIO::ImageBuf img = scene();
+    const double m = max_Yr(img);
+    ToneParams p;
+    p.op = ToneOp::MaxWhite;
+    expect_scale(img, p, [&](double) { return 1.0 / m; });
+}
+
+TEST(ToneFormulas, ContrastWard94)
+{
+    OIIO::ImageBuf img = scene();
+    ToneParams p;
+    p.op = ToneOp::Contrast;
+    const double Ywa = log_average(img, 683), Yda = 50;
+    const double s = std::pow((1.219 + std::pow(Yda, 0.4)) / (1.219 + std::pow(Ywa, 0.4)), 2.5);
+    expect_scale(img, p, [&](double) { return s * 683 / 100; });
+}
+
+TEST(ToneFormulas, NonlinearPbrt)
+{
+    OIIO::ImageBuf img = scene();
+    ToneParams p;
+    p.op = ToneOp::Nonlinear;
+    const double Yw = log_average(img, 683) / 683;
+    expect_scale(img, p, [&](double Y) { return (1 + Y / (Yw * Yw)) / (1 + Y); });
+    p.white = 3.0;
+    expect_scale(img, p, [&](double Y) { return (1 + Y / 9.0) / (1 + Y); });
+}
+
+TEST(ToneFormulas, Reinhard02Global)
+{
+    OIIO::ImageBuf img = scene();
+    ToneParams p;
+    p.op = ToneOp::Reinhard02;
+    const double Lbar = log_average(img, 683) / 683;
+    const double a = 0.18, Lwhite = a / Lbar * max_Yr(img);
+    expect_scale(img, p, [&](double Y) {
+        double L = a / Lbar * Y;
+        double Ld = L * (1 + L / (Lwhite * Lwhite)) / (1 + L);
+        return Y > 0 ? Ld / Y : a / Lbar;
+    });
+    // The brightest pixel maps to display white.
+    OIIO::ImageBuf out = run(img, p);
+    EXPECT_NEAR(max_Yr(out), 1.0, 1e-5);
+}
+
+TEST(ToneFormulas, Drago03)
+{
+    OIIO::ImageBuf img = scene();
+    ToneParams p;
+    p.op = ToneOp::Drago03;
+    const double avg = log_average(img, 683) / 683, Lmax = max_Yr(img) / avg;
+    const double bp = std::log(0.85) / std::log(0.5);
+    expect_scale(img, p, [&](double Y) {
+        double Lw = Y / avg;
+        double Ld = std::log(Lw + 1) / std::log(2 + 8 * std::pow(Lw / Lmax, bp)) / std::log10(Lmax + 1);
+        return Ld / Y;
+    });
+}
+
+TEST(ToneInvariants, GlobalOperatorsAreMonotonic)
+{
+    // A grey ramp over eight decades, in increasing order.
+    OIIO::ImageBuf ramp = make_image(400, 1, 3, [](int x, int, int) {
+        return float(std::pow(10.0, -4 + 8.0 * x / 399));
+    });
+    for (ToneOp op : kAllOps) {
+        if (!tone_op_is_global(op))
+            continue;
+        ToneParams p;
+        p.op = op;
+        OIIO::ImageBuf out = run(ramp, p);
+        for (int x = 1; x < 400; ++x)
+            ASSERT_GE(px(out, x, 0, 1), px(out, x - 1, 0, 1) * (1 - 1e-6)) << tone_op_name(op) << " at " << x;
+        EXPECT_GT(px(out, 399, 0, 1), px(out, 0, 0, 1)) << tone_op_name(op);
+    }
+}
+
+TEST(ToneInvariants, HueIsKept)
+{
+    OIIO::ImageBuf img = scene();
+    for (ToneOp op : kAllOps) {
+        ToneParams p;
+        p.op = op;
+        OIIO::ImageBuf out = run(img, p);
+        for (int y = 0; y < 32; y += 5)
+            for (int x = 0; x < 48; x += 7) {
+                double k = px(out, x, y, 1) / px(img, x, y, 1);
+                ASSERT_NEAR(px(out, x, y, 0), px(img, x, y, 0) * k, 1e-4 * px(out, x, y, 0) + 1e-30);
+                ASSERT_NEAR(px(out, x, y, 2), px(img, x, y, 2) * k, 1e-4 * px(out, x, y, 2) + 1e-30);
+            }
+    }
+}
+
+TEST(ToneHardCases, EveryOperatorStaysFinite)
+{
+    struct Case { const char* name; OIIO::ImageBuf img; };
+    std::vector<Case> cases;
+    cases.push_back({"zero", make_image(16, 8, 3, [](int, int, int) { return 0.0f; })});
+    cases.push_back({"constant", make_image(16, 8, 3, [](int, int, int) { return 0.5f; })});
+    cases.push_back({"1x1", make_image(1, 1, 3, [](int, int, int c) { return 0.25f + c; })});
+    cases.push_back({"1xN", make_image(1, 37, 3, [](int, int y, int) { return 0.01f * (y + 1); })});
+    cases.push_back({"Nx1", make_image(37, 1, 3, [](int x, int, int) { return 0.01f * (x + 1); })});
+    cases.push_back({"negatives", make_image(16, 8, 3, [](int x, int y, int c) {
+                         return (x + y + c) % 3 == 0 ? -0.3f : 0.4f * hash01(x, y, c);
+                     })});
+    cases.push_back({"sun 1e6", make_image(32, 16, 3, [](int x, int y, int) {
+                         return x == 20 && y == 5 ? 1e6f * 512 : 0.1f + 0.9f * hash01(x, y, 0);
+                     })});
+    cases.push_back({"near FLT_MAX", make_image(8, 4, 3, [](int x, int, int) {
+                         return x == 3 ? FLT_MAX : 1.0f;
+                     })});
+    cases.push_back({"denormals", make_image(8, 4, 3, [](int x, int, int) {
+                         return x % 2 ? 1e-42f : 1e-39f;
+                     })});
+    for (const Case& c : cases)
+        for (ToneOp op : kAllOps)
+            for (Accuracy acc : {Accuracy::Fast, Accuracy::Exact}) {
+                ToneParams p;
+                p.op = op;
+                p.accuracy = acc;
+                OIIO::ImageBuf out = run(c.img, p);
+                for (int y = 0; y < out.spec().height; ++y)
+                    for (int x = 0; x < out.spec().width; ++x)
+                        for (int ch = 0; ch < 3; ++ch)
+                            ASSERT_TRUE(std::isfinite(px(out, x, y, ch)))
+                                << c.name << " " << tone_op_name(op) << " " << x << "," << y;
+            }
+}
+
+TEST(ToneHardCases, AllBlackStaysBlack)
+{
+    OIIO::ImageBuf zero = make_image(9, 5, 3, [](int, int, int) { return 0.0f; });
+    for (ToneOp op : kAllOps) {
+        ToneParams p;
+        p.op = op;
+        OIIO::ImageBuf out = run(zero, p);
+        EXPECT_EQ(px(out, 4, 2, 1), 0.0f) << tone_op_name(op);
+    }
+}
+
+TEST(ToneHardCases, XYZGivesTheSameScaleAsRec709)
+{
+    OIIO::ImageBuf rgb = scene(40, 24);
+    OIIO::ImageBuf xyz = rgb.copy(OIIO::TypeFloat);
+    for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 40; ++x) {
+            float r = px(rgb, x, y, 0), g = px(rgb, x, y, 1), b = px(rgb, x, y, 2);
+            px(xyz, x, y, 0) = 0.412453f * r + 0.357580f * g + 0.180423f * b;
+            px(xyz, x, y, 1) = 0.212671f * r + 0.715160f * g + 0.072169f * b;
+            px(xyz, x, y, 2) = 0.019334f * r + 0.119193f * g + 0.950227f * b;
+        }
+    float wrgb[3], wxyz[3];
+    std::string err;
+    ASSERT_TRUE(test_config().luminance_weights("lin_rec709", wrgb, err)) << err;
+    ASSERT_TRUE(test_config().luminance_weights("CIE-XYZ-D65", wxyz, err)) << err;
+    for (ToneOp op : kAllOps) {
+        ToneParams p;
+        p.op = op;
+        Luminance La = luminance(rgb, wrgb), Lb = luminance(xyz, wxyz);
+        auto sa = tone_scale(La, compute_stats(La, 683), p);
+        auto sb = tone_scale(Lb, compute_stats(Lb, 683), p);
+        for (size_t i = 0; i < sa.size(); ++i)
+            ASSERT_NEAR(sa[i], sb[i], 1e-4 * sa[i] + 1e-30) << tone_op_name(op) << " " << i;
+    }
+}
+
+// The fast filters against the exact ones, on a scene with sharp edges
+// (the hard case for recursive filters); tolerances from bench_tonemap.
+TEST(ToneLocal, FastIsCloseToExact)
+{
+    OIIO::ImageBuf img = make_image(96, 64, 3, [](int x, int y, int c) {
+        bool bright = (x / 16 + y / 16) % 2 == 0;
+        return (bright ? 20.0f : 0.05f) * (0.5f + hash01(x, y, c));
+    });
+    const struct { ToneOp op; double tol; } ops[] = {
+        {ToneOp::HighContrast, 0.05}, {ToneOp::Reinhard02Local, 0.03}, {ToneOp::Durand02, 0.05}};
+    for (const auto& o : ops) {
+        ToneParams p;
+        p.op = o.op;
+        Luminance L = luminance(img, kW709);
+        ToneStats s = compute_stats(L, 683);
+        p.accuracy = Accuracy::Exact;
+        auto exact = tone_scale(L, s, p);
+        p.accuracy = Accuracy::Fast;
+        auto fast = tone_scale(L, s, p);
+        double sum = 0;
+        for (size_t i = 0; i < exact.size(); ++i)
+            sum += std::abs(fast[i] - exact[i]) / exact[i];
+        EXPECT_LT(sum / exact.size(), o.tol) << tone_op_name(o.op);
+    }
+}
+
+TEST(ToneLocal, GaussianBlurMatchesItsDefinition)
+{
+    const int w = 41, h = 23;
+    std::vector<float> src(w * h), out(w * h);
+    for (int i = 0; i < w * h; ++i)
+        src[i] = float(i % 7 == 0 ? 100.0 : 1.0 + hash01(i, 3, 1));
+    for (double sigma : {0.7, 2.0, 5.0}) {
+        gaussian_blur(src.data(), out.data(), w, h, sigma, Accuracy::Exact);
+        // Independent: direct 2-D sum with clamp-to-edge, normalised.
+        for (int y = 0; y < h; y += 4)
+            for (int x = 0; x < w; x += 5) {
+                double num = 0, den = 0;
+                const int r = int(std::ceil(4 * sigma));
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dx = -r; dx <= r; ++dx) {
+                        int xx = std::clamp(x + dx, 0, w - 1), yy = std::clamp(y + dy, 0, h - 1);
+                        double wt = std::exp(-0.5 * (dx * dx + dy * dy) / (sigma * sigma));
+                        num += wt * src[yy * w + xx], den += wt;
+                    }
+                ASSERT_NEAR(out[y * w + x], num / den, 1e-5 * num / den);
+            }
+        // Fast keeps a constant constant (mass is conserved).
+        std::vector<float> flat(w * h, 3.0f), fo(w * h);
+        gaussian_blur(flat.data(), fo.data(), w, h, sigma, Accuracy::Fast);
+        for (float v : fo)
+            ASSERT_NEAR(v, 3.0f, 1e-4);
+    }
+}
+
+TEST(ToneStatsTest, PercentileAndMerge)
+{
+    Luminance L;
+    L.width = 1000, L.height = 1;
+    for (int i = 0; i < 1000; ++i)
+        L.Yr.push_back(float(std::pow(10.0, -2 + 4.0 * hash01(i, 1, 2))));
+    ToneStats s = compute_stats(L, 683);
+    std::vector<float> sorted = L.Yr;
+    std::sort(sorted.begin(), sorted.end());
+    for (double pc : {10.0, 50.0, 90.0, 99.0}) {
+        double exact = 683.0 * sorted[size_t(pc / 100 * 1000) - 1];
+        EXPECT_NEAR(s.percentile(pc), exact, 0.015 * exact) << pc;
+    }
+    EXPECT_NEAR(s.percentile(100), 683.0 * sorted.back(), 1e-3);
+
+    // Merging two halves equals the statistics of the whole.
+    Luminance a = L, b = L;
+    a.Yr.resize(400), a.width = 400;
+    b.Yr.erase(b.Yr.begin(), b.Yr.begin() + 400), b.width = 600;
+    ToneStats m = compute_stats(a, 683);
+    m.merge(compute_stats(b, 683));
+    EXPECT_EQ(m.count, s.count);
+    EXPECT_NEAR(m.log_average(), s.log_average(), 1e-9 * s.log_average());
+    EXPECT_EQ(m.ymax, s.ymax);
+    EXPECT_EQ(m.ymin, s.ymin);
+    EXPECT_EQ(m.hist, s.hist);
+
+    // JSON round trip is exact.
+    add_fovea_stats(s, L, 683, 40);
+    ToneStats back;
+    std::string err;
+    ASSERT_TRUE(back.from_json(s.to_json(), err)) << err;
+    EXPECT_EQ(back.count, s.count);
+    EXPECT_EQ(back.log_sum, s.log_sum);
+    EXPECT_EQ(back.ymax, s.ymax);
+    EXPECT_EQ(back.hist, s.hist);
+    EXPECT_EQ(back.fovea_hist, s.fovea_hist);
+    EXPECT_FALSE(back.from_json("{\"count\": 3}", err));
+    EXPECT_FALSE(back.from_json("not json", err));
+}
+
+TEST(ToneFormulas, CapacityAndThresholdFunctions)
+{
+    EXPECT_NEAR(pbrt_capacity(0.0014), 1.0, 1e-12);
+    EXPECT_NEAR(pbrt_capacity(0.0034), 2.4483, 1e-12);
+    EXPECT_NEAR(pbrt_capacity(1.0), 16.563, 1e-12);
+    EXPECT_NEAR(pbrt_capacity(7.2444), 32.0693, 1e-12);
+    // Increasing everywhere (T is monotonic).
+    for (double y = 1e-5; y < 1e5; y *= 1.1)
+        EXPECT_GT(pbrt_capacity(y * 1.1), pbrt_capacity(y));
+    EXPECT_NEAR(ward97_log_tvi(1e-5), -2.86, 1e-12);
+    EXPECT_NEAR(ward97_log_tvi(1000), 3 - 1.255, 1e-12);
+}

@@ -32,7 +32,8 @@ build: $(BUILD)/CMakeCache.txt
 demo: deps
 	@$(MAKE) --no-print-directory build
 	@mkdir -p out
-	$(BIN)/hdrgamma data/courtyard.exr --display sRGB | $(BIN)/hdrdither --bits 8 -o out/demo.png
+	$(BIN)/hdrtonemap --op reinhard02 data/courtyard.exr \
+	    | $(BIN)/hdrgamma --display sRGB | $(BIN)/hdrdither --bits 8 -o out/demo.png
 	@echo "demo: wrote out/demo.png"
 
 test: deps

@@ -96,7 +96,7 @@ check "own stats give the same frame" bash -c "hdrtonemap '$T/f1.exr' -o '$T/own
 # maxwhite with the shot's maximum: frame 2 (one stop brighter) stays exactly
 # twice frame 1; with their own statistics both would reach white.
 check "shot stats are shared by both frames" bash -c "hdrtonemap --op maxwhite '$T/f1.exr' --stats-in '$T/f1.json' '$T/f2.json' -o '$T/s1.exr' && hdrtonemap --op maxwhite '$T/f2.exr' --stats-in '$T/f1.json' '$T/f2.json' -o '$T/s2.exr' && oiiotool '$T/s2.exr' --mulc 0.5 -o '$T/half.exr' && idiff -q -fail 1e-6 '$T/half.exr' '$T/s1.exr' >/dev/null"
-check "own stats differ from shot stats" bash -c "hdrtonemap --op maxwhite '$T/f1.exr' -o '$T/own1.exr' && ! idiff -q -fail 1e-3 '$T/own1.exr' '$T/s1.exr' >/dev/null"
+check "own stats differ from shot stats" bash -c "hdrtonemap --op maxwhite '$T/f1.exr' -o '$T/own1.exr' && ! idiff -q -fail 1e-3 '$T/own1.exr' '$T/s1.exr' >/dev/null 2>&1"
 check "ward97 with shot stats" bash -c "hdrtonemap --op ward97 '$T/f1.exr' --stats-in '$T/f1.json' '$T/f2.json' > /dev/null"
 printf '{"count": 3}' > "$T/bad.json"
 expect_error 1 "^hdrtonemap: $T/bad.json: incomplete statistics" "$T/o.exr" -- hdrtonemap "$IMG" --stats-in "$T/bad.json" -o "$T/o.exr"

@@ -1,5 +1,6 @@
 // hdrtonemap: operators against independent evaluations of their formulas,
 // invariants, hard inputs, exact-versus-fast, shot statistics.
+#include "hdrfilm/nonfinite.h"
 #include "hdrfilm/tonemap.h"
 #include "util.h"
 
@@ -363,4 +364,63 @@ TEST(ToneFormulas, CapacityAndThresholdFunctions)
         EXPECT_GT(pbrt_capacity(y * 1.1), pbrt_capacity(y));
     EXPECT_NEAR(ward97_log_tvi(1e-5), -2.86, 1e-12);
     EXPECT_NEAR(ward97_log_tvi(1000), 3 - 1.255, 1e-12);
+}
+
+TEST(ToneFormulas, MaxWhitePercentile)
+{
+    // Yr = 1..100 in 100 pixels: the 50th percentile is 50.
+    OIIO::ImageBuf img = make_image(100, 1, 3, [](int x, int, int) { return float(x + 1); });
+    ToneParams p;
+    p.op = ToneOp::MaxWhite;
+    p.percentile = 50;
+    OIIO::ImageBuf out = run(img, p);
+    EXPECT_NEAR(px(out, 49, 0, 1), 1.0, 0.015);  // histogram resolution
+    EXPECT_GT(px(out, 99, 0, 1), 1.9f);          // brighter pixels go past white
+}
+
+TEST(ToneFormulas, Saturation)
+{
+    OIIO::ImageBuf img = scene();
+    ToneParams p;
+    p.op = ToneOp::Reinhard02;
+    OIIO::ImageBuf base = run(img, p);
+    p.saturation = 0.5;
+    OIIO::ImageBuf out = run(img, p);
+    for (int y = 0; y < 32; y += 3)
+        for (int x = 0; x < 48; x += 5) {
+            const double Yin = Yr(img, x, y), Yout = Yr(base, x, y);
+            for (int c = 0; c < 3; ++c) {
+                double want = std::pow(px(img, x, y, c) / Yin, 0.5) * Yout;
+                ASSERT_NEAR(px(out, x, y, c), want, 1e-5 * want);
+            }
+        }
+}
+
+TEST(ToneHardCases, NaNAndInfAfterThePolicyAndWard97Human)
+{
+    OIIO::ImageBuf img = scene(20, 12);
+    px(img, 3, 4, 0) = std::numeric_limits<float>::quiet_NaN();
+    px(img, 10, 5, 2) = std::numeric_limits<float>::infinity();
+    ASSERT_EQ(repair_nonfinite(img, Nonfinite::Fix), 2);
+    for (ToneOp op : kAllOps)
+        for (bool human : {false, true}) {
+            ToneParams p;
+            p.op = op;
+            p.human = human;
+            OIIO::ImageBuf out = run(img, p);
+            for (int y = 0; y < 12; ++y)
+                for (int x = 0; x < 20; ++x)
+                    for (int c = 0; c < 3; ++c)
+                        ASSERT_TRUE(std::isfinite(px(out, x, y, c))) << tone_op_name(op);
+        }
+    // --human changes ward97's curve on a high-range scene.
+    OIIO::ImageBuf hdr = scene(64, 32);
+    ToneParams a, b;
+    a.op = b.op = ToneOp::Ward97;
+    b.human = true;
+    OIIO::ImageBuf ra = run(hdr, a), rb = run(hdr, b);
+    double diff = 0;
+    for (int x = 0; x < 64; ++x)
+        diff += std::abs(px(ra, x, 7, 1) - px(rb, x, 7, 1));
+    EXPECT_GT(diff, 1e-3);
 }

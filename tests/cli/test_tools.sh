@@ -84,6 +84,8 @@ expect_error 2 "^hdrtonemap: --op: 'magic' is not an operator" "" -- hdrtonemap 
 expect_error 2 "^hdrtonemap: --accuracy: 'perfect'" "" -- hdrtonemap --accuracy perfect "$IMG"
 expect_error 2 "^hdrtonemap: --stats-in needs at least one" "" -- hdrtonemap "$IMG" --stats-in
 check "every operator through a pipe" bash -c "for op in linear maxwhite contrast highcontrast nonlinear reinhard02 reinhard02-local drago03 durand02 ward97; do hdrtonemap --op \$op '$IMG' | hdrgamma | hdrdither -o '$T/tm.png' || exit 1; done"
+# The DWAB demo image holds zeros and negatives: no operator may give NaN or Inf.
+check "no NaN/Inf from any operator on DWAB data" bash -c "for op in linear maxwhite contrast highcontrast nonlinear reinhard02 reinhard02-local drago03 durand02 ward97; do hdrtonemap --nonfinite keep --op \$op '$IMG' -o '$T/op.exr' && oiiotool '$T/op.exr' --printstats | grep -q 'NanCount: 0 0 0' && oiiotool '$T/op.exr' --printstats | grep -q 'InfCount: 0 0 0' || exit 1; done"
 check "tone-mapped demo chain" bash -c "hdrtonemap --op reinhard02 '$IMG' | hdrgamma | hdrdither -o '$T/tmdemo.png' && iinfo '$T/tmdemo.png' | grep -q '1024 x  512'"
 check "-v prints the statistics used" bash -c "hdrtonemap -v '$IMG' 2>&1 >/dev/null | grep -q 'log-average .* cd/m^2'"
 check "hdrtonemap keeps the colour-space tag" bash -c "hdrgamma --to ACEScg '$IMG' | hdrtonemap > '$T/acg.exr' && iinfo -v '$T/acg.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"'"

@@ -9,6 +9,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
 
 add_library(hdrfilm SHARED
   ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
+  bloom.cpp
   blue_noise.cpp
   color.cpp
   display.cpp
@@ -34,6 +35,9 @@ target_include_directories(hdrfilm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(hdrfilm PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+# KISS FFT (BSD; Debian's libkissfft-dev ships the float build) for hdrbloom.
+find_package(kissfft CONFIG REQUIRED COMPONENTS SHARED float)
+target_link_libraries(hdrfilm PRIVATE kissfft::kissfft-float)
 target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO
                                      Threads::Threads)
 target_compile_definitions(hdrfilm PRIVATE

@@ -1,3 +1,4 @@
+#include "hdrfilm/parallel.h"
 #include "hdrfilm/dither.h"
 
 #include <OpenImageIO/imagebufalgo_util.h>
@@ -143,7 +144,7 @@ void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, float maxv, int nthread
             std::swap(cur, next);
             std::fill(next.begin(), next.end(), 0.0f);
         }
-    }, paropt(nthreads));
+    }, coarse(nthreads));
 }
 
 }  // namespace

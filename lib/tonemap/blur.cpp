@@ -1,6 +1,7 @@
 // Gaussian blur and bilateral filter: the filters of the local operators
 // (highcontrast, reinhard02-local, durand02), each with an exact reference
 // and faster approximations whose error bench/bench_tonemap prints.
+#include "hdrfilm/parallel.h"
 #include "operators.h"
 
 #include <OpenImageIO/parallel.h>
@@ -34,7 +35,7 @@ void blur_direct(const float* src, float* dst, int w, int h, double sigma, int r
                 acc += k[i + radius] * row[clampi(x + i, 0, w - 1)];
             out[x] = float(acc);
         }
-    }, paropt(nthreads));
+    }, coarse(nthreads));
     parallel_for(int64_t(0), int64_t(h), [&](int64_t y) {
         std::vector<double> acc(w, 0.0);
         for (int i = -radius; i <= radius; ++i) {
@@ -46,7 +47,7 @@ void blur_direct(const float* src, float* dst, int w, int h, double sigma, int r
         float* out = dst + size_t(y) * w;
         for (int x = 0; x < w; ++x)
             out[x] = float(acc[x]);
-    }, paropt(nthreads));
+    }, coarse(nthreads));
 }
 
 // Young & van Vliet, "Recursive implementation of the Gaussian filter",
@@ -85,7 +86,7 @@ void blur_iir(const float* src, float* dst, int w, int h, double sigma, int nthr
             double v = f.B * fw[x] + f.b1 * p1 + f.b2 * p2 + f.b3 * p3;
             out[x] = float(v), p3 = p2, p2 = p1, p1 = v;
         }
-    }, paropt(nthreads));
+    }, coarse(nthreads));
     // Columns, a strip of them at a time, row by row (cache-friendly).
     const int64_t strip = 256;
     parallel_for(int64_t(0), (int64_t(w) + strip - 1) / strip, [&](int64_t s) {
@@ -112,7 +113,7 @@ void blur_iir(const float* src, float* dst, int w, int h, double sigma, int nthr
                 o[i] = float(v), p3[i] = p2[i], p2[i] = p1[i], p1[i] = v;
             }
         }
-    }, paropt(nthreads));
+    }, coarse(nthreads));
 }
 
 }  // namespace
@@ -154,7 +155,7 @@ void gaussian_blur(const float* src, float* dst, int w, int h, double sigma, Acc
                 dst[size_t(y) * w + x] = float((1 - ty) * ((1 - tx) * a[x0] + tx * a[x1])
                                                + ty * ((1 - tx) * b[x0] + tx * b[x1]));
             }
-        }, paropt(nthreads));
+        }, coarse(nthreads));
         return;
     }
     if (sigma <= 2)
@@ -190,7 +191,7 @@ void bilateral(const float* src, float* dst, int w, int h, double ss, double sr,
                 }
                 dst[size_t(y) * w + x] = float(num / den);
             }
-        }, paropt(nthreads));
+        }, coarse(nthreads));
         return;
     }
     // Bilateral grid (Paris & Durand 2006): splat (v, 1) into a coarse
@@ -248,7 +249,7 @@ void bilateral(const float* src, float* dst, int w, int h, double ss, double sr,
                         out[base + i * stride] = acc;
                     }
                 }
-        }, paropt(axis == 2 ? 1 : nthreads));
+        }, coarse(axis == 2 ? 1 : nthreads));
         g.swap(out);
     };
     for (auto* g : {&num, &den}) {
@@ -271,7 +272,7 @@ void bilateral(const float* src, float* dst, int w, int h, double ss, double sr,
             }
             dst[size_t(y) * w + x] = d > 0 ? float(n / d) : float(v);
         }
-    }, paropt(nthreads));
+    }, coarse(nthreads));
 }
 
 }  // namespace hdrfilm

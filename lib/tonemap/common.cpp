@@ -1,5 +1,6 @@
 // The common model of tone reproduction: luminance, shot statistics, the
 // operator table, and applying a scale.  See tonemap.h and docs/tonemap.md.
+#include "hdrfilm/parallel.h"
 #include "operators.h"
 
 #include <OpenImageIO/fmath.h>
@@ -138,7 +139,7 @@ ToneStats compute_stats(const Luminance& L, double K, int nthreads)
         s.zeros += part.zeros;
         for (int i = 0; i < ToneStats::kBins; ++i)
             s.hist[i] += part.hist[i];
-    }, paropt(nthreads));
+    }, coarse(nthreads));
     s.count = int64_t(L.Yr.size());
     s.ymin = std::isfinite(ymin) ? ymin : 0;
     return s;

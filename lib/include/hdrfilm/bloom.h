@@ -1,0 +1,55 @@
+// The glow filter of pbrt's imaging pipeline (hdrbloom).
+//
+// Kernel f(r) = (1 - r/d)^4 for r < d, 0 beyond, r in pixels.  Each output
+// pixel is the f-weighted mean of the other pixels (the centre is left out
+// unless include_center), normalised by the weights that fall inside the
+// image, so borders are neither darkened nor brightened:
+//   bloom(p) = sum_{q != p} f(|p-q|) S(q) / sum_{q != p} f(|p-q|),
+//   out = (1 - w) in + w bloom,
+// S the input (or, with a threshold T, each pixel's excess above T in
+// relative luminance, S = in max(0, Y - T) / Y, added: out = in + w bloom).
+#pragma once
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <string>
+
+namespace hdrfilm {
+
+enum class BloomMethod { Direct, FFT, Fast, Auto };
+bool parse_bloom_method(const std::string& s, BloomMethod& m);
+const char* bloom_method_name(BloomMethod m);
+
+struct BloomParams {
+    double radius = 0.2;     ///< d as a fraction of max(width, height) / 2 (pbrt's)
+    double radius_px = 0;    ///< if > 0: d in pixels, overriding radius
+    double weight = 0.2;     ///< w (pbrt exrtotiff's default)
+    bool include_center = false;
+    double threshold = -1;   ///< T in relative luminance; < 0 = off (every pixel glows)
+    BloomMethod method = BloomMethod::Auto;
+    double tolerance = 1e-3; ///< auto: per-pixel error allowed, relative to the mean luminance
+    float luma[3] = {0.212671f, 0.715160f, 0.072169f};  ///< for the threshold
+};
+
+/// d in pixels for an image of w x h.
+double bloom_radius_px(const BloomParams& p, int w, int h);
+
+struct BloomReport {
+    BloomMethod used = BloomMethod::Direct;
+    int factor = 1;          ///< fast: the reduction factor
+    int splatted = 0;        ///< fft: bright pixels summed directly
+    double checked_error = 0;  ///< auto: largest sampled error / mean luminance
+};
+
+/// ImageBufAlgo-shaped: `dst` = the bloomed `src` (float, first three
+/// channels glow; others, such as alpha, are copied).  False on error.
+bool bloom(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const BloomParams& p,
+           int nthreads = 0, BloomReport* report = nullptr);
+
+/// The glow image alone (before blending), by one method; auto is not
+/// accepted here.  For tests and benchmarks.
+bool bloom_glow(OIIO::ImageBuf& glow, const OIIO::ImageBuf& src, const BloomParams& p,
+                BloomMethod method, int nthreads = 0, BloomReport* report = nullptr,
+                int fast_factor = 0);
+
+}  // namespace hdrfilm

@@ -115,26 +115,20 @@ inline float no_glow(const Source& s, const BloomParams& p, int c, size_t i)
     return p.threshold >= 0 ? 0.0f : s.c[c][i];
 }
 
-// The definition at one pixel, in double.
-void direct_at(const Source& s, double d, bool center, int x, int y, double out[3], double& den)
+// The definition at one pixel, in double; K = kernel_table(d, center).
+void direct_at(const Source& s, double d, const std::vector<float>& K, int x, int y,
+               double out[3], double& den)
 {
-    const int R = int(std::ceil(d));
+    const int R = int(std::ceil(d)), n = 2 * R + 1;
     double num[3] = {0, 0, 0};
     den = 0;
-    for (int dy = -R; dy <= R; ++dy) {
-        const int yy = y + dy;
-        if (yy < 0 || yy >= s.h)
-            continue;
-        for (int dx = -R; dx <= R; ++dx) {
-            const int xx = x + dx;
-            if (xx < 0 || xx >= s.w || (!center && dx == 0 && dy == 0))
-                continue;
-            const double f = kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d);
-            if (f == 0)
-                continue;
+    for (int yy = std::max(0, y - R); yy <= std::min(s.h - 1, y + R); ++yy) {
+        const float* krow = &K[size_t(yy - y + R) * n + R];
+        for (int xx = std::max(0, x - R); xx <= std::min(s.w - 1, x + R); ++xx) {
+            const double f = krow[xx - x];
+            const size_t i = size_t(yy) * s.w + xx;
             den += f;
-            for (int c = 0; c < 3; ++c)
-                num[c] += f * s.at(c, xx, yy);
+            num[0] += f * s.c[0][i], num[1] += f * s.c[1][i], num[2] += f * s.c[2][i];
         }
     }
     for (int c = 0; c < 3; ++c)
@@ -375,11 +369,16 @@ void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float
             g[c][i] = out[3][i] > tiny ? out[c][i] / out[3][i] : no_glow(s, p, c, i);
 }
 
-// The reduction factor for fast: the kernel radius stays >= 32 cells.
-int fast_factor_for(double d) { return std::max(2, int(d / 32)); }
+// The reduction factor for fast: the kernel radius stays >= 32 cells (at
+// factor 1, fast is the FFT itself).
+int fast_factor_for(double d) { return std::max(1, int(d / 32)); }
 
+using Points = std::vector<std::pair<int, int>>;
+
+// fast; with `only`, evaluated at those pixels alone (for auto's check):
+// the low-resolution sums directly at their cells, no FFT.
 void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],
-               int nthreads, BloomReport* report)
+               int nthreads, BloomReport* report, const Points* only = nullptr)
 {
     // Cells of k x k, with a margin of one cell all round, so that every
     // pixel splats between two cell centres on each axis.
@@ -421,69 +420,104 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                     sum[cells[j] * 4 + c] += wts[j] * v[c];
         }
     }
-    // The convolution at low resolution, by FFT (centre included; removed
-    // below at full resolution).
-    std::vector<std::vector<float>> low(4, std::vector<float>(nc));
-    for (size_t i = 0; i < nc; ++i)
-        for (int c = 0; c < 4; ++c)
-            low[c][i] = float(sum[i * 4 + c]);
-    fft_convolve(low, cw, chh, int(std::ceil(d / k)), [&](int dx, int dy) {
-        return kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
-    }, nthreads);
+    const int Rl = int(std::ceil(d / k));
+    auto klow = [&](int dx, int dy) { return kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d); };
     std::vector<double> conv(nc * 4);
-    for (size_t i = 0; i < nc; ++i)
-        for (int c = 0; c < 4; ++c)
-            conv[i * 4 + c] = low[c][i];
+    if (only) {
+        std::vector<uint8_t> done(nc, 0);
+        auto cell = [&](int X, int Y) {
+            const size_t c = size_t(Y) * cw + X;
+            if (done[c])
+                return;
+            done[c] = 1;
+            double n[4] = {0, 0, 0, 0};
+            for (int yy = std::max(0, Y - Rl); yy <= std::min(chh - 1, Y + Rl); ++yy)
+                for (int xx = std::max(0, X - Rl); xx <= std::min(cw - 1, X + Rl); ++xx) {
+                    const double f = klow(xx - X, yy - Y);
+                    for (int j = 0; j < 4; ++j)
+                        n[j] += f * sum[(size_t(yy) * cw + xx) * 4 + j];
+                }
+            for (int j = 0; j < 4; ++j)
+                conv[c * 4 + j] = n[j];
+        };
+        for (auto [x, y] : *only) {
+            int X0, Y0;
+            double tx, ty;
+            place(x, cw, X0, tx), place(y, chh, Y0, ty);
+            for (int j = 0; j < 4; ++j)
+                cell(std::min(X0 + (j & 1), cw - 1), std::min(Y0 + (j >> 1), chh - 1));
+        }
+    } else {
+        // The convolution at low resolution, by FFT (centre included;
+        // removed below at full resolution).
+        std::vector<std::vector<float>> low(4, std::vector<float>(nc));
+        for (size_t i = 0; i < nc; ++i)
+            for (int c = 0; c < 4; ++c)
+                low[c][i] = float(sum[i * 4 + c]);
+        fft_convolve(low, cw, chh, Rl, klow, nthreads);
+        for (size_t i = 0; i < nc; ++i)
+            for (int c = 0; c < 4; ++c)
+                conv[i * 4 + c] = low[c][i];
+    }
     std::vector<double> add;
-    if (!bright.empty()) {
+    if (!bright.empty() && !only) {
         add.assign(npix * 3, 0.0);
         add_bright(s, bright, d, p.include_center, add, nthreads);
-    }
-    // Back to full resolution; the pixel's own term out exactly.
-    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
-        int Y0;
-        double ty;
-        place(int(y), chh, Y0, ty);
-        const int Y1 = std::min(Y0 + 1, chh - 1);
-        for (int x = 0; x < s.w; ++x) {
-            int X0;
-            double tx;
-            place(x, cw, X0, tx);
-            const int X1 = std::min(X0 + 1, cw - 1);
-            const double* c00 = &conv[(size_t(Y0) * cw + X0) * 4];
-            const double* c01 = &conv[(size_t(Y0) * cw + X1) * 4];
-            const double* c10 = &conv[(size_t(Y1) * cw + X0) * 4];
-            const double* c11 = &conv[(size_t(Y1) * cw + X1) * 4];
-            double v[4];
-            for (int c = 0; c < 4; ++c)
-                v[c] = (1 - ty) * ((1 - tx) * c00[c] + tx * c01[c])
-                       + ty * ((1 - tx) * c10[c] + tx * c11[c]);
-            const size_t i = size_t(y) * s.w + x;
-            double dn = v[3] - (p.include_center ? 0.0 : 1.0);
-            for (int ch = 0; ch < 3; ++ch) {
-                double n = v[ch];
-                if (!p.include_center && !is_bright[i])
-                    n -= s.c[ch][i];
-                if (!add.empty())
-                    n += add[i * 3 + ch];
-                g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
+    } else if (!bright.empty()) {
+        add.assign(npix * 3, 0.0);
+        for (auto [x, y] : *only)
+            for (size_t q : bright) {
+                const int dx = x - int(q % s.w), dy = y - int(q / s.w);
+                if (!p.include_center && dx == 0 && dy == 0)
+                    continue;
+                const double f = kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d);
+                for (int c = 0; c < 3; ++c)
+                    add[(size_t(y) * s.w + x) * 3 + c] += f * s.c[c][q];
             }
+    }
+    // One pixel's result from the cells around it; the pixel's own term
+    // out exactly.
+    auto finish = [&](int x, int y) {
+        int X0, Y0;
+        double tx, ty;
+        place(x, cw, X0, tx), place(y, chh, Y0, ty);
+        const int X1 = std::min(X0 + 1, cw - 1), Y1 = std::min(Y0 + 1, chh - 1);
+        const double* c00 = &conv[(size_t(Y0) * cw + X0) * 4];
+        const double* c01 = &conv[(size_t(Y0) * cw + X1) * 4];
+        const double* c10 = &conv[(size_t(Y1) * cw + X0) * 4];
+        const double* c11 = &conv[(size_t(Y1) * cw + X1) * 4];
+        double v[4];
+        for (int c = 0; c < 4; ++c)
+            v[c] = (1 - ty) * ((1 - tx) * c00[c] + tx * c01[c]) + ty * ((1 - tx) * c10[c] + tx * c11[c]);
+        const size_t i = size_t(y) * s.w + x;
+        const double dn = v[3] - (p.include_center ? 0.0 : 1.0);
+        for (int ch = 0; ch < 3; ++ch) {
+            double n = v[ch];
+            if (!p.include_center && !is_bright[i])
+                n -= s.c[ch][i];
+            if (!add.empty())
+                n += add[i * 3 + ch];
+            g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
         }
+    };
+    if (only) {
+        for (auto [x, y] : *only)
+            finish(x, y);
+        return;
+    }
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        for (int x = 0; x < s.w; ++x)
+            finish(x, int(y));
     }, coarse(nthreads));
 }
 
 // Largest error of the result over sampled pixels, relative to the mean
 // luminance: |glow - direct| times the weight, with which the glow enters.
-double sampled_error(const Source& s, const BloomParams& p, double d, std::vector<float> g[3])
+// Where auto checks: a stratified 12x8 grid, the corners, and rings around
+// the brightest pixel.
+Points check_points(const Source& s, double d)
 {
-    double meanY = 0;
-    for (size_t i = 0; i < s.c[0].size(); ++i)
-        meanY += std::abs(p.luma[0] * s.c[0][i] + p.luma[1] * s.c[1][i] + p.luma[2] * s.c[2][i]);
-    meanY /= double(s.c[0].size());
-    if (!(meanY > 0))
-        return 0;
-    // A stratified 12x8 grid, the borders and the brightest pixel's ring.
-    std::vector<std::pair<int, int>> pts;
+    Points pts;
     for (int j = 0; j < 8; ++j)
         for (int i = 0; i < 12; ++i)
             pts.emplace_back(int((i + 0.5) * s.w / 12), int((j + 0.5) * s.h / 8));
@@ -500,10 +534,25 @@ double sampled_error(const Source& s, const BloomParams& p, double d, std::vecto
             int y = std::clamp(int(by + rr * std::sin(a * 0.785)), 0, s.h - 1);
             pts.emplace_back(x, y);
         }
+    std::sort(pts.begin(), pts.end());
+    pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+    return pts;
+}
+
+double sampled_error(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
+                     const Points& pts)
+{
+    double meanY = 0;
+    for (size_t i = 0; i < s.c[0].size(); ++i)
+        meanY += std::abs(p.luma[0] * s.c[0][i] + p.luma[1] * s.c[1][i] + p.luma[2] * s.c[2][i]);
+    meanY /= double(s.c[0].size());
+    if (!(meanY > 0))
+        return 0;
+    const std::vector<float> K = kernel_table(d, p.include_center);
     double worst = 0;
     for (auto [x, y] : pts) {
         double num[3], den;
-        direct_at(s, d, p.include_center, x, y, num, den);
+        direct_at(s, d, K, x, y, num, den);
         const size_t i = size_t(y) * s.w + x;
         for (int c = 0; c < 3; ++c) {
             const double want = den > 0 ? num[c] / den : no_glow(s, p, c, i);
@@ -556,12 +605,15 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
         if (d < 1 || direct_cost < 3e7) {
             method = BloomMethod::Direct;
         } else {
-            // fast, checked against the definition on sampled pixels; a
-            // finer factor, then fft, where the check fails.
-            for (int k = fast_factor_for(d); k >= 2; k /= 2) {
-                glow_fast(s, p, d, k, g, nthreads, &rep);
-                rep.checked_error = sampled_error(s, p, d, g);
+            // fast, checked against the definition at sampled pixels (fast
+            // evaluated there alone), else fft.
+            const int k = fast_factor_for(d);
+            if (k >= 2) {
+                const Points pts = check_points(s, d);
+                glow_fast(s, p, d, k, g, nthreads, &rep, &pts);
+                rep.checked_error = sampled_error(s, p, d, g, pts);
                 if (rep.checked_error <= p.tolerance) {
+                    glow_fast(s, p, d, k, g, nthreads, &rep);
                     rep.used = BloomMethod::Fast;
                     rep.factor = k;
                     if (report)
@@ -578,7 +630,10 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
     case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, &rep); break;
     case BloomMethod::Fast:
         rep.factor = factor > 0 ? factor : fast_factor_for(d);
-        glow_fast(s, p, d, rep.factor, g, nthreads, &rep);
+        if (rep.factor > 1)
+            glow_fast(s, p, d, rep.factor, g, nthreads, &rep);
+        else
+            glow_fft(s, p, d, g, nthreads, &rep);
         break;
     case BloomMethod::Auto: break;
     }

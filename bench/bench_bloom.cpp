@@ -1,0 +1,168 @@
+// Speed against error of hdrbloom's methods, against the direct sum.
+//   bench_bloom IMAGE.exr [IMAGE2.exr ...]
+// For images over 1 Mpx the direct sum is evaluated on 4096 sampled pixels
+// only (the full sum takes minutes), and its time extrapolated from the
+// previous image's measured direct time at the same radius, by N d^2.
+#include "hdrfilm/bloom.h"
+#include "hdrfilm/imageio.h"
+
+#include <OpenImageIO/timer.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+using namespace hdrfilm;
+
+namespace {
+
+// The definition at one pixel, plainly (the reference for sampled errors).
+void direct_pixel(const OIIO::ImageBuf& img, double d, int x, int y, double out[3])
+{
+    const int w = img.spec().width, h = img.spec().height, R = int(std::ceil(d));
+    double num[3] = {0, 0, 0}, den = 0;
+    for (int qy = std::max(0, y - R); qy < std::min(h, y + R + 1); ++qy)
+        for (int qx = std::max(0, x - R); qx < std::min(w, x + R + 1); ++qx) {
+            if (qx == x && qy == y)
+                continue;
+            const double r = std::hypot(double(qx - x), double(qy - y));
+            if (r >= d)
+                continue;
+            const double f = std::pow(1 - r / d, 4);
+            const float* p = static_cast<const float*>(img.pixeladdr(qx, qy));
+            den += f;
+            for (int c = 0; c < 3; ++c)
+                num[c] += f * p[c];
+        }
+    for (int c = 0; c < 3; ++c)
+        out[c] = den > 0 ? num[c] / den : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: bench_bloom IMAGE...\n       bench_bloom --kernel D OUT.exr\n");
+        return 2;
+    }
+    if (std::string(argv[1]) == "--kernel" && argc == 4) {
+        // pbrt's kernel as an image, centre left out, normalised: for
+        // oiiotool --convolve.
+        const double d = std::atof(argv[2]);
+        const int R = int(std::ceil(d)), n = 2 * R + 1;
+        OIIO::ImageBuf k(OIIO::ImageSpec(n, n, 1, OIIO::TypeFloat));
+        double sum = 0;
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                const double r = std::hypot(double(x - R), double(y - R));
+                sum += (r > 0 && r < d) ? std::pow(1 - r / d, 4) : 0;
+            }
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                const double r = std::hypot(double(x - R), double(y - R));
+                *static_cast<float*>(k.pixeladdr(x, y))
+                    = float(((r > 0 && r < d) ? std::pow(1 - r / d, 4) : 0) / sum);
+            }
+        std::string err;
+        if (!write_image(k, argv[3], {}, err)) {
+            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[3], err.c_str());
+            return 1;
+        }
+        return 0;
+    }
+    std::printf("%-10s %6s %8s %-7s %10s %12s %12s %s\n", "image", "radius", "d px", "method",
+                "ms", "max rel err", "mean rel err", "");
+    double last_direct[2] = {0, 0}, last_cost[2] = {0, 0};  // per radius: s, N d^2
+    for (int a = 1; a < argc; ++a) {
+        OIIO::ImageBuf img;
+        std::string err;
+        if (!read_image(argv[a], img, err)) {
+            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[a], err.c_str());
+            return 1;
+        }
+        const int w = img.spec().width, h = img.spec().height;
+        const bool sampled = double(w) * h > 1.1e6;
+        for (int ri = 0; ri < 2; ++ri) {
+            const double radius = ri == 0 ? 0.05 : 0.2;
+            BloomParams p;
+            p.radius = radius;
+            const double d = bloom_radius_px(p, w, h);
+            // The reference: the full direct sum, or sampled pixels.
+            std::vector<std::pair<int, int>> pts;
+            OIIO::ImageBuf ref;
+            double tref = 0;
+            if (sampled) {
+                std::mt19937 rng(7);
+                for (int i = 0; i < 4096; ++i)
+                    pts.emplace_back(int(rng() % w), int(rng() % h));
+                tref = last_cost[ri] > 0 ? last_direct[ri] * double(w) * h * d * d / last_cost[ri] : 0;
+            } else {
+                OIIO::Timer t;
+                bloom_glow(ref, img, p, BloomMethod::Direct);
+                tref = t();
+                last_direct[ri] = tref, last_cost[ri] = double(w) * h * d * d;
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x)
+                        pts.emplace_back(x, y);
+            }
+            std::vector<double> want(pts.size() * 3);
+            for (size_t i = 0; i < pts.size(); ++i) {
+                if (sampled) {
+                    direct_pixel(img, d, pts[i].first, pts[i].second, &want[i * 3]);
+                } else {
+                    const float* q = static_cast<const float*>(ref.pixeladdr(pts[i].first, pts[i].second));
+                    for (int c = 0; c < 3; ++c)
+                        want[i * 3 + c] = q[c];
+                }
+            }
+            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %12s %12s %s\n", w, h, radius, d,
+                        "direct", 1000 * tref, "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
+            for (BloomMethod m : {BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
+                OIIO::ImageBuf g;
+                BloomReport rep;
+                OIIO::Timer t;
+                double tm = 0;
+                if (m == BloomMethod::Auto) {
+                    // Auto as the tool runs it: the blend, then the glow
+                    // recovered for the error ((out - (1 - w) in) / w).
+                    OIIO::ImageBuf out;
+                    bloom(out, img, p, 0, &rep);
+                    tm = t();
+                    g = out.copy(OIIO::TypeFloat);
+                    for (int y = 0; y < h; ++y)
+                        for (int x = 0; x < w; ++x) {
+                            float* o = static_cast<float*>(g.pixeladdr(x, y));
+                            const float* in = static_cast<const float*>(img.pixeladdr(x, y));
+                            for (int c = 0; c < 3; ++c)
+                                o[c] = float((o[c] - (1 - p.weight) * in[c]) / p.weight);
+                        }
+                } else {
+                    bloom_glow(g, img, p, m, 0, &rep);
+                    tm = t();
+                }
+                double worst = 0, sum = 0;
+                for (size_t i = 0; i < pts.size(); ++i) {
+                    const float* q = static_cast<const float*>(g.pixeladdr(pts[i].first, pts[i].second));
+                    for (int c = 0; c < 3; ++c) {
+                        const double e = std::abs(q[c] - want[i * 3 + c])
+                                         / std::max(std::abs(want[i * 3 + c]), 1e-20);
+                        worst = std::max(worst, e), sum += e;
+                    }
+                }
+                char note[96];
+                note[0] = '\0';
+                if (m == BloomMethod::Auto)
+                    std::snprintf(note, sizeof note, "chose %s", bloom_method_name(rep.used));
+                if (rep.factor > 1)
+                    std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
+                                  " factor %d", rep.factor);
+                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %12.3g %12.3g %s%s\n", w, h, radius,
+                            d, bloom_method_name(m), 1000 * tm, worst, sum / (3 * pts.size()),
+                            note, "");
+            }
+        }
+    }
+    return 0;
+}

@@ -1,0 +1,233 @@
+// hdrbloom against a brute-force evaluation of its definition.
+#include "hdrfilm/bloom.h"
+#include "util.h"
+
+using namespace hdrfilm;
+using namespace hdrfilm_test;
+
+namespace {
+
+// The definition, written plainly in double: every pixel q of the image
+// within the kernel's square (f is 0 beyond d).
+OIIO::ImageBuf brute_glow(const OIIO::ImageBuf& src, double d, bool center)
+{
+    const int w = src.spec().width, h = src.spec().height;
+    const int R = int(std::ceil(d)), n = 2 * R + 1;
+    std::vector<double> K(size_t(n) * n);
+    for (int dy = -R; dy <= R; ++dy)
+        for (int dx = -R; dx <= R; ++dx) {
+            double r = std::hypot(double(dx), double(dy));
+            K[size_t(dy + R) * n + dx + R] = r < d ? std::pow(1 - r / d, 4) : 0;
+        }
+    OIIO::ImageBuf out = src.copy(OIIO::TypeFloat);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            double num[3] = {0, 0, 0}, den = 0;
+            for (int qy = std::max(0, y - R); qy < std::min(h, y + R + 1); ++qy)
+                for (int qx = std::max(0, x - R); qx < std::min(w, x + R + 1); ++qx) {
+                    if (!center && qx == x && qy == y)
+                        continue;
+                    double f = K[size_t(qy - y + R) * n + (qx - x + R)];
+                    den += f;
+                    for (int c = 0; c < 3; ++c)
+                        num[c] += f * px(src, qx, qy, c);
+                }
+            for (int c = 0; c < 3; ++c)
+                px(out, x, y, c) = den > 0 ? float(num[c] / den) : px(src, x, y, c);
+        }
+    return out;
+}
+
+OIIO::ImageBuf glow(const OIIO::ImageBuf& src, double d, BloomMethod m, bool center = false)
+{
+    BloomParams p;
+    p.radius_px = d;
+    p.include_center = center;
+    OIIO::ImageBuf g;
+    EXPECT_TRUE(bloom_glow(g, src, p, m));
+    return g;
+}
+
+// Largest |a - b| / max(|b|, floor) over the first three channels.
+double max_rel(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b, double floor = 1e-30)
+{
+    double worst = 0;
+    for (int y = 0; y < a.spec().height; ++y)
+        for (int x = 0; x < a.spec().width; ++x)
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, std::abs(px(a, x, y, c) - px(b, x, y, c))
+                                            / std::max(std::abs(double(px(b, x, y, c))), floor));
+    return worst;
+}
+
+OIIO::ImageBuf noisy(int w, int h)
+{
+    return make_image(w, h, 3, [](int x, int y, int c) { return 0.1f + hash01(x, y, c); });
+}
+
+}  // namespace
+
+TEST(Bloom, ExactMethodsMatchTheDefinition)
+{
+    OIIO::ImageBuf img = noisy(29, 17);
+    for (bool center : {false, true})
+        for (double d : {1.5, 4.0, 9.7}) {
+            OIIO::ImageBuf ref = brute_glow(img, d, center);
+            EXPECT_LT(max_rel(glow(img, d, BloomMethod::Direct, center), ref), 1e-5) << d;
+            EXPECT_LT(max_rel(glow(img, d, BloomMethod::FFT, center), ref), 1e-5) << d;
+        }
+}
+
+TEST(Bloom, FastIsCloseToTheDefinition)
+{
+    // The reduction factor d/32 keeps the error O((k/d)^2) ~ 1e-3.
+    struct Case { int w, h; double d; };
+    for (Case k : {Case{150, 100, 70.0}, Case{120, 80, 110.0}}) {
+        OIIO::ImageBuf img = noisy(k.w, k.h);
+        const double d = k.d;
+        OIIO::ImageBuf ref = brute_glow(img, d, false);
+        BloomReport rep;
+        BloomParams p;
+        p.radius_px = d;
+        OIIO::ImageBuf g;
+        ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+        EXPECT_GE(rep.factor, 2);
+        EXPECT_LT(max_rel(g, ref), 2e-3) << d;
+    }
+}
+
+TEST(Bloom, DarkPixelsFarFromASunStayExact)
+{
+    // A sun 10^6 times the mean on a dim scene.
+    const int w = 160, h = 96;
+    OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
+        bool sun = std::abs(x - 20) <= 1 && std::abs(y - 20) <= 1;
+        return sun ? 1e6f * 160 * 96 / 9 : 0.5f + 0.5f * hash01(x, y, c);
+    });
+    const double d = 30;
+    OIIO::ImageBuf ref = brute_glow(img, d, false);
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT}) {
+        OIIO::ImageBuf g = glow(img, d, m);
+        double worst = 0, near = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const bool far = std::hypot(x - 20.0, y - 20.0) > d + 2;
+                for (int c = 0; c < 3; ++c) {
+                    double e = std::abs(px(g, x, y, c) - px(ref, x, y, c)) / px(ref, x, y, c);
+                    (far ? worst : near) = std::max(far ? worst : near, e);
+                }
+            }
+        EXPECT_LT(worst, 1e-4) << bloom_method_name(m);  // dark, far from the sun
+        EXPECT_LT(near, 1e-4) << bloom_method_name(m);   // in the sun's glow
+    }
+}
+
+TEST(Bloom, SmallRadiusGivesTheInputBack)
+{
+    OIIO::ImageBuf img = noisy(7, 5);
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
+        BloomParams p;
+        p.radius_px = 0.8;  // no neighbour inside the disc
+        p.method = m;
+        OIIO::ImageBuf out;
+        ASSERT_TRUE(bloom(out, img, p));
+        for (int y = 0; y < 5; ++y)
+            for (int x = 0; x < 7; ++x)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_FLOAT_EQ(px(out, x, y, c), px(img, x, y, c)) << bloom_method_name(m);
+    }
+}
+
+TEST(Bloom, HardShapesMatchTheDefinition)
+{
+    struct Case { int w, h; double d; };
+    for (Case k : {Case{1, 1, 5.0}, Case{1, 23, 6.0}, Case{23, 1, 6.0}, Case{9, 6, 40.0}}) {
+        OIIO::ImageBuf img = make_image(k.w, k.h, 3, [](int x, int y, int c) {
+            return (x + y + c) % 4 == 0 ? -0.25f : hash01(x, y, c);  // negatives too
+        });
+        OIIO::ImageBuf ref = brute_glow(img, k.d, false);
+        for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT}) {
+            OIIO::ImageBuf g = glow(img, k.d, m);
+            for (int y = 0; y < k.h; ++y)
+                for (int x = 0; x < k.w; ++x)
+                    for (int c = 0; c < 3; ++c) {
+                        ASSERT_TRUE(std::isfinite(px(g, x, y, c)));
+                        ASSERT_NEAR(px(g, x, y, c), px(ref, x, y, c), 1e-5)
+                            << k.w << "x" << k.h << " " << bloom_method_name(m);
+                    }
+        }
+    }
+    OIIO::ImageBuf zero = make_image(12, 8, 3, [](int, int, int) { return 0.0f; });
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT, BloomMethod::Fast})
+        EXPECT_EQ(px(glow(zero, 5, m), 3, 3, 1), 0.0f);
+}
+
+TEST(Bloom, EnergyIsKeptWithTheCentreAndNoBorders)
+{
+    // Content only in the middle, at least 2d from every border.
+    const int w = 90, h = 90;
+    const double d = 12;
+    OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
+        return (x >= 30 && x < 60 && y >= 30 && y < 60) ? 1 + 10 * hash01(x, y, c) : 0.0f;
+    });
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT}) {
+        OIIO::ImageBuf g = glow(img, d, m, true);
+        for (int c = 0; c < 3; ++c) {
+            double in = 0, out = 0;
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x)
+                    in += px(img, x, y, c), out += px(g, x, y, c);
+            EXPECT_NEAR(out, in, 1e-5 * in) << bloom_method_name(m);
+        }
+    }
+}
+
+TEST(Bloom, BlendAlphaAndThreshold)
+{
+    OIIO::ImageBuf img = make_image(20, 10, 4, [](int x, int y, int c) {
+        return c == 3 ? 0.5f : (x == 10 && y == 5 ? 50.0f : 0.2f);
+    });
+    BloomParams p;
+    p.radius_px = 4;
+    p.method = BloomMethod::Direct;
+    OIIO::ImageBuf out, g;
+    ASSERT_TRUE(bloom(out, img, p));
+    ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Direct));
+    for (int x = 0; x < 20; ++x) {
+        EXPECT_FLOAT_EQ(px(out, x, 5, 3), 0.5f);  // alpha as it was
+        EXPECT_NEAR(px(out, x, 5, 0), 0.8 * px(img, x, 5, 0) + 0.2 * px(g, x, 5, 0), 1e-5);
+    }
+    // Below the threshold nothing glows: the output is the input.
+    p.threshold = 100;
+    ASSERT_TRUE(bloom(out, img, p));
+    for (int x = 0; x < 20; ++x)
+        EXPECT_EQ(px(out, x, 5, 0), px(img, x, 5, 0));
+    // Above it, only the excess glows, added.
+    p.threshold = 10;
+    ASSERT_TRUE(bloom(out, img, p));
+    EXPECT_GT(px(out, 11, 5, 0), px(img, 11, 5, 0));
+    EXPECT_EQ(px(out, 0, 0, 0), px(img, 0, 0, 0));  // out of reach of the excess
+}
+
+TEST(Bloom, AutoStaysWithinItsTolerance)
+{
+    OIIO::ImageBuf img = noisy(200, 120);
+    BloomParams p;
+    p.radius = 0.3;
+    p.method = BloomMethod::Auto;
+    BloomReport rep;
+    OIIO::ImageBuf out;
+    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    p.method = BloomMethod::Direct;
+    OIIO::ImageBuf ref;
+    ASSERT_TRUE(bloom(ref, img, p));
+    double mean = 0, worst = 0;
+    for (int y = 0; y < 120; ++y)
+        for (int x = 0; x < 200; ++x) {
+            mean += 0.2126 * px(img, x, y, 0) + 0.7152 * px(img, x, y, 1) + 0.0722 * px(img, x, y, 2);
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, double(std::abs(px(out, x, y, c) - px(ref, x, y, c))));
+        }
+    mean /= 200 * 120;
+    EXPECT_LT(worst / mean, p.tolerance) << bloom_method_name(rep.used);
+}

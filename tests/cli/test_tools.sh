@@ -35,7 +35,7 @@ expect_error() {
 no_temporaries() { ! ls -A "$1" | grep -q '^\.'; }
 
 # --- help, version, usage errors -------------------------------------------
-for tool in hdrgamma hdrdither; do
+for tool in hdrgamma hdrdither hdrtonemap hdrbloom; do
     check "$tool --help" bash -c "$tool --help | grep -q 'Example:' && $tool --help | grep -q '|'"
     check "$tool --version" bash -c "$tool --version | grep -qE '^$tool \(hdrfilm\) [0-9]+\.[0-9]+'"
     expect_error 2 "^$tool: Invalid option \"--bogus\"" "" -- $tool --bogus
@@ -104,6 +104,17 @@ printf '{"count": 3}' > "$T/bad.json"
 expect_error 1 "^hdrtonemap: $T/bad.json: incomplete statistics" "$T/o.exr" -- hdrtonemap "$IMG" --stats-in "$T/bad.json" -o "$T/o.exr"
 expect_error 1 "^hdrtonemap: $T/nope.json: cannot read" "$T/o.exr" -- hdrtonemap "$IMG" --stats-in "$T/nope.json" -o "$T/o.exr"
 check "NaN input tone maps finite" bash -c "hdrtonemap --op durand02 '$T/nan.pfm' 2>/dev/null | oiiotool - --printstats 2>/dev/null | grep -q 'NanCount: 0 0 0' || hdrtonemap --op durand02 '$T/nan.pfm' -o '$T/nan_tm.exr' 2>/dev/null && oiiotool '$T/nan_tm.exr' --printstats | grep -q 'NanCount: 0 0 0'"
+
+# --- hdrbloom ---------------------------------------------------------------
+check "hdrbloom --help" bash -c "hdrbloom --help | grep -q 'include-center'"
+expect_error 2 "^hdrbloom: --method: 'magic' is not" "" -- hdrbloom --method magic "$IMG"
+expect_error 2 "^hdrbloom: --weight: 2 is out of range" "" -- hdrbloom --weight 2 "$IMG"
+check "full chain through pipes" bash -c "hdrbloom --radius 0.2 --weight 0.1 '$IMG' | hdrtonemap --op reinhard02 | hdrgamma --display sRGB | hdrdither --bits 8 -o '$T/chain.png' && iinfo '$T/chain.png' | grep -q '1024 x  512'"
+check "bloom methods agree" bash -c "hdrbloom --method fft --radius-px 12 '$IMG' -o '$T/b_fft.exr' && hdrbloom --method direct --radius-px 12 '$IMG' -o '$T/b_dir.exr' && idiff -q -fail 1e-4 -failpercent 0 '$T/b_dir.exr' '$T/b_fft.exr' >/dev/null"
+check "weight 0 is the identity" bash -c "hdrbloom --weight 0 '$IMG' -o '$T/w0.exr' && idiff -q -a '$IMG' '$T/w0.exr' >/dev/null"
+check "1x1 image through hdrbloom" bash -c "hdrbloom '$T/one.pfm' -o '$T/one_b.exr' && idiff -q -a '$T/one.pfm' '$T/one_b.exr' >/dev/null"
+check "NaN input blooms finite" bash -c "hdrbloom --radius-px 3 '$T/nan.pfm' -o '$T/nan_b.exr' 2>/dev/null && oiiotool '$T/nan_b.exr' --printstats | grep -q 'NanCount: 0 0 0'"
+check "-v names the method" bash -c "hdrbloom -v '$IMG' 2>&1 >/dev/null | grep -q 'method .* (auto)'"
 
 # --- bad input: one line, exit 1, no output ---------------------------------
 expect_error 1 "^hdrgamma: $T/nope.exr: no such file$" "$T/o.png" -- hdrgamma "$T/nope.exr" -o "$T/o.png"

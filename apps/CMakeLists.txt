@@ -1,4 +1,4 @@
-foreach(tool hdrgamma hdrdither hdrtonemap hdrbloom)
+foreach(tool hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter)
   add_executable(${tool} ${tool}.cpp)
   target_link_libraries(${tool} PRIVATE hdrfilm)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

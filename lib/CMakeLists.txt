@@ -14,8 +14,11 @@ add_library(hdrfilm SHARED
   color.cpp
   display.cpp
   dither.cpp
+  film.cpp
+  filters.cpp
   imageio.cpp
   nonfinite.cpp
+  samples.cpp
   tool.cpp
   tonemap/blur.cpp
   tonemap/common.cpp

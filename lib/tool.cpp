@@ -201,9 +201,14 @@ ImageBuf Tool::read_input()
     ro.max_pixels = m_max_pixels;
     if (!read_image(m_input, img, err, ro))
         fail(m_input, err);
+    mark("read " + m_input);
+    return finish_input(std::move(img));
+}
+
+ImageBuf Tool::finish_input(ImageBuf img)
+{
     if (!m_colorspace.empty())
         img.specmod().attribute("oiio:ColorSpace", m_colorspace);
-    mark("read " + m_input);
     int64_t bad = repair_nonfinite(img, m_nonfinite, m_threads);
     if (bad > 0) {
         switch (m_nonfinite) {

@@ -46,6 +46,13 @@ public:
     /// warning naming the count), reports under -v.  Exits 1 on failure.
     OIIO::ImageBuf read_input();
 
+    /// The policies of read_input() (--colorspace, --nonfinite, -v) for an
+    /// image the tool read itself.  Exits 1 under --nonfinite error.
+    OIIO::ImageBuf finish_input(OIIO::ImageBuf img);
+
+    /// --max-pixels.
+    int64_t max_pixels() const { return m_max_pixels; }
+
     /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
     void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
 

@@ -1,0 +1,217 @@
+// pbrt's ImageFilm (pbrt-v1/v2 film/image.cpp): AddSample's footprint and
+// filter-table lookup, GetSampleExtent, WriteImage's normalisation, clamp
+// and alpha.  See film.h.
+#include "hdrfilm/film.h"
+#include "hdrfilm/parallel.h"
+
+#include <OpenImageIO/strutil.h>
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+namespace hdrfilm {
+
+using namespace OIIO;
+
+bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::string& err)
+{
+    if (p.xres < 1 || p.yres < 1 || nch < 1 || nch > 16) {
+        err = "invalid film size or channel count";
+        return false;
+    }
+    for (int i = 0; i < 2; ++i)
+        if (!(p.crop[2 * i] >= 0 && p.crop[2 * i] < p.crop[2 * i + 1] && p.crop[2 * i + 1] <= 1)) {
+            err = "--crop: need 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1";
+            return false;
+        }
+    m_p = p;
+    m_f = &f;
+    m_nch = nch;
+    m_alpha = alpha;
+    // pbrt: xPixelStart = Ceil2Int(xResolution * cropWindow[0]),
+    // xPixelCount = max(1, Ceil2Int(xResolution * cropWindow[1]) - xPixelStart).
+    m_x0 = int(std::ceil(p.xres * p.crop[0]));
+    m_nx = std::max(1, int(std::ceil(p.xres * p.crop[1])) - m_x0);
+    m_y0 = int(std::ceil(p.yres * p.crop[2]));
+    m_ny = std::max(1, int(std::ceil(p.yres * p.crop[3])) - m_y0);
+    m_xw = float(f.xwidth()), m_yw = float(f.ywidth());
+    m_peak = std::max(1e-30, std::abs(f.eval(0, 0)));
+    const int N = p.table;
+    if (N > 0) {
+        m_table.resize(size_t(N) * N);
+        for (int y = 0; y < N; ++y)
+            for (int x = 0; x < N; ++x)
+                m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
+    }
+    m_acc.assign(size_t(m_nx) * m_ny * (nch + 1), 0.0f);
+    return true;
+}
+
+SampleExtent Film::sample_extent() const
+{
+    // pbrt-v2's corrected GetSampleExtent.
+    return {int(std::floor(m_x0 + 0.5 - m_xw)), int(std::ceil(m_x0 + 0.5 + m_nx + m_xw)),
+            int(std::floor(m_y0 + 0.5 - m_yw)), int(std::ceil(m_y0 + 0.5 + m_ny + m_yw))};
+}
+
+template<int NCH>
+void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside, int64_t& bad,
+                    bool count)
+{
+    const int nch = NCH > 0 ? NCH : m_nch;
+    const int stride = nch + 2, ps = nch + 1;
+    const int N = m_p.table;
+    const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
+    const int fx_max = 2 * int(std::ceil(m_xw)) + 2, fy_max = 2 * int(std::ceil(m_yw)) + 2;
+    std::vector<float> wx(fx_max), wy(fy_max);
+    std::vector<int> ifx(fx_max);
+    const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
+    for (size_t s = 0; s < n; ++s, rec += stride) {
+        const float sx = rec[0], sy = rec[1];
+        bool finite = std::isfinite(sx) && std::isfinite(sy);
+        for (int c = 0; c < nch && finite; ++c)
+            finite = std::isfinite(rec[2 + c]);
+        if (!finite) {
+            bad += count;
+            continue;
+        }
+        // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w).
+        const float dx = sx - 0.5f, dy = sy - 0.5f;
+        // In double: positions far outside must not overflow an int.
+        const double fx0 = std::ceil(double(dx) - m_xw), fx1 = std::floor(double(dx) + m_xw);
+        const double fy0 = std::ceil(double(dy) - m_yw), fy1 = std::floor(double(dy) + m_yw);
+        const int x0 = int(std::max(fx0, double(m_x0))), x1 = int(std::min(fx1, double(xend)));
+        const int ya = int(std::max(fy0, double(m_y0))), yb = int(std::min(fy1, double(yend)));
+        if (x1 < x0 || yb < ya) {
+            outside += count;
+            continue;
+        }
+        const int y0 = std::max(ya, yb0), y1 = std::min(yb, yb1 - 1);
+        if (y1 < y0)
+            continue;  // another band's rows
+        const float* L = rec + 2;
+        if (N > 0) {
+            for (int x = x0; x <= x1; ++x)
+                ifx[x - x0] = std::min(int(std::abs((x - dx) * fx_scale)), N - 1);
+        } else {
+            for (int x = x0; x <= x1; ++x)
+                wx[x - x0] = float(m_f->fx(x - dx));
+        }
+        for (int y = y0; y <= y1; ++y) {
+            float* px = &m_acc[(size_t(y - m_y0) * m_nx + (x0 - m_x0)) * ps];
+            if (N > 0) {
+                const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
+                for (int x = x0; x <= x1; ++x, px += ps) {
+                    const float w = trow[ifx[x - x0]];
+                    for (int c = 0; c < nch; ++c)
+                        px[c] += w * L[c];
+                    px[nch] += w;
+                }
+            } else {
+                const float fyv = float(m_f->fy(y - dy));
+                for (int x = x0; x <= x1; ++x, px += ps) {
+                    const float w = wx[x - x0] * fyv;
+                    for (int c = 0; c < nch; ++c)
+                        px[c] += w * L[c];
+                    px[nch] += w;
+                }
+            }
+        }
+    }
+    (void)wy;
+}
+
+void Film::add_samples(const float* records, size_t n, int nthreads)
+{
+    int nb = nthreads > 0 ? nthreads : int(OIIO::get_int_attribute("threads", 0));
+    if (nb <= 0)
+        nb = int(std::max(1u, std::thread::hardware_concurrency()));
+    nb = std::clamp(nb, 1, std::max(1, m_ny));
+    if (n < 4096)
+        nb = 1;
+    std::vector<int64_t> outside(nb, 0), bad(nb, 0);
+    parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
+        const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
+        // Only band 0 counts what is skipped, so each sample counts once.
+        switch (m_nch) {
+        case 3: add_band<3>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
+        case 4: add_band<4>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
+        default: add_band<0>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
+        }
+    }, coarse(nb));
+    m_samples += int64_t(n);
+    for (int b = 0; b < nb; ++b)
+        m_outside += outside[b], m_nonfinite += bad[b];
+}
+
+void Film::add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads)
+{
+    int nb = nthreads > 0 ? nthreads : int(std::max(1u, std::thread::hardware_concurrency()));
+    nb = std::clamp(nb, 1, std::max(1, m_ny));
+    parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
+        const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
+        // Input rows j whose footprint can reach [yb0, yb1): sample y is
+        // (j + 0.5) sy, footprint within +-yw of y - 0.5.
+        const int j0 = std::max(0, int(std::floor((yb0 + 0.5 - m_yw) / sy - 0.5)) - 1);
+        const int j1 = std::min(h - 1, int(std::ceil((yb1 - 0.5 + m_yw) / sy - 0.5)) + 1);
+        std::vector<float> row(size_t(w) * (m_nch + 2));
+        int64_t unused = 0;
+        for (int j = j0; j <= j1; ++j) {
+            const float* px = pixels + size_t(j) * w * m_nch;
+            float* r = row.data();
+            for (int i = 0; i < w; ++i, px += m_nch, r += m_nch + 2) {
+                r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
+                std::copy(px, px + m_nch, r + 2);
+            }
+            switch (m_nch) {
+            case 3: add_band<3>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
+            case 4: add_band<4>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
+            default: add_band<0>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
+            }
+        }
+    }, coarse(nb));
+    m_samples += int64_t(w) * h;
+}
+
+ImageBuf Film::image(const std::vector<std::string>& names) const
+{
+    ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
+    spec.x = m_x0, spec.y = m_y0;
+    spec.full_x = 0, spec.full_y = 0, spec.full_width = m_p.xres, spec.full_height = m_p.yres;
+    spec.channelnames = names;
+    spec.alpha_channel = m_alpha;
+    ImageBuf img(spec);
+    const int ps = m_nch + 1;
+    int64_t zero = 0;
+    for (int y = 0; y < m_ny; ++y) {
+        float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
+        const float* px = &m_acc[size_t(y) * m_nx * ps];
+        for (int x = 0; x < m_nx; ++x, px += ps, out += m_nch) {
+            const double W = px[m_nch];
+            // Negative lobes (mitchell, sinc) can cancel: no reliable value.
+            if (!(std::abs(W) >= kMinWeight * m_peak)) {
+                ++zero;
+                for (int c = 0; c < m_nch; ++c)
+                    out[c] = 0;
+                continue;
+            }
+            for (int c = 0; c < m_nch; ++c) {
+                double v = px[c] / W;
+                if (c == m_alpha)
+                    v = std::clamp(v, 0.0, 1.0);
+                else if (!m_p.keep_negative)
+                    v = std::max(0.0, v);  // pbrt clamps negative pixels
+                out[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
+            }
+            if (m_alpha >= 0 && !m_p.straight_alpha)  // pbrt's premultiplyalpha
+                for (int c = 0; c < m_nch; ++c)
+                    if (c != m_alpha)
+                        out[c] *= out[m_alpha];
+        }
+    }
+    zero_weight = zero;
+    return img;
+}
+
+}  // namespace hdrfilm

@@ -1,0 +1,77 @@
+// pbrt's ImageFilm (hdrfilter): samples reconstructed into pixels,
+//   I(x, y) = sum f(x - xi, y - yi) L(xi, yi) / sum f(x - xi, y - yi),
+// with pbrt's filter table, footprint, crop window and sample extent.
+#pragma once
+
+#include "hdrfilm/filters.h"
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hdrfilm {
+
+struct FilmParams {
+    int xres = 0, yres = 0;
+    double crop[4] = {0, 1, 0, 1};  ///< x0, x1, y0, y1 in NDC
+    int table = 16;                 ///< pbrt's N x N table over a quadrant; 0 = exact
+    bool keep_negative = false;     ///< pbrt clamps negative pixels to 0
+    bool straight_alpha = false;    ///< pbrt premultiplies by alpha
+};
+
+/// The sample extent a renderer must cover (pbrt-v2's GetSampleExtent):
+/// x in [x0, x1), y in [y0, y1).
+struct SampleExtent {
+    int x0, x1, y0, y1;
+};
+
+class Film {
+public:
+    /// `nch` channels per sample, `alpha` the alpha channel's index or -1.
+    bool init(const FilmParams& p, const Filter& f, int nch, int alpha, std::string& err);
+
+    // pbrt's crop rule: start ceil(W x0), count max(1, ceil(W x1) - start).
+    int x_start() const { return m_x0; }
+    int y_start() const { return m_y0; }
+    int x_count() const { return m_nx; }
+    int y_count() const { return m_ny; }
+    SampleExtent sample_extent() const;
+
+    /// Adds `n` records of (x, y, c_1 .. c_nch), in parallel by bands of
+    /// rows: each thread writes only its rows, so no locks, and each pixel
+    /// sums its samples in stream order whatever the thread count.
+    void add_samples(const float* records, size_t n, int nthreads = 0);
+
+    /// Adds an image's pixels as samples: pixel (i, j) of a w x h image of
+    /// `nch` floats (rows `w nch` apart) at ((i + 0.5) sx, (j + 0.5) sy).
+    /// Each band reads only the rows that reach it.
+    void add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads = 0);
+
+    /// The image: sum w L / sum w per pixel; data window the crop, display
+    /// window the full resolution.  Channel names as given.
+    OIIO::ImageBuf image(const std::vector<std::string>& names) const;
+
+    int64_t samples() const { return m_samples; }
+    int64_t outside() const { return m_outside; }     ///< footprint misses the film
+    int64_t nonfinite() const { return m_nonfinite; } ///< NaN/Inf position or value
+    mutable int64_t zero_weight = 0;  ///< pixels whose |sum w| was below the threshold, at image()
+    /// |sum w| below this (times the filter's peak) gives a 0 pixel.
+    static constexpr double kMinWeight = 1e-6;
+
+private:
+    template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside,
+                                    int64_t& bad, bool count);
+    FilmParams m_p;
+    const Filter* m_f = nullptr;
+    int m_nch = 0, m_alpha = -1;
+    int m_x0 = 0, m_y0 = 0, m_nx = 0, m_ny = 0;
+    float m_xw = 0, m_yw = 0;
+    double m_peak = 1;
+    std::vector<float> m_table;  // N x N, entry (x, y) = f((x+.5) xw/N, (y+.5) yw/N)
+    std::vector<float> m_acc;    // per pixel: nch values, then the weight sum
+    int64_t m_samples = 0, m_outside = 0, m_nonfinite = 0;
+};
+
+}  // namespace hdrfilm

@@ -1,0 +1,56 @@
+// The sample stream a renderer writes for hdrfilter (docs/samples.md):
+//
+//   HDRSAMPLES 1
+//   resolution 640 480
+//   channels R G B A          1 to 16 names; A, if present, is alpha
+//   colorspace lin_rec709     optional, default lin_rec709
+//   format binary             binary (little-endian float32) or text (the default)
+//   end
+//
+// then records x y c1 ... cN, x and y in raster coordinates of the full image.
+// Read incrementally: memory is O(1) in the number of samples.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hdrfilm {
+
+inline constexpr const char* kSampleMagic = "HDRSAMPLES";
+
+struct SampleHeader {
+    int width = 0, height = 0;
+    std::vector<std::string> channels;
+    std::string colorspace = "lin_rec709";
+    bool binary = false;
+    int alpha_channel() const;  ///< index of "A", or -1
+    int record_floats() const { return 2 + int(channels.size()); }
+};
+
+class SampleReader {
+public:
+    /// Reads the header from `fd`; `prefix` holds bytes already read from it.
+    bool open(int fd, const std::string& prefix, std::string& err);
+    const SampleHeader& header() const { return m_header; }
+
+    /// Appends up to `max` records (record_floats() floats each) to `out`;
+    /// sets `got` (0 at the end of the stream).  False and `err` on a
+    /// malformed record (with its line number for text).
+    bool read(std::vector<float>& out, size_t max, size_t& got, std::string& err);
+
+private:
+    bool fill();                  // more bytes into the buffer; false at EOF
+    bool read_line(std::string& line, std::string& err);
+    int m_fd = -1;
+    std::string m_buf;
+    size_t m_pos = 0;
+    bool m_eof = false;
+    int64_t m_line = 0;
+    SampleHeader m_header;
+};
+
+/// Writes a header (for renderers written in C++, and for tests).
+std::string sample_header(const SampleHeader& h);
+
+}  // namespace hdrfilm

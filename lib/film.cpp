@@ -81,12 +81,13 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
         // In double: positions far outside must not overflow an int.
         const double fx0 = std::ceil(double(dx) - m_xw), fx1 = std::floor(double(dx) + m_xw);
         const double fy0 = std::ceil(double(dy) - m_yw), fy1 = std::floor(double(dy) + m_yw);
-        const int x0 = int(std::max(fx0, double(m_x0))), x1 = int(std::min(fx1, double(xend)));
-        const int ya = int(std::max(fy0, double(m_y0))), yb = int(std::min(fy1, double(yend)));
-        if (x1 < x0 || yb < ya) {
+        const double cx0 = std::max(fx0, double(m_x0)), cx1 = std::min(fx1, double(xend));
+        const double cy0 = std::max(fy0, double(m_y0)), cy1 = std::min(fy1, double(yend));
+        if (cx1 < cx0 || cy1 < cy0) {  // decided in double: no int overflow
             outside += count;
             continue;
         }
+        const int x0 = int(cx0), x1 = int(cx1), ya = int(cy0), yb = int(cy1);
         const int y0 = std::max(ya, yb0), y1 = std::min(yb, yb1 - 1);
         if (y1 < y0)
             continue;  // another band's rows

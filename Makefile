@@ -32,7 +32,8 @@ build: $(BUILD)/CMakeCache.txt
 demo: deps
 	@$(MAKE) --no-print-directory build
 	@mkdir -p out
-	$(BIN)/hdrbloom --radius 0.2 --weight 0.1 data/courtyard.exr \
+	$(BIN)/hdrfilter data/courtyard.exr --filter mitchell --resolution 960x480 \
+	    | $(BIN)/hdrbloom --radius 0.2 --weight 0.1 \
 	    | $(BIN)/hdrtonemap --op reinhard02 \
 	    | $(BIN)/hdrgamma --display sRGB | $(BIN)/hdrdither --bits 8 -o out/demo.png
 	@echo "demo: wrote out/demo.png"

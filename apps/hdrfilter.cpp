@@ -196,13 +196,16 @@ int main(int argc, const char** argv)
         ::close(fd);
     tool.mark(format("{} samples", film.samples()));
     OIIO::ImageBuf img = result();
-    if (film.outside() || film.nonfinite())
+    // Samples outside a crop window are normal; all of them outside is not.
+    if (film.nonfinite() || (film.samples() > 0 && film.outside() == film.samples()))
         tool.warn(format("{}: {} samples outside the film and {} with NaN/Inf skipped", in,
                          film.outside(), film.nonfinite()));
     if (tool.verbose())
-        std::fprintf(stderr, "hdrfilter: %lld samples, %s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
-                     (long long)film.samples(), f->name().c_str(), f->xwidth(), f->ywidth(),
-                     film_p.table, (long long)film.zero_weight);
+        std::fprintf(stderr, "hdrfilter: %lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
+                             "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
+                     (long long)film.samples(), (long long)film.outside(), (long long)film.nonfinite(),
+                     f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table,
+                     (long long)film.zero_weight);
     tool.write_output(img);
     return kExitOk;
 }

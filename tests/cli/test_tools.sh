@@ -35,7 +35,7 @@ expect_error() {
 no_temporaries() { ! ls -A "$1" | grep -q '^\.'; }
 
 # --- help, version, usage errors -------------------------------------------
-for tool in hdrgamma hdrdither hdrtonemap hdrbloom; do
+for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
     check "$tool --help" bash -c "$tool --help | grep -q 'Example:' && $tool --help | grep -q '|'"
     check "$tool --version" bash -c "$tool --version | grep -qE '^$tool \(hdrfilm\) [0-9]+\.[0-9]+'"
     expect_error 2 "^$tool: Invalid option \"--bogus\"" "" -- $tool --bogus
@@ -115,6 +115,38 @@ check "weight 0 is the identity" bash -c "hdrbloom --weight 0 '$IMG' -o '$T/w0.e
 check "1x1 image through hdrbloom" bash -c "hdrbloom '$T/one.pfm' -o '$T/one_b.exr' && idiff -q -a '$T/one.pfm' '$T/one_b.exr' >/dev/null"
 check "NaN input blooms finite" bash -c "hdrbloom --radius-px 3 '$T/nan.pfm' -o '$T/nan_b.exr' 2>/dev/null && oiiotool '$T/nan_b.exr' --printstats | grep -q 'NanCount: 0 0 0'"
 check "-v names the method" bash -c "hdrbloom -v '$IMG' 2>&1 >/dev/null | grep -q 'method .* (auto)'"
+
+# --- hdrfilter ----------------------------------------------------------------
+# A text stream of a constant (awk), and the same samples in binary (perl).
+awk 'BEGIN { srand(3); print "HDRSAMPLES 1\nresolution 32 24\nchannels R G B A\nformat text\nend";
+             for (i = 0; i < 20000; i++) printf "%.6f %.6f 0.25 0.5 0.75 1\n", rand() * 32, rand() * 24 }' > "$T/s.txt"
+perl -e 'open(F, "<", $ARGV[0]); print "HDRSAMPLES 1\nresolution 32 24\nchannels R G B A\nformat binary\nend\n";
+         while (<F>) { next unless /^[0-9]/; print pack("f<*", split) }' "$T/s.txt" > "$T/s.bin"
+check "hdrfilter --help" bash -c "hdrfilter --help | grep -q 'HDRSAMPLES'"
+check "text stream through a pipe" bash -c "cat '$T/s.txt' | hdrfilter --filter mitchell -o '$T/s.exr' && iinfo '$T/s.exr' | grep -q '32 x   24, 4 channel'"
+check "a constant stays constant" bash -c "oiiotool '$T/s.exr' --printstats | grep -q 'Stats Avg: 0.250000 0.500000 0.750000 1.000000'"
+check "binary stream equals text stream" bash -c "hdrfilter --filter mitchell '$T/s.bin' -o '$T/b.exr' && idiff -q -a '$T/s.exr' '$T/b.exr' >/dev/null"
+check "--extent" bash -c "[ \"\$(hdrfilter --extent --filter mitchell '$T/s.txt')\" = '-2 35 -2 27' ]"
+check "--crop sets the data window" bash -c "hdrfilter --crop 0.25,0.75,0,0.5 '$T/s.txt' -o '$T/c.exr' && iinfo -v '$T/c.exr' | grep -q 'oiio:subimages\|16 x   12' && oiiotool --info -v '$T/c.exr' | grep -qi 'full/display size: 32 x 24'"
+check "--write-every ends with the full image" bash -c "hdrfilter --write-every 5000 --filter mitchell '$T/s.txt' -o '$T/w.exr' && idiff -q -a '$T/s.exr' '$T/w.exr' >/dev/null"
+check "--to CIE-XYZ-D65 tags the output" bash -c "hdrfilter --to CIE-XYZ-D65 '$T/s.txt' -o '$T/xyz.exr' && iinfo -v '$T/xyz.exr' | grep -q 'hdrfilm:ColorSpace: \"CIE-XYZ-D65\"'"
+check "image mode downsamples" bash -c "hdrfilter --filter mitchell --resolution 256x128 '$IMG' | hdrgamma | hdrdither -o '$T/small.png' && iinfo '$T/small.png' | grep -q '256 x  128'"
+check "image mode box identity" bash -c "hdrfilter --keep-negative '$IMG' -o '$T/ident.exr' && idiff -q -a '$IMG' '$T/ident.exr' >/dev/null"
+printf 'HDRSAMPLES 1\nresolution 4 4\nchannels Y\nend\nnan 1 1\n2 2 1\n1e30 2 1\n' > "$T/nan.txt"
+check "NaN and outside samples: one warning with the counts" bash -c "[ \"\$(hdrfilter '$T/nan.txt' 2>&1 >'$T/nan.exr' | grep -c '1 samples outside the film and 1 with NaN/Inf skipped')\" = 1 ]"
+expect_error 2 "^hdrfilter: --write-every rewrites a file" "" -- hdrfilter --write-every 10 "$T/s.txt"
+expect_error 2 "^hdrfilter: --resolution is for image input" "$T/o.exr" -- hdrfilter --resolution 8x8 "$T/s.txt" -o "$T/o.exr"
+expect_error 2 "^hdrfilter: --filter: unknown filter 'fancy'" "" -- hdrfilter --filter fancy "$T/s.txt"
+expect_error 2 "^hdrfilter: --crop: need" "" -- hdrfilter --crop 0.5,0.2,0,1 "$T/s.txt"
+printf 'HDRSAMPLES 1\nresolution 4 4\nchannels R G B\ncolour red\nend\n' > "$T/badkey.txt"
+expect_error 1 "^hdrfilter: $T/badkey.txt: line 4: unknown header key 'colour'" "$T/o.exr" -- hdrfilter "$T/badkey.txt" -o "$T/o.exr"
+printf 'HDRSAMPLES 1\nresolution 4 4\nchannels R\nformat binary\nend\nabcdefghij' > "$T/trunc.bin"
+expect_error 1 "^hdrfilter: -: truncated last record" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/trunc.bin'"
+printf 'HDRSAMPLES 1\nresolution 4 4\nchannels R\nend\n1 1 x\n' > "$T/nan2.txt"
+expect_error 1 "^hdrfilter: $T/nan2.txt: line 5: 'x' is not a number" "$T/o.exr" -- hdrfilter "$T/nan2.txt" -o "$T/o.exr"
+printf 'HDRSAMPLES 1\nresolution 100000 100000\nchannels R\nend\n' > "$T/huge.txt"
+expect_error 1 "^hdrfilter: $T/huge.txt: resolution 100000x100000 is more than --max-pixels" "$T/o.exr" -- hdrfilter "$T/huge.txt" -o "$T/o.exr"
+expect_error 1 "^hdrfilter: -: empty input" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < /dev/null"
 
 # --- bad input: one line, exit 1, no output ---------------------------------
 expect_error 1 "^hdrgamma: $T/nope.exr: no such file$" "$T/o.png" -- hdrgamma "$T/nope.exr" -o "$T/o.png"

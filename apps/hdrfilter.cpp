@@ -169,7 +169,7 @@ int main(int argc, const char** argv)
 
     std::vector<float> batch;
     if (stream) {
-        const size_t kBatch = 1 << 16;
+        const size_t kBatch = 1 << 20;  // binning wants many samples per batch
         int64_t since_write = 0;
         for (;;) {
             batch.clear();

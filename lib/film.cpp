@@ -7,6 +7,7 @@
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <thread>
 
@@ -125,25 +126,75 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
 
 void Film::add_samples(const float* records, size_t n, int nthreads)
 {
-    int nb = nthreads > 0 ? nthreads : int(OIIO::get_int_attribute("threads", 0));
-    if (nb <= 0)
-        nb = int(std::max(1u, std::thread::hardware_concurrency()));
+    int nb = nthreads > 0 ? nthreads : int(std::max(1u, std::thread::hardware_concurrency()));
     nb = std::clamp(nb, 1, std::max(1, m_ny));
-    if (n < 4096)
+    const int stride = m_nch + 2;
+    // Binning: samples in random order make nearly every one a cache miss
+    // in the accumulation buffer, so a batch is first sorted by 32 x 32
+    // pixel tiles (a stable counting sort: deterministic), skipping and
+    // counting what cannot contribute; each band then reads only the tile
+    // rows that can reach it.
+    const int T = 32, ntx = (m_nx + T - 1) / T, nty = (m_ny + T - 1) / T;
+    std::vector<uint32_t> key(n);
+    std::vector<size_t> start(size_t(ntx) * nty + 1, 0);
+    const double xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
+    std::atomic<int64_t> nonfinite{0}, outside{0};
+    parallel_for_chunked(0, int64_t(n), 1 << 15, [&](int64_t b, int64_t e) {
+        int64_t bad = 0, out = 0;
+        for (int64_t i = b; i < e; ++i) {
+            const float* r = records + size_t(i) * stride;
+            bool finite = std::isfinite(r[0]) && std::isfinite(r[1]);
+            for (int c = 0; c < m_nch && finite; ++c)
+                finite = std::isfinite(r[2 + c]);
+            if (!finite) {
+                ++bad;
+                key[i] = UINT32_MAX;
+                continue;
+            }
+            const double dx = double(r[0]) - 0.5, dy = double(r[1]) - 0.5;
+            if (std::ceil(dx - m_xw) > xend || std::floor(dx + m_xw) < m_x0
+                || std::ceil(dy - m_yw) > yend || std::floor(dy + m_yw) < m_y0) {
+                ++out;
+                key[i] = UINT32_MAX;
+                continue;
+            }
+            const int tx = std::clamp(int(std::clamp(dx, double(m_x0), xend)) - m_x0, 0, m_nx - 1) / T;
+            const int ty = std::clamp(int(std::clamp(dy, double(m_y0), yend)) - m_y0, 0, m_ny - 1) / T;
+            key[i] = uint32_t(ty * ntx + tx);
+        }
+        nonfinite += bad, outside += out;
+    }, coarse(nb));
+    m_nonfinite += nonfinite, m_outside += outside;
+    for (size_t i = 0; i < n; ++i)
+        if (key[i] != UINT32_MAX)
+            ++start[key[i] + 1];
+    for (size_t k = 1; k < start.size(); ++k)
+        start[k] += start[k - 1];
+    const size_t kept = start.back();
+    std::vector<float> sorted(kept * stride);
+    {
+        std::vector<size_t> at(start.begin(), start.end() - 1);
+        for (size_t i = 0; i < n; ++i)
+            if (key[i] != UINT32_MAX)
+                std::copy(records + i * stride, records + (i + 1) * stride, &sorted[at[key[i]]++ * stride]);
+    }
+    if (kept < 4096)
         nb = 1;
-    std::vector<int64_t> outside(nb, 0), bad(nb, 0);
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
         const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
-        // Only band 0 counts what is skipped, so each sample counts once.
+        // Tile rows whose samples can reach rows [yb0, yb1).
+        const int t0 = std::clamp(int(std::floor((yb0 - m_yw - 1 - m_y0) / T)), 0, nty - 1);
+        const int t1 = std::clamp(int(std::floor((yb1 + m_yw + 1 - m_y0) / T)), 0, nty - 1);
+        const size_t s0 = start[size_t(t0) * ntx], s1 = start[size_t(t1 + 1) * ntx];
+        int64_t unused = 0;
+        const float* rec = sorted.data() + s0 * stride;
         switch (m_nch) {
-        case 3: add_band<3>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
-        case 4: add_band<4>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
-        default: add_band<0>(records, n, yb0, yb1, outside[b], bad[b], b == 0); break;
+        case 3: add_band<3>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
+        case 4: add_band<4>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
+        default: add_band<0>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
         }
     }, coarse(nb));
     m_samples += int64_t(n);
-    for (int b = 0; b < nb; ++b)
-        m_outside += outside[b], m_nonfinite += bad[b];
 }
 
 void Film::add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads)

@@ -1,0 +1,94 @@
+// Speed against error of hdrfilter's film: samples per second for each
+// filter, table 16 against exact evaluation, 1 and 2 threads, on 10^7
+// random samples into a 1920x1080 film; and the error of each table size
+// against exact evaluation beside its speed.
+//   bench_film [NSAMPLES]
+#include "hdrfilm/film.h"
+
+#include <OpenImageIO/timer.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <vector>
+
+using namespace hdrfilm;
+
+static const int W = 1920, H = 1080;
+
+static double run(const std::vector<float>& rec, size_t n, const Filter& f, int table, int threads,
+                  OIIO::ImageBuf* out = nullptr)
+{
+    FilmParams p;
+    p.xres = W, p.yres = H, p.table = table;
+    p.keep_negative = true;
+    Film film;
+    std::string err;
+    film.init(p, f, 3, -1, err);
+    OIIO::Timer t;
+    const size_t batch = 1 << 20;  // as hdrfilter reads them
+    for (size_t i = 0; i < n; i += batch)
+        film.add_samples(&rec[i * 5], std::min(batch, n - i), threads);
+    const double s = t();
+    if (out)
+        *out = film.image({"R", "G", "B"});
+    return s;
+}
+
+int main(int argc, char** argv)
+{
+    const size_t n = argc > 1 ? size_t(std::atof(argv[1])) : 10000000;
+    std::vector<float> rec(n * 5);
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (size_t i = 0; i < n; ++i) {
+        float x = u(rng) * W, y = u(rng) * H;
+        rec[i * 5] = x, rec[i * 5 + 1] = y;
+        // A smooth scene with some detail: values 0..2.
+        rec[i * 5 + 2] = 1 + std::sin(x * 0.05f) * std::cos(y * 0.03f);
+        rec[i * 5 + 3] = 1 + std::sin(x * 0.11f + y * 0.07f);
+        rec[i * 5 + 4] = u(rng) * 0.1f + 0.5f;
+    }
+    std::printf("film %dx%d, %.3g random samples of 3 channels (%.1f per pixel)\n", W, H, double(n),
+                double(n) / (W * H));
+    std::printf("%-10s %-8s %14s %14s\n", "filter", "mode", "1 thread M/s", "2 threads M/s");
+    for (const char* name : {"box", "triangle", "gaussian", "mitchell", "sinc", "lanczos"}) {
+        FilterParams fp;
+        fp.name = name;
+        std::string err;
+        auto f = Filter::create(fp, err);
+        for (int table : {16, 0}) {
+            double t1 = run(rec, n, *f, table, 1), t2 = run(rec, n, *f, table, 2);
+            std::printf("%-10s %-8s %14.1f %14.1f\n", name, table ? "table16" : "exact",
+                        n / t1 / 1e6, n / t2 / 1e6);
+        }
+    }
+    std::printf("\ntable size against exact evaluation (mitchell; pixel error relative to the mean)\n");
+    std::printf("%-8s %12s %12s %14s\n", "table", "max err", "RMS err", "2 threads M/s");
+    FilterParams fp;
+    fp.name = "mitchell";
+    std::string err;
+    auto f = Filter::create(fp, err);
+    OIIO::ImageBuf exact;
+    const double te = run(rec, n, *f, 0, 2, &exact);
+    double mean = 0;
+    const float* e = static_cast<const float*>(exact.localpixels());
+    for (size_t i = 0; i < size_t(W) * H * 3; ++i)
+        mean += std::abs(e[i]);
+    mean /= double(W) * H * 3;
+    for (int table : {4, 8, 16, 32, 64}) {
+        OIIO::ImageBuf img;
+        const double t = run(rec, n, *f, table, 2, &img);
+        const float* a = static_cast<const float*>(img.localpixels());
+        double worst = 0, sum2 = 0;
+        for (size_t i = 0; i < size_t(W) * H * 3; ++i) {
+            const double d = std::abs(a[i] - e[i]);
+            worst = std::max(worst, d), sum2 += d * d;
+        }
+        std::printf("%-8d %12.3g %12.3g %14.1f\n", table, worst / mean,
+                    std::sqrt(sum2 / (double(W) * H * 3)) / mean, n / t / 1e6);
+    }
+    std::printf("%-8s %12s %12s %14.1f\n", "exact", "0", "0", n / te / 1e6);
+    return 0;
+}

@@ -123,18 +123,25 @@ int main(int argc, const char** argv)
         alpha_ch = h.alpha_channel();
         colorspace = h.colorspace;
     } else {
-        // An image: read it whole, through the shared reader.
-        std::vector<unsigned char> bytes(head.begin(), head.end());
-        char buf[1 << 16];
-        for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;)
-            bytes.insert(bytes.end(), buf, buf + n);
-        ReadOptions ro;
-        ro.max_pixels = tool.max_pixels();
-        if (!read_image_from_memory(bytes, src, err, ro))
-            tool.fail(in, err);
-        bytes = {};
-        tool.mark("read " + in);
-        src = tool.finish_input(std::move(src));
+        // An image: a file through the shared reader; standard input, whose
+        // first bytes are read already, from memory.
+        if (in != "-") {
+            ::close(fd);
+            fd = -1;
+            src = tool.read_input();
+        } else {
+            std::vector<unsigned char> bytes(head.begin(), head.end());
+            char buf[1 << 16];
+            for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;)
+                bytes.insert(bytes.end(), buf, buf + n);
+            ReadOptions ro;
+            ro.max_pixels = tool.max_pixels();
+            if (!read_image_from_memory(bytes, src, err, ro))
+                tool.fail(in, err);
+            bytes = {};
+            tool.mark("read " + in);
+            src = tool.finish_input(std::move(src));
+        }
         film_p.xres = rw ? rw : src.spec().width;
         film_p.yres = rh ? rh : src.spec().height;
         names = src.spec().channelnames;
@@ -192,7 +199,7 @@ int main(int argc, const char** argv)
                        double(film_p.xres) / s.width, double(film_p.yres) / s.height,
                        tool.threads());
     }
-    if (in != "-")
+    if (fd > 0)
         ::close(fd);
     tool.mark(format("{} samples", film.samples()));
     OIIO::ImageBuf img = result();

@@ -188,7 +188,12 @@ int fft_size(int n)
 // Float FFT round-off (~1e-7 of the total energy) and a reduced resolution
 // both err in proportion to the largest values: without the sun in them,
 // they err in proportion to the rest of the scene.
-std::vector<size_t> select_bright(const Source& s, double d)
+struct Bright {
+    std::vector<size_t> index;  // the pixels
+    std::vector<uint8_t> mask;  // 1 where a pixel is one of them
+};
+
+Bright select_bright(const Source& s, double d, BloomReport* report)
 {
     const size_t npix = s.c[0].size();
     std::vector<float> mag(npix);
@@ -201,7 +206,7 @@ std::vector<size_t> select_bright(const Source& s, double d)
     const size_t budget = size_t(std::max(0.0, 4e8 / (3.2 * d * d + 1)));
     std::vector<size_t> bright;
     if (!(mean > 0))
-        return bright;
+        return {bright, std::vector<uint8_t>(npix, 0)};
     for (size_t i = 0; i < npix; ++i)
         if (mag[i] > 100 * mean)
             bright.push_back(i);
@@ -210,7 +215,14 @@ std::vector<size_t> select_bright(const Source& s, double d)
                          [&](size_t a, size_t b) { return mag[a] > mag[b]; });
         bright.resize(budget);
     }
-    return bright;
+    Bright b;
+    b.mask.assign(npix, 0);
+    for (size_t i : bright)
+        b.mask[i] = 1;
+    b.index = std::move(bright);
+    if (report)
+        report->splatted = int(b.index.size());
+    return b;
 }
 
 // num[i*3+c] += f(|p_i - q|) S_c(q) over the bright pixels q, in double.
@@ -334,12 +346,9 @@ void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float
     const int R = int(std::ceil(d));
     const size_t npix = size_t(s.w) * s.h;
 
-    const std::vector<size_t> bright = select_bright(s, d);
-    std::vector<uint8_t> is_bright(npix, 0);
-    for (size_t i : bright)
-        is_bright[i] = 1;
-    if (report)
-        report->splatted = int(bright.size());
+    const Bright br = select_bright(s, d, report);
+    const std::vector<size_t>& bright = br.index;
+    const std::vector<uint8_t>& is_bright = br.mask;
 
     // Planes: the three channels without the bright pixels, and ones (for
     // the weight sums); the kernel's centre left out unless asked for.
@@ -384,12 +393,9 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // pixel splats between two cell centres on each axis.
     const int cw = (s.w + k - 1) / k + 2, chh = (s.h + k - 1) / k + 2;
     const size_t nc = size_t(cw) * chh, npix = size_t(s.w) * s.h;
-    const std::vector<size_t> bright = select_bright(s, d);
-    std::vector<uint8_t> is_bright(npix, 0);
-    for (size_t i : bright)
-        is_bright[i] = 1;
-    if (report)
-        report->splatted = int(bright.size());
+    const Bright br = select_bright(s, d, report);
+    const std::vector<size_t>& bright = br.index;
+    const std::vector<uint8_t>& is_bright = br.mask;
 
     // A pixel's place among the cell centres, (X + 0.5) k - 0.5: splatting
     // and interpolating with the same bilinear weights errs O((k/d)^2).

@@ -182,41 +182,31 @@ check "broken pipe exits 1" [ "$err" = 1 ]
 check "broken pipe message" grep -q "^hdrgamma: -: broken pipe" "$T/epipe.txt"
 
 # A terminal: binary output refused, and no waiting on a terminal for input.
+# on_tty TEXT COMMAND...: run with stdin and stdout on a pseudo-terminal; passes
+# when it exits 1 having printed TEXT (and no image data).
+on_tty() {
+    python3 - "$@" <<'PY'
+import os, pty, sys
+want, argv = sys.argv[1].encode(), sys.argv[2:]
+pid, fd = pty.fork()
+if pid == 0:
+    os.execv(argv[0], argv)
+out = b""
+while True:
+    try:
+        chunk = os.read(fd, 4096)
+    except OSError:
+        break
+    if not chunk:
+        break
+    out += chunk
+_, status = os.waitpid(pid, 0)
+sys.exit(0 if os.WEXITSTATUS(status) == 1 and want in out and len(out) < 300 else 1)
+PY
+}
 if command -v python3 >/dev/null 2>&1; then
-    check "refuses binary to a terminal" python3 - "$BIN/hdrgamma" "$IMG" <<'PY'
-import os, pty, sys
-pid, fd = pty.fork()
-if pid == 0:
-    os.execv(sys.argv[1], [sys.argv[1], sys.argv[2]])
-out = b""
-while True:
-    try:
-        chunk = os.read(fd, 4096)
-    except OSError:
-        break
-    if not chunk:
-        break
-    out += chunk
-_, status = os.waitpid(pid, 0)
-sys.exit(0 if os.WEXITSTATUS(status) == 1 and b"refusing to write image data to a terminal" in out and len(out) < 300 else 1)
-PY
-    check "no input from a terminal" python3 - "$BIN/hdrgamma" "$T" <<'PY'
-import os, pty, sys
-pid, fd = pty.fork()
-if pid == 0:
-    os.execv(sys.argv[1], [sys.argv[1], "-o", sys.argv[2] + "/tty.exr"])
-out = b""
-while True:
-    try:
-        chunk = os.read(fd, 4096)
-    except OSError:
-        break
-    if not chunk:
-        break
-    out += chunk
-_, status = os.waitpid(pid, 0)
-sys.exit(0 if os.WEXITSTATUS(status) == 1 and b"standard input is a terminal" in out else 1)
-PY
+    check "refuses binary to a terminal" on_tty "refusing to write image data to a terminal" "$BIN/hdrgamma" "$IMG"
+    check "no input from a terminal" on_tty "standard input is a terminal" "$BIN/hdrgamma" -o "$T/tty.exr"
 fi
 
 echo "cli: $pass passed, $fail failed"

@@ -4,6 +4,7 @@
 #include "hdrfilm/film.h"
 #include "hdrfilm/parallel.h"
 
+#include <OpenImageIO/simd.h>
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
@@ -99,6 +100,29 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
         } else {
             for (int x = x0; x <= x1; ++x)
                 wx[x - x0] = float(m_f->fx(x - dx));
+        }
+        if constexpr (NCH == 3) {
+            // R, G, B and the weight are one 4-wide vector per pixel.
+            const simd::vfloat4 v(L[0], L[1], L[2], 1.0f);
+            for (int y = y0; y <= y1; ++y) {
+                float* px = &m_acc[(size_t(y - m_y0) * m_nx + (x0 - m_x0)) * 4];
+                if (N > 0) {
+                    const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
+                    for (int x = x0; x <= x1; ++x, px += 4) {
+                        simd::vfloat4 a(px);
+                        a += simd::vfloat4(trow[ifx[x - x0]]) * v;
+                        a.store(px);
+                    }
+                } else {
+                    const float fyv = float(m_f->fy(y - dy));
+                    for (int x = x0; x <= x1; ++x, px += 4) {
+                        simd::vfloat4 a(px);
+                        a += simd::vfloat4(wx[x - x0] * fyv) * v;
+                        a.store(px);
+                    }
+                }
+            }
+            continue;
         }
         for (int y = y0; y <= y1; ++y) {
             float* px = &m_acc[(size_t(y - m_y0) * m_nx + (x0 - m_x0)) * ps];

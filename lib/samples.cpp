@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <poll.h>
 #include <unistd.h>
 
 namespace hdrfilm {
@@ -50,6 +51,12 @@ bool SampleReader::fill()
             return false;
         }
     }
+}
+
+bool SampleReader::waiting() const
+{
+    pollfd p = {m_fd, POLLIN, 0};
+    return ::poll(&p, 1, 0) > 0;  // regular files are always ready
 }
 
 bool SampleReader::read_line(std::string& line, std::string& err)
@@ -171,6 +178,8 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
     if (m_header.binary) {
         const size_t rec = size_t(nf) * 4;
         while (got < max) {
+            if (m_buf.size() - m_pos < rec && got > 0 && !waiting())
+                return true;  // the rest is still being rendered
             if (m_buf.size() - m_pos < rec && !fill()) {
                 if (m_buf.size() > m_pos) {
                     err = format("truncated last record ({} of {} bytes)", m_buf.size() - m_pos, rec);
@@ -192,6 +201,8 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
     }
     std::string line;
     while (got < max) {
+        if (got > 0 && m_buf.find('\n', m_pos) == std::string::npos && !waiting())
+            return true;  // the rest is still being rendered
         if (!read_line(line, err))
             return err.empty();
         const char* p = line.c_str();

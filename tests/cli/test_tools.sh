@@ -129,6 +129,13 @@ check "binary stream equals text stream" bash -c "hdrfilter --filter mitchell '$
 check "--extent" bash -c "[ \"\$(hdrfilter --extent --filter mitchell '$T/s.txt')\" = '-2 35 -2 27' ]"
 check "--crop sets the data window" bash -c "hdrfilter --crop 0.25,0.75,0,0.5 '$T/s.txt' -o '$T/c.exr' && iinfo -v '$T/c.exr' | grep -q 'oiio:subimages\|16 x   12' && oiiotool --info -v '$T/c.exr' | grep -qi 'full/display size: 32 x 24'"
 check "--write-every ends with the full image" bash -c "hdrfilter --write-every 5000 --filter mitchell '$T/s.txt' -o '$T/w.exr' && idiff -q -a '$T/s.exr' '$T/w.exr' >/dev/null"
+# A renderer still rendering: the progressive file appears before the stream ends.
+progressive() {
+    rm -f "$T/prog.exr" "$T/prog.seen"
+    { head -n 5006 "$T/s.txt"; sleep 1; [ -f "$T/prog.exr" ] && touch "$T/prog.seen"; tail -n 1000 "$T/s.txt"; } \
+        | hdrfilter --write-every 5000 -o "$T/prog.exr" && [ -f "$T/prog.seen" ]
+}
+check "--write-every writes while the renderer runs" progressive
 check "--to CIE-XYZ-D65 tags the output" bash -c "hdrfilter --to CIE-XYZ-D65 '$T/s.txt' -o '$T/xyz.exr' && iinfo -v '$T/xyz.exr' | grep -q 'hdrfilm:ColorSpace: \"CIE-XYZ-D65\"'"
 check "image mode downsamples" bash -c "hdrfilter --filter mitchell --resolution 256x128 '$IMG' | hdrgamma | hdrdither -o '$T/small.png' && iinfo '$T/small.png' | grep -q '256 x  128'"
 check "image mode box identity" bash -c "hdrfilter --keep-negative '$IMG' -o '$T/ident.exr' && idiff -q -a '$IMG' '$T/ident.exr' >/dev/null"

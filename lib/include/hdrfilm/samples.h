@@ -35,12 +35,15 @@ public:
     const SampleHeader& header() const { return m_header; }
 
     /// Appends up to `max` records (record_floats() floats each) to `out`;
-    /// sets `got` (0 at the end of the stream).  False and `err` on a
+    /// sets `got` (0 at the end of the stream).  Returns early with what it
+    /// has when no more bytes are waiting (a renderer still rendering), so
+    /// that the film stays current.  False and `err` on a
     /// malformed record (with its line number for text).
     bool read(std::vector<float>& out, size_t max, size_t& got, std::string& err);
 
 private:
     bool fill();                  // more bytes into the buffer; false at EOF
+    bool waiting() const;         // bytes can be read without blocking
     bool read_line(std::string& line, std::string& err);
     int m_fd = -1;
     std::string m_buf;

@@ -98,9 +98,16 @@ int main(int argc, const char** argv)
         tool.fail(tool.input(), err);
 
     Luminance L = luminance(img, w, tool.threads());
-    ToneStats stats = compute_stats(L, p.scene_nits, tool.threads());
-    if (tone_needs_fovea(p.op) || !stats_out.empty())
-        add_fovea_stats(stats, L, p.scene_nits, p.fov);
+    // The frame's own statistics: for --stats-out, or for the operator when
+    // no shot statistics replace them (linear and durand02 use none).
+    const bool uses_stats = !(p.op == ToneOp::Linear || p.op == ToneOp::Durand02);
+    const bool own = !stats_out.empty() || (stats_in.empty() && (uses_stats || tool.verbose()));
+    ToneStats stats;
+    if (own) {
+        stats = compute_stats(L, p.scene_nits, tool.threads());
+        if (!stats_out.empty() || tone_needs_fovea(p.op))
+            add_fovea_stats(stats, L, p.scene_nits, p.fov);
+    }
     tool.mark("statistics");
     if (!stats_out.empty()) {
         std::string tmp = stats_out + ".tmp";

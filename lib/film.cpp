@@ -59,7 +59,7 @@ SampleExtent Film::sample_extent() const
 
 template<int NCH>
 void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside, int64_t& bad,
-                    bool count)
+                    bool count, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
     const int stride = nch + 2, ps = nch + 1;
@@ -71,12 +71,14 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
     for (size_t s = 0; s < n; ++s, rec += stride) {
         const float sx = rec[0], sy = rec[1];
-        bool finite = std::isfinite(sx) && std::isfinite(sy);
-        for (int c = 0; c < nch && finite; ++c)
-            finite = std::isfinite(rec[2 + c]);
-        if (!finite) {
-            bad += count;
-            continue;
+        if (validate) {  // add_samples validates its records while binning
+            bool finite = std::isfinite(sx) && std::isfinite(sy);
+            for (int c = 0; c < nch && finite; ++c)
+                finite = std::isfinite(rec[2 + c]);
+            if (!finite) {
+                bad += count;
+                continue;
+            }
         }
         // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w).
         const float dx = sx - 0.5f, dy = sy - 0.5f;
@@ -213,9 +215,9 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
         int64_t unused = 0;
         const float* rec = sorted.data() + s0 * stride;
         switch (m_nch) {
-        case 3: add_band<3>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
-        case 4: add_band<4>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
-        default: add_band<0>(rec, s1 - s0, yb0, yb1, unused, unused, false); break;
+        case 3: add_band<3>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
+        case 4: add_band<4>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
+        default: add_band<0>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
         }
     }, coarse(nb));
     m_samples += int64_t(n);
@@ -241,9 +243,9 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 std::copy(px, px + m_nch, r + 2);
             }
             switch (m_nch) {
-            case 3: add_band<3>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
-            case 4: add_band<4>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
-            default: add_band<0>(row.data(), size_t(w), yb0, yb1, unused, unused, false); break;
+            case 3: add_band<3>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
+            case 4: add_band<4>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
+            default: add_band<0>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
             }
         }
     }, coarse(nb));

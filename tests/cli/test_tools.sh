@@ -138,6 +138,7 @@ progressive() {
 check "--write-every writes while the renderer runs" progressive
 check "--to CIE-XYZ-D65 tags the output" bash -c "hdrfilter --to CIE-XYZ-D65 '$T/s.txt' -o '$T/xyz.exr' && iinfo -v '$T/xyz.exr' | grep -q 'hdrfilm:ColorSpace: \"CIE-XYZ-D65\"'"
 check "image mode downsamples" bash -c "hdrfilter --filter mitchell --resolution 256x128 '$IMG' | hdrgamma | hdrdither -o '$T/small.png' && iinfo '$T/small.png' | grep -q '256 x  128'"
+check "image mode skips NaN pixels kept by --nonfinite keep" bash -c "hdrfilter --nonfinite keep --filter mitchell '$T/nan.pfm' -o '$T/nan_f.exr' 2>/dev/null && oiiotool '$T/nan_f.exr' --printstats | grep -q 'NanCount: 0 0 0'"
 check "image mode box identity" bash -c "hdrfilter --keep-negative '$IMG' -o '$T/ident.exr' && idiff -q -a '$IMG' '$T/ident.exr' >/dev/null"
 printf 'HDRSAMPLES 1\nresolution 4 4\nchannels Y\nend\nnan 1 1\n2 2 1\n1e30 2 1\n' > "$T/nan.txt"
 check "NaN and outside samples: one warning with the counts" bash -c "[ \"\$(hdrfilter '$T/nan.txt' 2>&1 >'$T/nan.exr' | grep -c '1 samples outside the film and 1 with NaN/Inf skipped')\" = 1 ]"

@@ -61,8 +61,10 @@ public:
     static constexpr double kMinWeight = 1e-6;
 
 private:
+    // Adds the records to rows [yb0, yb1); `count`: tally what is skipped;
+    // `validate`: check for NaN/Inf (add_samples checks while binning).
     template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside,
-                                    int64_t& bad, bool count);
+                                    int64_t& bad, bool count, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;

@@ -65,8 +65,8 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
     const int stride = nch + 2, ps = nch + 1;
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
-    const int fx_max = 2 * int(std::ceil(m_xw)) + 2, fy_max = 2 * int(std::ceil(m_yw)) + 2;
-    std::vector<float> wx(fx_max), wy(fy_max);
+    const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
+    std::vector<float> wx(fx_max);
     std::vector<int> ifx(fx_max);
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
     for (size_t s = 0; s < n; ++s, rec += stride) {
@@ -147,7 +147,6 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
             }
         }
     }
-    (void)wy;
 }
 
 void Film::add_samples(const float* records, size_t n, int nthreads)

@@ -79,8 +79,6 @@ public:
     const std::string& output() const { return m_output; }
     /// "" when --format was not given.
     const std::string& format() const { return m_format; }
-    /// The file name to print for INPUT / OUTPUT ("-" is shown as such).
-    std::string input_label() const { return m_input; }
 
 private:
     std::string m_name, m_summary, m_example;

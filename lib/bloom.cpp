@@ -426,8 +426,12 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                     sum[cells[j] * 4 + c] += wts[j] * v[c];
         }
     }
-    const int Rl = int(std::ceil(d / k));
-    auto klow = [&](int dx, int dy) { return kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d); };
+    const int Rl = int(std::ceil(d / k)), nl = 2 * Rl + 1;
+    std::vector<double> Kl(size_t(nl) * nl);  // the kernel at cell offsets
+    for (int dy = -Rl; dy <= Rl; ++dy)
+        for (int dx = -Rl; dx <= Rl; ++dx)
+            Kl[size_t(dy + Rl) * nl + dx + Rl] = kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
+    auto klow = [&](int dx, int dy) { return Kl[size_t(dy + Rl) * nl + dx + Rl]; };
     std::vector<double> conv(nc * 4);
     if (only) {
         std::vector<uint8_t> done(nc, 0);

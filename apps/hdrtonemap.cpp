@@ -68,25 +68,25 @@ int main(int argc, const char** argv)
     if (!parse_tone_op(op, p.op))
         tool.usage_error("--op: '" + op + "' is not an operator (see --help)");
     if (acc == "exact")
-        p.accuracy = Accuracy::Exact;
+        p.common.accuracy = Accuracy::Exact;
     else if (acc == "draft")
-        p.accuracy = Accuracy::Draft;
+        p.common.accuracy = Accuracy::Draft;
     else if (acc != "fast")
         tool.usage_error("--accuracy: '" + acc + "' is not exact, fast or draft");
-    p.scene_nits = tool.number("--scene-nits", K, 1e-6, 1e12);
-    p.display_nits = tool.number("--display-nits", Ldmax, 1e-3, 1e6);
-    p.saturation = tool.number("--saturation", sat, 0, 4);
-    p.exposure = tool.number("--exposure", exposure, -100, 100);
-    p.percentile = tool.number("--percentile", percentile, 0, 100);
+    p.common.scene_nits = tool.number("--scene-nits", K, 1e-6, 1e12);
+    p.common.display_nits = tool.number("--display-nits", Ldmax, 1e-3, 1e6);
+    p.common.saturation = tool.number("--saturation", sat, 0, 4);
+    p.linear.exposure = tool.number("--exposure", exposure, -100, 100);
+    p.maxwhite.percentile = tool.number("--percentile", percentile, 0, 100);
     if (!yda.empty())
-        p.display_adaptation = tool.number("--display-adaptation", yda, 0, 1e6);
+        p.contrast.display_adaptation = tool.number("--display-adaptation", yda, 0, 1e6);
     if (!white.empty())
-        p.white = tool.number("--white", white, 1e-12, 1e30);
-    p.key = tool.number("--key", key, 1e-4, 100);
-    p.bias = tool.number("--bias", bias, 0.01, 0.99);
-    p.base_contrast = tool.number("--base-contrast", contrast, 1.0001, 1e6);
-    p.fov = tool.number("--fov", fov, 1, 360);
-    p.human = human;
+        p.nonlinear.white = p.reinhard02.white = tool.number("--white", white, 1e-12, 1e30);
+    p.reinhard02.key = p.reinhard02_local.key = tool.number("--key", key, 1e-4, 100);
+    p.drago03.bias = tool.number("--bias", bias, 0.01, 0.99);
+    p.durand02.base_contrast = tool.number("--base-contrast", contrast, 1.0001, 1e6);
+    p.ward97.fov = tool.number("--fov", fov, 1, 360);
+    p.ward97.human = human;
 
     OIIO::ImageBuf img = tool.read_input();
     if (img.nchannels() < 3)
@@ -104,9 +104,9 @@ int main(int argc, const char** argv)
     const bool own = !stats_out.empty() || (stats_in.empty() && (uses_stats || tool.verbose()));
     ToneStats stats;
     if (own) {
-        stats = compute_stats(L, p.scene_nits, tool.threads());
+        stats = compute_stats(L, p.common.scene_nits, tool.threads());
         if (!stats_out.empty() || tone_needs_fovea(p.op))
-            add_fovea_stats(stats, L, p.scene_nits, p.fov);
+            add_fovea_stats(stats, L, p.common.scene_nits, p.ward97.fov);
     }
     tool.mark("statistics");
     if (!stats_out.empty()) {
@@ -144,11 +144,11 @@ int main(int argc, const char** argv)
                      "hdrtonemap: %s: %lld pixels, log-average %.6g cd/m^2 (Yr %.6g), "
                      "min %.6g, max %.6g cd/m^2, key %.3g, luminance %.6f R + %.6f G + %.6f B\n",
                      tone_op_name(p.op), (long long)stats.count, stats.log_average(),
-                     stats.log_average() / p.scene_nits, stats.ymin, stats.ymax, p.key, w[0],
+                     stats.log_average() / p.common.scene_nits, stats.ymin, stats.ymax, p.reinhard02.key, w[0],
                      w[1], w[2]);
     std::vector<float> scale = tone_scale(L, stats, p, tool.threads());
     tool.mark(std::string("operator ") + tone_op_name(p.op));
-    apply_tone_scale(img, L, scale, p.saturation, tool.threads());
+    apply_tone_scale(img, L, scale, p.common.saturation, tool.threads());
     tool.mark("apply");
     tool.write_output(img);
     return kExitOk;

@@ -58,13 +58,13 @@ int main(int argc, char** argv)
         ToneStats s = compute_stats(L, 683);
         ToneParams p;
         p.op = op;
-        p.accuracy = Accuracy::Exact;
+        p.common.accuracy = Accuracy::Exact;
         std::vector<float> exact;
         double te = seconds([&] { exact = tone_scale(L, s, p); });
         std::printf("%-18s %-9s %5dx%-4d %10.1f %12s %12s\n", tone_op_name(op), "exact", w, h,
                     1000 * te, "0", "0");
         for (Accuracy a : {Accuracy::Fast, Accuracy::Draft}) {
-            p.accuracy = a;
+            p.common.accuracy = a;
             std::vector<float> got;
             double t = seconds([&] { got = tone_scale(L, s, p); });
             double sum = 0, worst = 0;

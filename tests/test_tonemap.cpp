@@ -4,6 +4,8 @@
 #include "hdrfilm/tonemap.h"
 #include "util.h"
 
+#include <OpenImageIO/imagebufalgo.h>
+
 #include <algorithm>
 #include <cfloat>
 #include <limits>
@@ -32,7 +34,7 @@ OIIO::ImageBuf run(const OIIO::ImageBuf& src, const ToneParams& p, const float* 
 {
     OIIO::ImageBuf img = src.copy(OIIO::TypeFloat);
     Luminance L = luminance(img, w);
-    ToneStats s = compute_stats(L, p.scene_nits);
+    ToneStats s = compute_stats(L, p.common.scene_nits);
     tonemap(img, w, s, p);
     return img;
 }
@@ -85,7 +87,7 @@ TEST(ToneFormulas, Linear)
 {
     ToneParams p;
     p.op = ToneOp::Linear;
-    p.exposure = 1.5;
+    p.linear.exposure = 1.5;
     expect_scale(scene(), p, [](double) { return std::pow(2.0, 1.5); });
 }
 
@@ -115,7 +117,7 @@ TEST(ToneFormulas, NonlinearPbrt)
     p.op = ToneOp::Nonlinear;
     const double Yw = log_average(img, 683) / 683;
     expect_scale(img, p, [&](double Y) { return (1 + Y / (Yw * Yw)) / (1 + Y); });
-    p.white = 3.0;
+    p.nonlinear.white = 3.0;
     expect_scale(img, p, [&](double Y) { return (1 + Y / 9.0) / (1 + Y); });
 }
 
@@ -210,7 +212,7 @@ TEST(ToneHardCases, EveryOperatorStaysFinite)
             for (Accuracy acc : {Accuracy::Fast, Accuracy::Exact}) {
                 ToneParams p;
                 p.op = op;
-                p.accuracy = acc;
+                p.common.accuracy = acc;
                 OIIO::ImageBuf out = run(c.img, p);
                 for (int y = 0; y < out.spec().height; ++y)
                     for (int x = 0; x < out.spec().width; ++x)
@@ -272,9 +274,9 @@ TEST(ToneLocal, FastIsCloseToExact)
         p.op = o.op;
         Luminance L = luminance(img, kW709);
         ToneStats s = compute_stats(L, 683);
-        p.accuracy = Accuracy::Exact;
+        p.common.accuracy = Accuracy::Exact;
         auto exact = tone_scale(L, s, p);
-        p.accuracy = Accuracy::Fast;
+        p.common.accuracy = Accuracy::Fast;
         auto fast = tone_scale(L, s, p);
         double sum = 0;
         for (size_t i = 0; i < exact.size(); ++i)
@@ -372,7 +374,7 @@ TEST(ToneFormulas, MaxWhitePercentile)
     OIIO::ImageBuf img = make_image(100, 1, 3, [](int x, int, int) { return float(x + 1); });
     ToneParams p;
     p.op = ToneOp::MaxWhite;
-    p.percentile = 50;
+    p.maxwhite.percentile = 50;
     OIIO::ImageBuf out = run(img, p);
     EXPECT_NEAR(px(out, 49, 0, 1), 1.0, 0.015);  // histogram resolution
     EXPECT_GT(px(out, 99, 0, 1), 1.9f);          // brighter pixels go past white
@@ -384,7 +386,7 @@ TEST(ToneFormulas, Saturation)
     ToneParams p;
     p.op = ToneOp::Reinhard02;
     OIIO::ImageBuf base = run(img, p);
-    p.saturation = 0.5;
+    p.common.saturation = 0.5;
     OIIO::ImageBuf out = run(img, p);
     for (int y = 0; y < 32; y += 3)
         for (int x = 0; x < 48; x += 5) {
@@ -406,7 +408,7 @@ TEST(ToneHardCases, NaNAndInfAfterThePolicyAndWard97Human)
         for (bool human : {false, true}) {
             ToneParams p;
             p.op = op;
-            p.human = human;
+            p.ward97.human = human;
             OIIO::ImageBuf out = run(img, p);
             for (int y = 0; y < 12; ++y)
                 for (int x = 0; x < 20; ++x)
@@ -417,10 +419,71 @@ TEST(ToneHardCases, NaNAndInfAfterThePolicyAndWard97Human)
     OIIO::ImageBuf hdr = scene(64, 32);
     ToneParams a, b;
     a.op = b.op = ToneOp::Ward97;
-    b.human = true;
+    b.ward97.human = true;
     OIIO::ImageBuf ra = run(hdr, a), rb = run(hdr, b);
     double diff = 0;
     for (int x = 0; x < 64; ++x)
         diff += std::abs(px(ra, x, 7, 1) - px(rb, x, 7, 1));
     EXPECT_GT(diff, 1e-3);
+}
+
+TEST(ToneIBA, EachOperatorsFunctionMatchesTheParamsPath)
+{
+    OIIO::ImageBuf img = scene(40, 24);
+    ToneCommon c;
+    using Fn = std::function<bool(OIIO::ImageBuf&, const OIIO::ImageBuf&)>;
+    const struct { ToneOp op; Fn fn; } ops[] = {
+        {ToneOp::Linear, [&](auto& d, auto& s) { return tonemap_linear(d, s, LinearParams{1.0}, c, kW709); }},
+        {ToneOp::MaxWhite, [&](auto& d, auto& s) { return tonemap_maxwhite(d, s, {}, c, kW709); }},
+        {ToneOp::Contrast, [&](auto& d, auto& s) { return tonemap_contrast(d, s, {}, c, kW709); }},
+        {ToneOp::HighContrast, [&](auto& d, auto& s) { return tonemap_highcontrast(d, s, {}, c, kW709); }},
+        {ToneOp::Nonlinear, [&](auto& d, auto& s) { return tonemap_nonlinear(d, s, {}, c, kW709); }},
+        {ToneOp::Reinhard02, [&](auto& d, auto& s) { return tonemap_reinhard02(d, s, {}, c, kW709); }},
+        {ToneOp::Reinhard02Local, [&](auto& d, auto& s) { return tonemap_reinhard02_local(d, s, {}, c, kW709); }},
+        {ToneOp::Drago03, [&](auto& d, auto& s) { return tonemap_drago03(d, s, {}, c, kW709); }},
+        {ToneOp::Durand02, [&](auto& d, auto& s) { return tonemap_durand02(d, s, {}, c, kW709); }},
+        {ToneOp::Ward97, [&](auto& d, auto& s) { return tonemap_ward97(d, s, {}, c, kW709); }},
+    };
+    for (const auto& o : ops) {
+        ToneParams p;
+        p.op = o.op;
+        p.linear.exposure = 1.0;
+        OIIO::ImageBuf want = run(img, p), got;
+        ASSERT_TRUE(o.fn(got, img)) << tone_op_name(o.op);
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 40; ++x)
+                for (int ch = 0; ch < 3; ++ch)
+                    ASSERT_EQ(px(got, x, y, ch), px(want, x, y, ch)) << tone_op_name(o.op);
+    }
+}
+
+TEST(ToneIBA, RegionOfInterest)
+{
+    OIIO::ImageBuf img = scene(40, 24);
+    const OIIO::ROI roi(10, 30, 4, 20, 0, 1, 0, 3);
+    ToneParams p;
+    p.op = ToneOp::Reinhard02;
+    OIIO::ImageBuf out;
+    ASSERT_TRUE(tonemap(out, img, p, kW709, nullptr, roi));
+    // Inside: the region tone mapped on its own statistics; outside: as it was.
+    OIIO::ImageBuf alone = run(OIIO::ImageBufAlgo::cut(img, roi), p);
+    for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const bool in = roi.contains(x, y);
+                ASSERT_EQ(px(out, x, y, c), in ? px(alone, x - 10, y - 4, c) : px(img, x, y, c))
+                    << x << "," << y;
+            }
+    // In place works too (dst is src).
+    OIIO::ImageBuf same = img.copy(OIIO::TypeFloat);
+    ASSERT_TRUE(tonemap(same, same, p, kW709));
+    EXPECT_EQ(px(same, 5, 5, 1), px(run(img, p), 5, 5, 1));
+}
+
+TEST(ToneIBA, RefusesWhatItCannotMap)
+{
+    OIIO::ImageBuf two = make_image(4, 4, 2, [](int, int, int) { return 1.0f; });
+    OIIO::ImageBuf out;
+    EXPECT_FALSE(tonemap(out, two, ToneParams{}, kW709));
+    EXPECT_TRUE(out.has_error());
 }

@@ -4,6 +4,7 @@
 #include "operators.h"
 
 #include <OpenImageIO/fmath.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/strutil.h>
 
@@ -385,7 +386,31 @@ void tonemap(ImageBuf& img, const float w[3], const ToneStats& s, const TonePara
              int nthreads)
 {
     Luminance L = luminance(img, w, nthreads);
-    apply_tone_scale(img, L, tone_scale(L, s, p, nthreads), p.saturation, nthreads);
+    apply_tone_scale(img, L, tone_scale(L, s, p, nthreads), p.common.saturation, nthreads);
+}
+
+bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const float w[3],
+             const ToneStats* stats, ROI roi, int nthreads)
+{
+    if (src.spec().format != TypeFloat || src.nchannels() < 3) {
+        dst.errorfmt("tonemap: needs a float image with 3 colour channels");
+        return false;
+    }
+    roi = roi.defined() ? roi_intersection(roi, src.roi()) : src.roi();
+    roi.chbegin = 0, roi.chend = src.nchannels();
+    // The region alone: its luminance, its statistics (unless given).
+    ImageBuf region = ImageBufAlgo::cut(src, roi, nthreads);
+    Luminance L = luminance(region, w, nthreads);
+    ToneStats own;
+    if (!stats) {
+        own = compute_stats(L, p.common.scene_nits, nthreads);
+        stats = &own;
+    }
+    apply_tone_scale(region, L, tone_scale(L, *stats, p, nthreads), p.common.saturation, nthreads);
+    ImageBuf out = src.copy(TypeFloat);
+    ImageBufAlgo::paste(out, roi.xbegin, roi.ybegin, roi.zbegin, 0, region, {}, nthreads);
+    dst = std::move(out);
+    return true;
 }
 
 void apply_tone_scale(ImageBuf& img, const Luminance& L, const std::vector<float>& scale,

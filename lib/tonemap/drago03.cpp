@@ -10,11 +10,11 @@ namespace hdrfilm::tmo {
 void drago03(const Luminance& L, const ToneStats& s, const ToneParams& p, Scale& scale,
              int nthreads)
 {
-    const double avg = s.log_average() / p.scene_nits;  // relative units
-    const double Lwmax = s.ymax / p.scene_nits / avg;
+    const double avg = s.log_average() / p.common.scene_nits;  // relative units
+    const double Lwmax = s.ymax / p.common.scene_nits / avg;
     const double divider = std::log10(Lwmax + 1);
-    const double biasP = std::log(p.bias) / std::log(0.5);
-    const double norm = (p.display_nits / 100) / (divider > 0 ? divider : 1);
+    const double biasP = std::log(p.drago03.bias) / std::log(0.5);
+    const double norm = (p.common.display_nits / 100) / (divider > 0 ? divider : 1);
     map_global(L, scale, nthreads, [&](double Yr) {
         const double Lw = std::max(Yr, kTiny) / avg;
         const double t = Lwmax > 0 ? std::pow(Lw / Lwmax, biasP) : 0;
@@ -24,3 +24,7 @@ void drago03(const Luminance& L, const ToneStats& s, const ToneParams& p, Scale&
 }
 
 }  // namespace hdrfilm::tmo
+
+namespace hdrfilm {
+HDRFILM_TONE_OP(tonemap_drago03, ToneOp::Drago03, drago03, Drago03Params)
+}  // namespace hdrfilm

@@ -15,17 +15,17 @@ void durand02(const Luminance& L, const ToneStats&, const ToneParams& p, Scale& 
 {
     const int w = L.width, h = L.height;
     const size_t n = L.Yr.size();
-    const double off = ToneStats::kDelta / p.scene_nits;
+    const double off = ToneStats::kDelta / p.common.scene_nits;
     std::vector<float> l(n), base(n);
     for (size_t i = 0; i < n; ++i)
         l[i] = float(std::log10(off + L.Yr[i]));
-    const double ss = std::max(0.5, p.sigma_space * std::max(w, h));
-    bilateral(l.data(), base.data(), w, h, ss, p.sigma_range, p.accuracy, nthreads);
+    const double ss = std::max(0.5, p.durand02.sigma_space * std::max(w, h));
+    bilateral(l.data(), base.data(), w, h, ss, p.durand02.sigma_range, p.common.accuracy, nthreads);
     float bmin = base[0], bmax = base[0];
     for (float b : base)
         bmin = std::min(bmin, b), bmax = std::max(bmax, b);
     const double range = double(bmax) - bmin;
-    const double c = range > 0 ? std::log10(p.base_contrast) / range : 1.0;
+    const double c = range > 0 ? std::log10(p.durand02.base_contrast) / range : 1.0;
     scale.resize(n);
     for (size_t i = 0; i < n; ++i) {
         const double lout = c * (double(base[i]) - bmax) + (double(l[i]) - base[i]);
@@ -35,3 +35,7 @@ void durand02(const Luminance& L, const ToneStats&, const ToneParams& p, Scale& 
 }
 
 }  // namespace hdrfilm::tmo
+
+namespace hdrfilm {
+HDRFILM_TONE_OP(tonemap_durand02, ToneOp::Durand02, durand02, Durand02Params)
+}  // namespace hdrfilm

@@ -35,7 +35,7 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
 {
     const int w = L.width, h = L.height;
     const size_t n = L.Yr.size();
-    const double K = p.scene_nits, Ldmax = p.display_nits;
+    const double K = p.common.scene_nits, Ldmax = p.common.display_nits;
     std::vector<float> Y(n);
     for (size_t i = 0; i < n; ++i)
         Y[i] = float(K * L.Yr[i]);
@@ -46,14 +46,14 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
     std::vector<float> Ya(n, -1.0f), prev_lc(n, 0.0f), prev_b(Y), b0(n), b1(n);
     size_t remaining = n;
     for (int width = 1; width <= 32 && remaining > 0; ++width) {
-        gaussian_blur(Y.data(), b0.data(), w, h, 0.5 * width, p.accuracy, nthreads);
+        gaussian_blur(Y.data(), b0.data(), w, h, 0.5 * width, p.common.accuracy, nthreads);
         if (width == 32) {
             for (size_t i = 0; i < n; ++i)
                 if (Ya[i] < 0)
                     Ya[i] = b0[i];
             break;
         }
-        gaussian_blur(Y.data(), b1.data(), w, h, 0.5 * 2 * width, p.accuracy, nthreads);
+        gaussian_blur(Y.data(), b1.data(), w, h, 0.5 * 2 * width, p.common.accuracy, nthreads);
         size_t done = 0;
         for (size_t i = 0; i < n; ++i) {
             if (Ya[i] >= 0)
@@ -82,4 +82,6 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
 }
 
 }  // namespace tmo
+HDRFILM_TONE_OP(tonemap_highcontrast, ToneOp::HighContrast, highcontrast, HighContrastParams)
+
 }  // namespace hdrfilm

@@ -36,6 +36,19 @@ inline void map_global(const Luminance& L, Scale& scale, int nthreads,
                                OIIO::paropt(nthreads));
 }
 
+// The ImageBufAlgo-shaped public function of an operator: its own
+// parameters, the common model, through the generic tonemap(dst, src, ...).
+#define HDRFILM_TONE_OP(FN, OP, MEMBER, PARAMS)                                              \
+    bool FN(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const PARAMS& p,                  \
+            const ToneCommon& c, const float w[3], OIIO::ROI roi, int nthreads)               \
+    {                                                                                        \
+        ToneParams tp;                                                                       \
+        tp.op = OP;                                                                          \
+        tp.common = c;                                                                       \
+        tp.MEMBER = p;                                                                       \
+        return tonemap(dst, src, tp, w, nullptr, roi, nthreads);                             \
+    }
+
 void linear(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void maxwhite(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void ward94(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);

@@ -10,8 +10,8 @@ namespace hdrfilm::tmo {
 void reinhard02(const Luminance& L, const ToneStats& s, const ToneParams& p, Scale& scale,
                 int nthreads)
 {
-    const double k = p.key / (s.log_average() / p.scene_nits);  // a / Lbar
-    const double Lwhite = p.white > 0 ? p.white : k * s.ymax / p.scene_nits;
+    const double k = p.reinhard02.key / (s.log_average() / p.common.scene_nits);  // a / Lbar
+    const double Lwhite = p.reinhard02.white > 0 ? p.reinhard02.white : k * s.ymax / p.common.scene_nits;
     const double inv_w2 = Lwhite > 0 ? 1.0 / (Lwhite * Lwhite) : 0.0;
     // Ld / Yr = k (1 + L / Lwhite^2) / (1 + L): finite as Yr -> 0.
     map_global(L, scale, nthreads, [&](double Yr) {
@@ -21,3 +21,7 @@ void reinhard02(const Luminance& L, const ToneStats& s, const ToneParams& p, Sca
 }
 
 }  // namespace hdrfilm::tmo
+
+namespace hdrfilm {
+HDRFILM_TONE_OP(tonemap_reinhard02, ToneOp::Reinhard02, reinhard02, Reinhard02Params)
+}  // namespace hdrfilm

@@ -15,7 +15,7 @@ void reinhard02_local(const Luminance& L, const ToneStats& s, const ToneParams& 
 {
     const int w = L.width, h = L.height;
     const size_t n = L.Yr.size();
-    const double k = p.key / (s.log_average() / p.scene_nits);
+    const double k = p.reinhard02_local.key / (s.log_average() / p.common.scene_nits);
     const double alpha1 = 0.35, ratio = 1.6;
     const int kScales = 8;
     std::vector<float> Ls(n);
@@ -25,17 +25,17 @@ void reinhard02_local(const Luminance& L, const ToneStats& s, const ToneParams& 
     // prev = V1(s_{i-1}), cur = V1(s_i), next = V1(s_{i+1}) = V2(s_i).
     std::vector<float> prev(n), cur(n), next(n), chosen(n, -1.0f);
     auto sigma = [&](double s) { return alpha1 * s / std::sqrt(2.0); };
-    gaussian_blur(Ls.data(), cur.data(), w, h, sigma(1), p.accuracy, nthreads);
+    gaussian_blur(Ls.data(), cur.data(), w, h, sigma(1), p.common.accuracy, nthreads);
     size_t remaining = n;
     double sc = 1;
     for (int i = 0; i < kScales && remaining > 0; ++i, sc *= ratio) {
-        gaussian_blur(Ls.data(), next.data(), w, h, sigma(sc * ratio), p.accuracy, nthreads);
-        const double bias = std::pow(2.0, p.phi) * p.key / (sc * sc);
+        gaussian_blur(Ls.data(), next.data(), w, h, sigma(sc * ratio), p.common.accuracy, nthreads);
+        const double bias = std::pow(2.0, p.reinhard02_local.phi) * p.reinhard02_local.key / (sc * sc);
         for (size_t j = 0; j < n; ++j) {
             if (chosen[j] >= 0)
                 continue;
             const double V = (double(cur[j]) - next[j]) / (bias + cur[j]);
-            if (std::abs(V) >= p.epsilon) {  // s_max is the scale before
+            if (std::abs(V) >= p.reinhard02_local.epsilon) {  // s_max is the scale before
                 chosen[j] = std::max(0.0f, i == 0 ? cur[j] : prev[j]);
                 --remaining;
             } else if (i == kScales - 1) {
@@ -55,3 +55,7 @@ void reinhard02_local(const Luminance& L, const ToneStats& s, const ToneParams& 
 }
 
 }  // namespace hdrfilm::tmo
+
+namespace hdrfilm {
+HDRFILM_TONE_OP(tonemap_reinhard02_local, ToneOp::Reinhard02Local, reinhard02_local, Reinhard02LocalParams)
+}  // namespace hdrfilm

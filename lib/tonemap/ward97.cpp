@@ -34,8 +34,8 @@ void ward97(const Luminance& L, const ToneStats& st, const ToneParams& p, Scale&
 {
     ToneStats s = st;
     if (s.fovea_hist.empty())
-        add_fovea_stats(s, L, p.scene_nits, p.fov);
-    const double K = p.scene_nits, Ldmax = p.display_nits, Ldmin = Ldmax / 100;
+        add_fovea_stats(s, L, p.common.scene_nits, p.ward97.fov);
+    const double K = p.common.scene_nits, Ldmax = p.common.display_nits, Ldmin = Ldmax / 100;
     const double lo = std::log(std::max(s.fovea_min, ToneStats::kDelta));
     const double hi = std::log(std::max(s.fovea_max, ToneStats::kDelta));
     const double drange = std::log(Ldmax / Ldmin);
@@ -76,7 +76,7 @@ void ward97(const Luminance& L, const ToneStats& st, const ToneParams& p, Scale&
         double trimmed = 0;
         for (int i = 0; i < nb; ++i) {
             double ceiling = T * db / drange;
-            if (p.human) {
+            if (p.ward97.human) {
                 const double Lw = std::exp(lo + (i + 0.5) * db);
                 const double Pi = 0.5 * (P[i] + P[i + 1]);
                 const double Ld = std::exp(std::log(Ldmin) + drange * Pi);
@@ -102,4 +102,6 @@ void ward97(const Luminance& L, const ToneStats& st, const ToneParams& p, Scale&
 }
 
 }  // namespace tmo
+HDRFILM_TONE_OP(tonemap_ward97, ToneOp::Ward97, ward97, Ward97Params)
+
 }  // namespace hdrfilm

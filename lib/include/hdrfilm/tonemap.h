@@ -80,25 +80,52 @@ bool tone_op_is_global(ToneOp op);
 /// How exactly the local operators evaluate their filters.
 enum class Accuracy { Exact, Fast, Draft };
 
+/// What every operator shares: the common model's constants.
+struct ToneCommon {
+    double scene_nits = 683;   ///< K, pbrt's luminous efficacy
+    double display_nits = 100; ///< Ldmax, pbrt's maxDisplayY
+    double saturation = 1;     ///< C_out = (C_in / Y_in)^s Y_out
+    Accuracy accuracy = Accuracy::Fast;  ///< the local operators' filters
+};
+
+// Each operator's parameters, with its paper's (or pbrt's) defaults.
+struct LinearParams { double exposure = 0; };            ///< stops
+struct MaxWhiteParams { double percentile = 100; };      ///< 100 = the maximum
+struct ContrastParams { double display_adaptation = -1; };  ///< Yda cd/m^2; < 0 = Ldmax / 2
+struct HighContrastParams {};                            ///< pbrt's has none
+struct NonlinearParams { double white = -1; };           ///< Yw (relative); < 0 = log-average
+struct Reinhard02Params {
+    double key = 0.18;   ///< a
+    double white = -1;   ///< Lwhite; < 0 = the largest L
+};
+struct Reinhard02LocalParams {
+    double key = 0.18, phi = 8, epsilon = 0.05;
+};
+struct Drago03Params { double bias = 0.85; };
+struct Durand02Params {
+    double base_contrast = 5;
+    double sigma_space = 0.02;  ///< fraction of max(width, height)
+    double sigma_range = 0.4;   ///< log10 units
+};
+struct Ward97Params {
+    double fov = 40;     ///< degrees across the image width
+    bool human = false;  ///< the human contrast-sensitivity ceiling
+};
+
+/// An operator and all parameters (what hdrtonemap's options fill in).
 struct ToneParams {
     ToneOp op = ToneOp::Reinhard02;
-    double scene_nits = 683;   ///< K
-    double display_nits = 100; ///< Ldmax
-    double saturation = 1;
-    Accuracy accuracy = Accuracy::Fast;
-
-    double exposure = 0;       ///< linear: stops
-    double percentile = 100;   ///< maxwhite: 100 = the maximum
-    double display_adaptation = -1;  ///< contrast: Yda (cd/m^2), < 0 = Ldmax / 2
-    double white = -1;         ///< nonlinear, reinhard02: Yw / Lwhite, < 0 = default
-    double key = 0.18;         ///< reinhard02: a
-    double phi = 8, epsilon = 0.05;  ///< reinhard02-local
-    double bias = 0.85;        ///< drago03
-    double base_contrast = 5;  ///< durand02
-    double sigma_space = 0.02; ///< durand02: fraction of max(width, height)
-    double sigma_range = 0.4;  ///< durand02: log10 units
-    double fov = 40;           ///< ward97: degrees across the image width
-    bool human = false;        ///< ward97: human contrast-sensitivity ceiling
+    ToneCommon common;
+    LinearParams linear;
+    MaxWhiteParams maxwhite;
+    ContrastParams contrast;
+    HighContrastParams highcontrast;
+    NonlinearParams nonlinear;
+    Reinhard02Params reinhard02;
+    Reinhard02LocalParams reinhard02_local;
+    Drago03Params drago03;
+    Durand02Params durand02;
+    Ward97Params ward97;
 };
 
 /// Whether the operator needs the foveal histogram.
@@ -115,10 +142,43 @@ std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const Tone
 void apply_tone_scale(OIIO::ImageBuf& img, const Luminance& L, const std::vector<float>& scale,
                       double saturation, int nthreads = 0);
 
-/// ImageBufAlgo-shaped: tone maps the first three channels of float `img`
-/// in place with the luminance weights `w`; other channels are untouched.
+/// Tone maps the first three channels of float `img` in place with the
+/// luminance weights `w` and statistics `s`; other channels are untouched.
 void tonemap(OIIO::ImageBuf& img, const float w[3], const ToneStats& s, const ToneParams& p,
              int nthreads = 0);
+
+/// ImageBufAlgo-shaped: `dst` = `src` tone mapped by `p.op` within `roi`
+/// (default all; statistics from that region unless `stats` is given),
+/// `src`'s other pixels and channels copied.  `w`: the luminance weights of
+/// `src`'s colour space (ColorConfig::luminance_weights).  False and an
+/// error on `dst` for a non-float image or fewer than 3 channels.
+bool tonemap(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ToneParams& p,
+             const float w[3], const ToneStats* stats = nullptr, OIIO::ROI roi = {},
+             int nthreads = 0);
+
+// One ImageBufAlgo-shaped function per operator (lib/tonemap/<name>.cpp).
+bool tonemap_linear(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const LinearParams& p,
+                    const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_maxwhite(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const MaxWhiteParams& p,
+                      const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_contrast(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ContrastParams& p,
+                      const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_highcontrast(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src,
+                          const HighContrastParams& p, const ToneCommon& c, const float w[3],
+                          OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_nonlinear(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const NonlinearParams& p,
+                       const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_reinhard02(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const Reinhard02Params& p,
+                        const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_reinhard02_local(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src,
+                              const Reinhard02LocalParams& p, const ToneCommon& c, const float w[3],
+                              OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_drago03(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const Drago03Params& p,
+                     const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_durand02(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const Durand02Params& p,
+                      const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
+bool tonemap_ward97(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const Ward97Params& p,
+                    const ToneCommon& c, const float w[3], OIIO::ROI roi = {}, int nthreads = 0);
 
 // ---- building blocks, one file each under lib/tonemap/ -----------------
 

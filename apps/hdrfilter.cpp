@@ -124,21 +124,16 @@ int main(int argc, const char** argv)
         colorspace = h.colorspace;
     } else {
         // An image: a file through the shared reader; standard input, whose
-        // first bytes are read already, from memory.
+        // first bytes are read already, with those bytes put back in front.
         if (in != "-") {
             ::close(fd);
             fd = -1;
             src = tool.read_input();
         } else {
-            std::vector<unsigned char> bytes(head.begin(), head.end());
-            char buf[1 << 16];
-            for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;)
-                bytes.insert(bytes.end(), buf, buf + n);
             ReadOptions ro;
             ro.max_pixels = tool.max_pixels();
-            if (!read_image_from_memory(bytes, src, err, ro))
+            if (!read_image_from_fd(fd, head, src, err, ro))
                 tool.fail(in, err);
-            bytes = {};
             tool.mark("read " + in);
             src = tool.finish_input(std::move(src));
         }

@@ -86,6 +86,18 @@ public:
         }
         return done;
     }
+    // Appends bytes already read.
+    void append(const unsigned char* data, size_t size)
+    {
+        while (size > 0) {
+            if (m_blocks.empty() || m_blocks.back().used == kBlock)
+                m_blocks.push_back({std::unique_ptr<unsigned char[]>(new unsigned char[kBlock]), 0});
+            Block& b = m_blocks.back();
+            const size_t n = std::min(size, kBlock - b.used);
+            memcpy(b.data.get() + b.used, data, n);
+            b.used += n, m_size += n, data += n, size -= n;
+        }
+    }
     // Reads all of file descriptor `fd`.
     bool fill(int fd, std::string& err)
     {
@@ -308,6 +320,20 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
 
 }  // namespace
 
+bool read_image_from_fd(int fd, const std::string& prefix, ImageBuf& dst, std::string& err,
+                        const ReadOptions& opt)
+{
+    BlockReader blocks;
+    blocks.append(reinterpret_cast<const unsigned char*>(prefix.data()), prefix.size());
+    if (!blocks.fill(fd, err))
+        return false;
+    if (blocks.size() == 0) {
+        err = "empty input";
+        return false;
+    }
+    return decode(blocks, blocks.head(), blocks.head_size(), dst, err, opt);
+}
+
 bool read_image_from_memory(const std::vector<unsigned char>& bytes,
                             ImageBuf& dst, std::string& err,
                             const ReadOptions& opt)
@@ -329,14 +355,12 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
                   "(give a file name, or pipe an image in)";
             return false;
         }
-        BlockReader blocks;
-        if (!blocks.fill(0, err))
-            return false;
-        if (blocks.size() == 0) {
-            err = "empty input (nothing on standard input)";
+        if (!read_image_from_fd(0, "", dst, err, opt)) {
+            if (err == "empty input")
+                err = "empty input (nothing on standard input)";
             return false;
         }
-        return decode(blocks, blocks.head(), blocks.head_size(), dst, err, opt);
+        return true;
     }
     struct stat st;
     if (::stat(path.c_str(), &st) != 0) {

@@ -37,6 +37,12 @@ std::string detect_format(const unsigned char* bytes, size_t size);
 bool read_image(const std::string& path, OIIO::ImageBuf& dst, std::string& err,
                 const ReadOptions& opt = {});
 
+/// Read an image from file descriptor `fd` to its end, `prefix` holding bytes
+/// already read from it (a tool that peeked at the first bytes).  Held in
+/// blocks while decoding, never as one growing buffer.
+bool read_image_from_fd(int fd, const std::string& prefix, OIIO::ImageBuf& dst,
+                        std::string& err, const ReadOptions& opt = {});
+
 /// Read an image held in memory (the bytes of a whole file).
 bool read_image_from_memory(const std::vector<unsigned char>& bytes,
                             OIIO::ImageBuf& dst, std::string& err,

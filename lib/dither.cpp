@@ -59,6 +59,12 @@ inline uint64_t mix(uint64_t z)
     return z ^ (z >> 31);
 }
 
+// The noise seed of one pixel's channel: a function of (seed, x, y, c) only.
+inline uint64_t pixel_hash(uint64_t seed, int x, int y, int c)
+{
+    return mix(seed ^ mix((uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 16 + uint64_t(c)));
+}
+
 // Uniform in [0,1), 24 bits.
 inline float unit(uint64_t h) { return float(h >> 40) * (1.0f / 16777216.0f); }
 
@@ -194,12 +200,12 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, int nthre
                     switch (p.method) {
                     case DitherMethod::None: break;
                     case DitherMethod::Uniform: {
-                        uint64_t h = mix(p.seed ^ mix((uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 16 + c));
+                        uint64_t h = pixel_hash(p.seed, x, y, c);
                         noise = a2 * (unit(h) - 0.5f);
                         break;
                     }
                     case DitherMethod::TPDF: {
-                        uint64_t h = mix(p.seed ^ mix((uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 16 + c));
+                        uint64_t h = pixel_hash(p.seed, x, y, c);
                         uint64_t h2 = mix(h);
                         noise = a2 * (unit(h) - 0.5f) + a2 * (unit(h2) - 0.5f);
                         break;

@@ -149,10 +149,15 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
     }
 }
 
+int Film::bands(int nthreads) const
+{
+    const int n = nthreads > 0 ? nthreads : int(std::max(1u, std::thread::hardware_concurrency()));
+    return std::clamp(n, 1, std::max(1, m_ny));
+}
+
 void Film::add_samples(const float* records, size_t n, int nthreads)
 {
-    int nb = nthreads > 0 ? nthreads : int(std::max(1u, std::thread::hardware_concurrency()));
-    nb = std::clamp(nb, 1, std::max(1, m_ny));
+    int nb = bands(nthreads);
     const int stride = m_nch + 2;
     // Binning: samples in random order make nearly every one a cache miss
     // in the accumulation buffer, so a batch is first sorted by 32 x 32
@@ -224,8 +229,7 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
 
 void Film::add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads)
 {
-    int nb = nthreads > 0 ? nthreads : int(std::max(1u, std::thread::hardware_concurrency()));
-    nb = std::clamp(nb, 1, std::max(1, m_ny));
+    int nb = bands(nthreads);
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
         const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
         // Input rows j whose footprint can reach [yb0, yb1): sample y is

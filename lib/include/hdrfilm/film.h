@@ -63,6 +63,7 @@ public:
 private:
     // Adds the records to rows [yb0, yb1); `count`: tally what is skipped;
     // `validate`: check for NaN/Inf (add_samples checks while binning).
+    int bands(int nthreads) const;  // bands of rows, one per thread
     template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside,
                                     int64_t& bad, bool count, bool validate);
     FilmParams m_p;

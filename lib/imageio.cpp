@@ -311,10 +311,12 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
     const std::string fake = std::string("stdin.")
                              + extension_for(fmt == "openexr" ? "exr" : fmt);
     auto in = open_input(fmt, fake, &proxy, err);
-    if (!in)
-        return false;
-    bool ok = read_opened(*in, fmt, dst, err, opt);
-    in->close();
+    bool ok = in && read_opened(*in, fmt, dst, err, opt);
+    if (in)
+        in->close();
+    // OIIO's messages name the placeholder file; say what it stands for.
+    for (size_t at; (at = err.find("\"" + fake + "\"")) != std::string::npos;)
+        err.replace(at, fake.size() + 2, "standard input");
     return ok;
 }
 

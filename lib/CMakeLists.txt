@@ -38,9 +38,11 @@ target_include_directories(hdrfilm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(hdrfilm PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-# KISS FFT (BSD; Debian's libkissfft-dev ships the float build) for hdrbloom.
-find_package(kissfft CONFIG REQUIRED COMPONENTS SHARED float)
-target_link_libraries(hdrfilm PRIVATE kissfft::kissfft-float)
+# KISS FFT (BSD, Debian's libkissfft-dev) for hdrbloom: its C++ template
+# kissfft.hh, header-only, in double.  (The compiled library Debian ships is
+# float only.)
+find_path(KISSFFT_INCLUDE_DIR kissfft.hh PATH_SUFFIXES kissfft REQUIRED)
+target_include_directories(hdrfilm SYSTEM PRIVATE ${KISSFFT_INCLUDE_DIR})
 target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO
                                      Threads::Threads)
 target_compile_definitions(hdrfilm PRIVATE

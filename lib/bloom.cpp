@@ -1,9 +1,8 @@
 // hdrbloom's glow: pbrt's (1 - r/d)^4 filter, normalised by the weights
 // inside the image.  Three ways to the same sum (see bloom.h):
 //   direct -- the definition, O(N d^2), the reference;
-//   fft    -- convolution by FFT (KISS FFT, float), with the few brightest
-//             pixels summed directly: float FFT round-off is ~1e-7 of the
-//             total energy, which a sun would spread over the dark pixels;
+//   fft    -- the numerators by FFT convolution (KISS FFT in double), the
+//             weight sums exactly by a summed-area table;
 //   fast   -- the sums at a resolution reduced by k (the kernel is smooth
 //             and wide), bilinear back up, the centre term removed exactly.
 // auto checks fast against direct on sampled pixels and falls back.
@@ -14,12 +13,13 @@
 #include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 
-#include <kiss_fft.h>
-#include <kiss_fftr.h>
+#include <kissfft.hh>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
+#include <complex>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -64,19 +64,57 @@ namespace {
 // pbrt's glow kernel.
 inline double kernel(double r, double d) { return r < d ? std::pow(1 - r / d, 4) : 0.0; }
 
-// The kernel tabulated for offsets -R..R (R = ceil d), row-major, with the
-// centre left out unless `center`.
-std::vector<float> kernel_table(double d, bool center)
-{
-    const int R = int(std::ceil(d)), n = 2 * R + 1;
-    std::vector<float> K(size_t(n) * n);
-    for (int dy = -R; dy <= R; ++dy)
-        for (int dx = -R; dx <= R; ++dx)
-            K[size_t(dy + R) * n + dx + R]
-                = (!center && dx == 0 && dy == 0)
-                      ? 0.0f : float(kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d));
-    return K;
-}
+// The kernel tabulated for the offsets that can occur in a w x h image,
+// |dx| <= Rx = min(ceil d, w - 1), |dy| <= Ry = min(ceil d, h - 1) (d may
+// exceed the image), with the centre left out unless `center`.
+struct KernelTable {
+    int Rx = 0, Ry = 0, nx = 1;
+    std::vector<float> v;
+    KernelTable(double d, bool center, int w, int h)
+    {
+        const int R = int(std::ceil(d));
+        Rx = std::clamp(R, 0, w - 1), Ry = std::clamp(R, 0, h - 1), nx = 2 * Rx + 1;
+        v.resize(size_t(nx) * (2 * Ry + 1));
+        for (int dy = -Ry; dy <= Ry; ++dy)
+            for (int dx = -Rx; dx <= Rx; ++dx)
+                v[size_t(dy + Ry) * nx + dx + Rx]
+                    = (!center && dx == 0 && dy == 0)
+                          ? 0.0f : float(kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d));
+    }
+    /// Row dy, indexed by dx.
+    const float* row(int dy) const { return &v[size_t(dy + Ry) * nx + Rx]; }
+    float at(int dx, int dy) const { return row(dy)[dx]; }
+};
+
+// The weights that fall inside the image at each pixel, exactly: the sum
+// of the table over the rectangle of offsets that stay inside, from its
+// summed-area table (four lookups a pixel, in double).
+class WeightSums {
+public:
+    WeightSums(const KernelTable& K, int w, int h)
+        : m_K(K), m_w(w), m_h(h), m_sx(K.nx + 1), m_sat(size_t(K.nx + 1) * (2 * K.Ry + 2), 0.0)
+    {
+        for (int j = 0; j < 2 * K.Ry + 1; ++j)
+            for (int i = 0; i < K.nx; ++i)
+                m_sat[size_t(j + 1) * m_sx + i + 1] = K.v[size_t(j) * K.nx + i]
+                    + m_sat[size_t(j) * m_sx + i + 1] + m_sat[size_t(j + 1) * m_sx + i]
+                    - m_sat[size_t(j) * m_sx + i];
+    }
+    double at(int x, int y) const
+    {
+        // Offsets dx in [max(-Rx, -x), min(Rx, w-1-x)], likewise dy; as
+        // table indices i = dx + Rx, the half-open [i0, i1).
+        const int i0 = std::max(-m_K.Rx, -x) + m_K.Rx, i1 = std::min(m_K.Rx, m_w - 1 - x) + m_K.Rx + 1;
+        const int j0 = std::max(-m_K.Ry, -y) + m_K.Ry, j1 = std::min(m_K.Ry, m_h - 1 - y) + m_K.Ry + 1;
+        auto S = [&](int j, int i) { return m_sat[size_t(j) * m_sx + i]; };
+        return S(j1, i1) - S(j0, i1) - S(j1, i0) + S(j0, i0);
+    }
+
+private:
+    const KernelTable& m_K;
+    int m_w, m_h, m_sx;
+    std::vector<double> m_sat;
+};
 
 // The source S: three float planes (the glowing colour).
 struct Source {
@@ -115,15 +153,15 @@ inline float no_glow(const Source& s, const BloomParams& p, int c, size_t i)
     return p.threshold >= 0 ? 0.0f : s.c[c][i];
 }
 
-// The definition at one pixel, in double; K = kernel_table(d, center).
-void direct_at(const Source& s, double d, const std::vector<float>& K, int x, int y,
+// The definition at one pixel, in double.
+void direct_at(const Source& s, double d, const KernelTable& K, int x, int y,
                double out[3], double& den)
 {
-    const int R = int(std::ceil(d)), n = 2 * R + 1;
+    const int R = int(std::ceil(d));
     double num[3] = {0, 0, 0};
     den = 0;
     for (int yy = std::max(0, y - R); yy <= std::min(s.h - 1, y + R); ++yy) {
-        const float* krow = &K[size_t(yy - y + R) * n + R];
+        const float* krow = K.row(yy - y);
         for (int xx = std::max(0, x - R); xx <= std::min(s.w - 1, x + R); ++xx) {
             const double f = krow[xx - x];
             const size_t i = size_t(yy) * s.w + xx;
@@ -139,7 +177,7 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
                  int nthreads)
 {
     const int R = int(std::ceil(d));
-    const std::vector<float> K = kernel_table(d, p.include_center);
+    const KernelTable K(d, p.include_center, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
             double n0 = 0, n1 = 0, n2 = 0, dn = 0;
@@ -147,7 +185,7 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
                 const int yy = int(y) + dy;
                 if (yy < 0 || yy >= s.h)
                     continue;
-                const float* krow = &K[size_t(dy + R) * (2 * R + 1) + R];
+                const float* krow = K.row(dy);
                 const int x0 = std::max(-R, -x), x1 = std::min(R, s.w - 1 - x);
                 const float* r0 = &s.c[0][size_t(yy) * s.w + x];
                 const float* r1 = &s.c[1][size_t(yy) * s.w + x];
@@ -168,12 +206,10 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
     }, coarse(nthreads));
 }
 
-// Smallest even n' >= n whose factors are 2, 3 and 5 (KISS FFT's fast radices).
+// Smallest n' >= n whose factors are 2, 3 and 5 (KISS FFT's fast radices).
 int fft_size(int n)
 {
-    for (int m = std::max(2, n);; ++m) {
-        if (m % 2)
-            continue;
+    for (int m = std::max(1, n);; ++m) {
         int r = m;
         for (int f : {2, 3, 5})
             while (r % f == 0)
@@ -193,7 +229,7 @@ struct Bright {
     std::vector<uint8_t> mask;  // 1 where a pixel is one of them
 };
 
-Bright select_bright(const Source& s, double d, BloomReport* report)
+Bright select_bright(const Source& s, double d, double times_mean, BloomReport* report)
 {
     const size_t npix = s.c[0].size();
     std::vector<float> mag(npix);
@@ -208,7 +244,7 @@ Bright select_bright(const Source& s, double d, BloomReport* report)
     if (!(mean > 0))
         return {bright, std::vector<uint8_t>(npix, 0)};
     for (size_t i = 0; i < npix; ++i)
-        if (mag[i] > 100 * mean)
+        if (mag[i] > times_mean * mean)
             bright.push_back(i);
     if (bright.size() > budget) {
         std::nth_element(bright.begin(), bright.begin() + budget, bright.end(),
@@ -225,157 +261,191 @@ Bright select_bright(const Source& s, double d, BloomReport* report)
     return b;
 }
 
-// num[i*3+c] += f(|p_i - q|) S_c(q) over the bright pixels q, in double.
+// num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q, in double:
+// along each row, the chord of the disc.
 void add_bright(const Source& s, const std::vector<size_t>& bright, double d, bool center,
-                std::vector<double>& num, int nthreads)
+                std::vector<double> num[3], int nthreads)
 {
     if (bright.empty())
         return;
-    const int R = int(std::ceil(d)), n = 2 * R + 1;
-    const std::vector<float> K = kernel_table(d, center);
+    const int R = int(std::ceil(d));
+    const KernelTable K(d, center, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        double* o0 = &num[0][size_t(y) * s.w];
+        double* o1 = &num[1][size_t(y) * s.w];
+        double* o2 = &num[2][size_t(y) * s.w];
         for (size_t q : bright) {
             const int qx = int(q % s.w), qy = int(q / s.w);
             const int dy = int(y) - qy;
             if (dy < -R || dy > R)
                 continue;
-            const float* krow = &K[size_t(dy + R) * n + R];
+            const int half = std::min(R, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
+            const float* krow = K.row(dy) - qx;
             const double v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
-            double* o = &num[size_t(y) * s.w * 3];
-            for (int x = std::max(0, qx - R); x <= std::min(s.w - 1, qx + R); ++x) {
-                const double f = krow[x - qx];
-                o[x * 3] += f * v0, o[x * 3 + 1] += f * v1, o[x * 3 + 2] += f * v2;
+            const int x1 = std::min(s.w - 1, qx + half);
+            for (int x = std::max(0, qx - half); x <= x1; ++x) {
+                const double f = krow[x];
+                o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
             }
         }
     }, coarse(nthreads));
 }
 
-// A 2-D real FFT of M x N (N even) from KISS FFT's 1-D transforms: real
-// rows, then complex columns.  (Debian's kiss_fftndr_alloc, 131.1.0,
-// returns NULL for ordinary sizes such as 64 x 64.)  Not thread-safe: one
-// per thread.
-class RealFFT2 {
-public:
-    RealFFT2(int M, int N)
-        : m_M(M), m_N(N), m_NF(N / 2 + 1),
-          m_rf(kiss_fftr_alloc(N, 0, nullptr, nullptr)), m_ri(kiss_fftr_alloc(N, 1, nullptr, nullptr)),
-          m_cf(kiss_fft_alloc(M, 0, nullptr, nullptr)), m_ci(kiss_fft_alloc(M, 1, nullptr, nullptr)),
-          m_a(M), m_b(M)
-    {
-    }
-    ~RealFFT2()
-    {
-        kiss_fftr_free(m_rf), kiss_fftr_free(m_ri), kiss_fft_free(m_cf), kiss_fft_free(m_ci);
-    }
-    RealFFT2(const RealFFT2&) = delete;
-    RealFFT2& operator=(const RealFFT2&) = delete;
-    bool ok() const { return m_rf && m_ri && m_cf && m_ci; }
+using cpx = std::complex<double>;
 
-    // in: M x N reals; out: M x (N/2+1) complex.
-    void forward(const float* in, kiss_fft_cpx* out)
+// A 2-D complex FFT of M x N, in place, in double: KISS FFT's C++ template
+// (kissfft.hh, header-only in Debian's libkissfft-dev; the compiled library
+// Debian ships is float only, whose round-off of ~1e-7 of the total energy
+// would swamp the dark pixels beside a sun).  Rows, then columns in blocks
+// of 8 gathered into contiguous buffers; both shared out among threads.
+// Unnormalised: forward then inverse multiplies by M N.
+class FFT2 {
+public:
+    FFT2(int M, int N, bool inverse) : m_M(M), m_N(N), m_rows(N, inverse), m_cols(M, inverse) {}
+
+    /// Rows from `rows` on are zero (their row transforms are skipped),
+    /// and only the first `cols` columns are wanted.
+    void transform(cpx* a, int nthreads, int rows = -1, int cols = -1) const
     {
-        for (int y = 0; y < m_M; ++y)
-            kiss_fftr(m_rf, in + size_t(y) * m_N, out + size_t(y) * m_NF);
-        columns(out, m_cf);
-    }
-    // in (overwritten): M x (N/2+1) complex; out: M x N reals, times M N.
-    void inverse(kiss_fft_cpx* in, float* out)
-    {
-        columns(in, m_ci);
-        for (int y = 0; y < m_M; ++y)
-            kiss_fftri(m_ri, in + size_t(y) * m_NF, out + size_t(y) * m_N);
+        rows = rows < 0 ? m_M : rows, cols = cols < 0 ? m_N : cols;
+        parallel_for(int64_t(0), int64_t(rows), [&](int64_t y) {
+            std::vector<cpx> out(m_N);
+            m_rows.transform(a + y * m_N, out.data());
+            std::copy(out.begin(), out.end(), a + y * m_N);
+        }, coarse(nthreads));
+        const int B = 8;
+        parallel_for(int64_t(0), int64_t((cols + B - 1) / B), [&](int64_t b) {
+            const int x0 = int(b) * B, nb = std::min(B, cols - x0);
+            std::vector<cpx> in(size_t(m_M) * B), out(m_M);
+            for (int y = 0; y < m_M; ++y)
+                for (int j = 0; j < nb; ++j)
+                    in[size_t(j) * m_M + y] = a[size_t(y) * m_N + x0 + j];
+            for (int j = 0; j < nb; ++j) {
+                m_cols.transform(&in[size_t(j) * m_M], out.data());
+                for (int y = 0; y < m_M; ++y)
+                    a[size_t(y) * m_N + x0 + j] = out[y];
+            }
+        }, coarse(nthreads));
     }
 
 private:
-    void columns(kiss_fft_cpx* data, kiss_fft_cfg cfg)
-    {
-        for (int x = 0; x < m_NF; ++x) {
-            for (int y = 0; y < m_M; ++y)
-                m_a[y] = data[size_t(y) * m_NF + x];
-            kiss_fft(cfg, m_a.data(), m_b.data());
-            for (int y = 0; y < m_M; ++y)
-                data[size_t(y) * m_NF + x] = m_b[y];
-        }
-    }
-    int m_M, m_N, m_NF;
-    kiss_fftr_cfg m_rf, m_ri;
-    kiss_fft_cfg m_cf, m_ci;
-    std::vector<kiss_fft_cpx> m_a, m_b;
+    int m_M, m_N;
+    kissfft<double> m_rows, m_cols;
 };
 
-// Each of `planes` (w x h floats) becomes its linear convolution with the
-// kernel k(dx, dy), |dx|, |dy| <= R, restricted to the image: zero-padded
-// FFTs, one plane per thread.
-void fft_convolve(std::vector<std::vector<float>>& planes, int w, int h, int R,
+// Each of `planes` (w x h reals) becomes its linear convolution with the
+// even kernel k(dx, dy) = k(-dx, -dy), |dx| <= Rx, |dy| <= Ry, restricted
+// to the image.  Zero padding to M >= h + Ry, N >= w + Rx keeps the
+// circular convolution from wrapping into the image.
+//
+// Real planes travel two to a complex transform, z = a + i b: the kernel
+// being real and even, its spectrum K^ is real, so IFFT(FFT(z) K^) =
+// a*k + i b*k exactly, with no unpacking.  The kernel itself rides with the
+// first plane, K^ and that plane's spectrum then separated by Hermitian
+// symmetry, F(u) = (Z(u) + conj Z(-u)) / 2, i G(u) = (Z(u) - conj Z(-u)) / 2.
+void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx, int Ry,
                   const std::function<double(int, int)>& k, int nthreads)
 {
-    const int M = fft_size(h + R), N = fft_size(w + R), NF = N / 2 + 1;
-    std::vector<kiss_fft_cpx> kf(size_t(M) * NF);
-    {
-        std::vector<float> kt(size_t(M) * N, 0.0f);
-        for (int dy = -R; dy <= R; ++dy)
-            for (int dx = -R; dx <= R; ++dx)
-                kt[size_t((dy + M) % M) * N + (dx + N) % N] = float(k(dx, dy));
-        RealFFT2 fft(M, N);
-        fft.forward(kt.data(), kf.data());
-    }
-    const float scale = 1.0f / (float(M) * N);
-    parallel_for(int64_t(0), int64_t(planes.size()), [&](int64_t pl) {
-        RealFFT2 fft(M, N);
-        std::vector<float> t(size_t(M) * N, 0.0f);
-        std::vector<float>& plane = planes[pl];
-        for (int y = 0; y < h; ++y)
-            std::copy(&plane[size_t(y) * w], &plane[size_t(y) * w] + w, &t[size_t(y) * N]);
-        std::vector<kiss_fft_cpx> f(size_t(M) * NF);
-        fft.forward(t.data(), f.data());
-        for (size_t i = 0; i < f.size(); ++i) {
-            const kiss_fft_cpx a = f[i], b = kf[i];
-            f[i].r = a.r * b.r - a.i * b.i;
-            f[i].i = a.r * b.i + a.i * b.r;
-        }
-        fft.inverse(f.data(), t.data());
+    const int P = int(planes.size());
+    if (P == 0)
+        return;
+    const int M = fft_size(h + Ry), N = fft_size(w + Rx);
+    const size_t MN = size_t(M) * N;
+    const FFT2 fwd(M, N, false), inv(M, N, true);
+
+    // Forward: (kernel, plane 0), (1, 2), (3, 4), ...
+    auto load = [&](std::vector<cpx>& z, int a, int b) {
+        z.assign(MN, cpx(0, 0));
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
-                plane[size_t(y) * w + x] = t[size_t(y) * N + x] * scale;
-    }, coarse(nthreads));
+                z[size_t(y) * N + x] = cpx(a >= 0 ? planes[a][size_t(y) * w + x] : 0.0,
+                                           b >= 0 ? planes[b][size_t(y) * w + x] : 0.0);
+    };
+    // Round-off in a shared transform is relative to both signals, so the
+    // kernel is scaled to plane 0's size first, by a power of two (exact).
+    double kk = 0, pp = 0;
+    for (int dy = -Ry; dy <= Ry; ++dy)
+        for (int dx = -Rx; dx <= Rx; ++dx)
+            kk += k(dx, dy) * k(dx, dy);
+    for (double v : planes[0])
+        pp += v * v;
+    const double kscale = (kk > 0 && pp > 0 && std::isfinite(pp))
+                              ? std::ldexp(1.0, int(std::lround(0.5 * std::log2(pp / kk)))) : 1.0;
+    std::vector<cpx> z0(MN, cpx(0, 0));
+    for (int dy = -Ry; dy <= Ry; ++dy)
+        for (int dx = -Rx; dx <= Rx; ++dx)
+            z0[size_t((dy + M) % M) * N + (dx + N) % N] = cpx(k(dx, dy) * kscale, 0.0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            z0[size_t(y) * N + x].imag(planes[0][size_t(y) * w + x]);
+    fwd.transform(z0.data(), nthreads);
+    std::vector<double> K(MN);  // the kernel's spectrum (real)
+    std::vector<cpx> s0(MN);     // plane 0's
+    for (int u = 0; u < M; ++u)
+        for (int v = 0; v < N; ++v) {
+            const cpx Z = z0[size_t(u) * N + v];
+            const cpx Zc = std::conj(z0[size_t((M - u) % M) * N + (N - v) % N]);
+            K[size_t(u) * N + v] = 0.5 * (Z + Zc).real() / kscale;
+            s0[size_t(u) * N + v] = (Z - Zc) * cpx(0, -0.5);
+        }
+    z0 = std::vector<cpx>();
+
+    // Convolve, inverse, and store: z holds a*k + i b*k.
+    const double scale = 1.0 / double(MN);
+    auto store = [&](std::vector<cpx>& z, int a, int b) {
+        inv.transform(z.data(), nthreads, -1, w);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const cpx v = z[size_t(y) * N + x] * scale;
+                if (a >= 0)
+                    planes[a][size_t(y) * w + x] = v.real();
+                if (b >= 0)
+                    planes[b][size_t(y) * w + x] = v.imag();
+            }
+    };
+    std::vector<cpx> z;
+    for (int a = 1; a + 1 < P; a += 2) {
+        load(z, a, a + 1);
+        fwd.transform(z.data(), nthreads, h);
+        for (size_t i = 0; i < MN; ++i)
+            z[i] *= K[i];
+        store(z, a, a + 1);
+    }
+    // Plane 0, with the last plane if that was left without a partner.
+    if (P % 2 == 0) {
+        load(z, P - 1, -1);
+        fwd.transform(z.data(), nthreads, h);
+        for (size_t i = 0; i < MN; ++i)
+            z[i] = (s0[i] + cpx(0, 1) * z[i]) * K[i];
+        store(z, 0, P - 1);
+    } else {
+        for (size_t i = 0; i < MN; ++i)
+            s0[i] *= K[i];
+        store(s0, 0, -1);
+    }
 }
 
+// fft: the numerators by FFT in double, the weight sums exactly.  Double
+// round-off (~1e-16 of the total energy) leaves even a sun 10^9 times the
+// mean without a trace on the darkest pixels, so no pixel needs special care.
 void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-              int nthreads, BloomReport* report)
+              int nthreads)
 {
-    const int R = int(std::ceil(d));
-    const size_t npix = size_t(s.w) * s.h;
-
-    const Bright br = select_bright(s, d, report);
-    const std::vector<size_t>& bright = br.index;
-    const std::vector<uint8_t>& is_bright = br.mask;
-
-    // Planes: the three channels without the bright pixels, and ones (for
-    // the weight sums); the kernel's centre left out unless asked for.
-    std::vector<std::vector<float>> out(4, std::vector<float>(npix));
-    for (size_t i = 0; i < npix; ++i) {
-        for (int c = 0; c < 3; ++c)
-            out[c][i] = is_bright[i] ? 0.0f : s.c[c][i];
-        out[3][i] = 1.0f;
-    }
-    fft_convolve(out, s.w, s.h, R, [&](int dx, int dy) {
-        return (!p.include_center && dx == 0 && dy == 0)
-                   ? 0.0 : kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d);
-    }, nthreads);
-
-    // The bright pixels' share, exactly.
-    if (!bright.empty()) {
-        std::vector<double> add(npix * 3, 0.0);
-        add_bright(s, bright, d, p.include_center, add, nthreads);
-        for (size_t i = 0; i < npix; ++i)
+    const KernelTable K(d, p.include_center, s.w, s.h);
+    std::vector<std::vector<double>> num(3);
+    for (int c = 0; c < 3; ++c)
+        num[c].assign(s.c[c].begin(), s.c[c].end());
+    fft_convolve(num, s.w, s.h, K.Rx, K.Ry, [&](int dx, int dy) { return double(K.at(dx, dy)); },
+                 nthreads);
+    const WeightSums W(K, s.w, s.h);
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        for (int x = 0; x < s.w; ++x) {
+            const double den = W.at(x, int(y));
+            const size_t i = size_t(y) * s.w + x;
             for (int c = 0; c < 3; ++c)
-                out[c][i] = float(out[c][i] + add[i * 3 + c]);
-    }
-    // Weight sums below the FFT's round-off mean "no neighbour".
-    const float tiny = 1e-6f;
-    for (size_t i = 0; i < npix; ++i)
-        for (int c = 0; c < 3; ++c)
-            g[c][i] = out[3][i] > tiny ? out[c][i] / out[3][i] : no_glow(s, p, c, i);
+                g[c][i] = den > 0 ? float(num[c][i] / den) : no_glow(s, p, c, i);
+        }
+    }, coarse(nthreads));
 }
 
 // The reduction factor for fast: the kernel radius stays >= 32 cells (at
@@ -384,140 +454,239 @@ int fast_factor_for(double d) { return std::max(1, int(d / 32)); }
 
 using Points = std::vector<std::pair<int, int>>;
 
-// fast; with `only`, evaluated at those pixels alone (for auto's check):
-// the low-resolution sums directly at their cells, no FFT.
-void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],
-               int nthreads, BloomReport* report, const Points* only = nullptr)
+// Keys' cubic convolution weights (a = -1/2, Catmull-Rom) for the four
+// cells X-1 .. X+2 about a point at X + t: they sum to 1 and reproduce
+// quadratics, so interpolating with them errs O(k^3) on a smooth function.
+inline void keys_weights(double t, double w[4])
 {
-    // Cells of k x k, with a margin of one cell all round, so that every
-    // pixel splats between two cell centres on each axis.
-    const int cw = (s.w + k - 1) / k + 2, chh = (s.h + k - 1) / k + 2;
+    const double t2 = t * t, t3 = t2 * t;
+    w[0] = -0.5 * t3 + t2 - 0.5 * t;
+    w[1] = 1.5 * t3 - 2.5 * t2 + 1;
+    w[2] = -1.5 * t3 + 2 * t2 + 0.5 * t;
+    w[3] = 0.5 * t3 - 0.5 * t2;
+}
+
+// One axis of fast's cell grid: cells of k pixels, centre of cell X at
+// pixel (X - 2 + 0.5) k - 0.5 (a margin of two cells each side), and for
+// each pixel the first of its four cells and their weights.
+struct CellAxis {
+    int n = 0;
+    std::vector<int> first;
+    std::vector<std::array<double, 4>> w;
+    CellAxis(int len, int k) : n((len + k - 1) / k + 4), first(len), w(len)
+    {
+        for (int x = 0; x < len; ++x) {
+            const double f = (x + 0.5) / k - 0.5 + 2;
+            const int X = int(std::floor(f));
+            first[x] = X - 1;
+            keys_weights(f - X, w[x].data());
+        }
+    }
+    /// The pixels whose cells include X: [lo, hi).
+    std::pair<int, int> pixels_of(int X) const
+    {
+        auto lo = std::partition_point(first.begin(), first.end(), [X](int f) { return f + 3 < X; });
+        auto hi = std::partition_point(first.begin(), first.end(), [X](int f) { return f <= X; });
+        return {int(lo - first.begin()), int(hi - first.begin())};
+    }
+};
+
+// Cross-correlation of two pixels' cell weights on one axis, c[D + 3] =
+// sum over a - b = D of wp[a] wq[b], D in -3..3.
+inline void cross_weights(const std::array<double, 4>& wp, const std::array<double, 4>& wq,
+                          double c[7])
+{
+    for (int D = 0; D < 7; ++D)
+        c[D] = 0;
+    for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b)
+            c[a - b + 3] += wp[a] * wq[b];
+}
+
+// fast: the sums at a resolution reduced by k.  Each pixel is splatted onto
+// the 4 x 4 cells about it with Keys' weights (the transpose of Keys'
+// interpolation), the cells are convolved with the kernel sampled at cell
+// offsets (by FFT), and Keys' interpolation brings the sums back.  So the
+// weight pixel q gives pixel p is K~(p, q) = sum over cell pairs a, b of
+// w_a(p) w_b(q) Kl(a - b): twice-interpolated kernel samples, within
+// O((k/d)^3) of K(p - q) where the kernel is smooth.  Corrected exactly:
+//  - each pixel's own share K~(p, p) (it depends only on the pixel's place
+//    in its cell);
+//  - the near field: the kernel's cusp at r = 0 ((1 - r/d)^4 = 1 - 4r/d + ...)
+//    is not smooth, and within a cell or two of q, K~ misses it by up to
+//    ~0.5 k/d.  That matters only beside pixels much brighter than the
+//    glow around them: for those q, K - K~ is added over the pixels within
+//    2k of q;
+//  - the bright pixels (100x the mean) are summed exactly over the disc.
+// Splat and interpolation are separable: 16 multiply-adds a pixel for the
+// four planes (S and 1).
+void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],
+               int nthreads, BloomReport* report)
+{
+    const CellAxis ax(s.w, k), ay(s.h, k);
+    const int cw = ax.n, chh = ay.n;
     const size_t nc = size_t(cw) * chh, npix = size_t(s.w) * s.h;
-    const Bright br = select_bright(s, d, report);
+    const Bright br = select_bright(s, d, 100, report);
     const std::vector<size_t>& bright = br.index;
     const std::vector<uint8_t>& is_bright = br.mask;
 
-    // A pixel's place among the cell centres, (X + 0.5) k - 0.5: splatting
-    // and interpolating with the same bilinear weights errs O((k/d)^2).
-    auto place = [k](int x, int n, int& X0, double& t) {
-        const double f = (x + 0.5) / k - 0.5 + 1;  // + 1: the margin
-        X0 = std::clamp(int(std::floor(f)), 0, n - 2);
-        t = f - X0;
-    };
-    std::vector<double> sum(nc * 4, 0.0);  // S (without bright pixels) and 1
-    for (int y = 0; y < s.h; ++y) {
-        int Y0;
-        double ty;
-        place(y, chh, Y0, ty);
-        const int Y1 = std::min(Y0 + 1, chh - 1);
+    // Splat: rows onto cell columns, then those onto cell rows.
+    std::vector<double> rows(size_t(s.h) * cw * 4, 0.0);
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        double* r = &rows[size_t(y) * cw * 4];
         for (int x = 0; x < s.w; ++x) {
-            int X0;
-            double tx;
-            place(x, cw, X0, tx);
-            const int X1 = std::min(X0 + 1, cw - 1);
             const size_t i = size_t(y) * s.w + x;
-            const double v[4] = {is_bright[i] ? 0.0 : s.c[0][i], is_bright[i] ? 0.0 : s.c[1][i],
-                                 is_bright[i] ? 0.0 : s.c[2][i], 1.0};
-            const size_t cells[4] = {size_t(Y0) * cw + X0, size_t(Y0) * cw + X1,
-                                     size_t(Y1) * cw + X0, size_t(Y1) * cw + X1};
-            const double wts[4] = {(1 - ty) * (1 - tx), (1 - ty) * tx, ty * (1 - tx), ty * tx};
-            for (int j = 0; j < 4; ++j)
-                for (int c = 0; c < 4; ++c)
-                    sum[cells[j] * 4 + c] += wts[j] * v[c];
+            const bool b = is_bright[i];
+            const double v0 = b ? 0.0 : s.c[0][i], v1 = b ? 0.0 : s.c[1][i], v2 = b ? 0.0 : s.c[2][i];
+            double* o = r + size_t(ax.first[x]) * 4;
+            for (int j = 0; j < 4; ++j, o += 4) {
+                const double wj = ax.w[x][j];
+                o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2, o[3] += wj;
+            }
         }
-    }
+    }, coarse(nthreads));
+    std::vector<std::vector<double>> low(4, std::vector<double>(nc, 0.0));
+    parallel_for(int64_t(0), int64_t(chh), [&](int64_t Y) {
+        const auto [y0, y1] = ay.pixels_of(int(Y));
+        for (int y = y0; y < y1; ++y) {
+            const double wy = ay.w[y][int(Y) - ay.first[y]];
+            const double* r = &rows[size_t(y) * cw * 4];
+            for (int X = 0; X < cw; ++X)
+                for (int c = 0; c < 4; ++c)
+                    low[c][size_t(Y) * cw + X] += wy * r[X * 4 + c];
+        }
+    }, coarse(nthreads));
+    rows = std::vector<double>();
+
+    // The convolution at low resolution, by FFT, centre included.
     const int Rl = int(std::ceil(d / k)), nl = 2 * Rl + 1;
     std::vector<double> Kl(size_t(nl) * nl);  // the kernel at cell offsets
     for (int dy = -Rl; dy <= Rl; ++dy)
         for (int dx = -Rl; dx <= Rl; ++dx)
             Kl[size_t(dy + Rl) * nl + dx + Rl] = kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
-    auto klow = [&](int dx, int dy) { return Kl[size_t(dy + Rl) * nl + dx + Rl]; };
-    std::vector<double> conv(nc * 4);
-    if (only) {
-        std::vector<uint8_t> done(nc, 0);
-        auto cell = [&](int X, int Y) {
-            const size_t c = size_t(Y) * cw + X;
-            if (done[c])
-                return;
-            done[c] = 1;
-            double n[4] = {0, 0, 0, 0};
-            for (int yy = std::max(0, Y - Rl); yy <= std::min(chh - 1, Y + Rl); ++yy)
-                for (int xx = std::max(0, X - Rl); xx <= std::min(cw - 1, X + Rl); ++xx) {
-                    const double f = klow(xx - X, yy - Y);
-                    for (int j = 0; j < 4; ++j)
-                        n[j] += f * sum[(size_t(yy) * cw + xx) * 4 + j];
-                }
-            for (int j = 0; j < 4; ++j)
-                conv[c * 4 + j] = n[j];
-        };
-        for (auto [x, y] : *only) {
-            int X0, Y0;
-            double tx, ty;
-            place(x, cw, X0, tx), place(y, chh, Y0, ty);
-            for (int j = 0; j < 4; ++j)
-                cell(std::min(X0 + (j & 1), cw - 1), std::min(Y0 + (j >> 1), chh - 1));
-        }
-    } else {
-        // The convolution at low resolution, by FFT (centre included;
-        // removed below at full resolution).
-        std::vector<std::vector<float>> low(4, std::vector<float>(nc));
-        for (size_t i = 0; i < nc; ++i)
-            for (int c = 0; c < 4; ++c)
-                low[c][i] = float(sum[i * 4 + c]);
-        fft_convolve(low, cw, chh, Rl, klow, nthreads);
-        for (size_t i = 0; i < nc; ++i)
-            for (int c = 0; c < 4; ++c)
-                conv[i * 4 + c] = low[c][i];
-    }
-    std::vector<double> add;
-    if (!bright.empty() && !only) {
-        add.assign(npix * 3, 0.0);
-        add_bright(s, bright, d, p.include_center, add, nthreads);
-    } else if (!bright.empty()) {
-        add.assign(npix * 3, 0.0);
-        for (auto [x, y] : *only)
-            for (size_t q : bright) {
-                const int dx = x - int(q % s.w), dy = y - int(q / s.w);
-                if (!p.include_center && dx == 0 && dy == 0)
-                    continue;
-                const double f = kernel(std::sqrt(double(dx) * dx + double(dy) * dy), d);
-                for (int c = 0; c < 3; ++c)
-                    add[(size_t(y) * s.w + x) * 3 + c] += f * s.c[c][q];
-            }
-    }
-    // One pixel's result from the cells around it; the pixel's own term
-    // out exactly.
-    auto finish = [&](int x, int y) {
-        int X0, Y0;
-        double tx, ty;
-        place(x, cw, X0, tx), place(y, chh, Y0, ty);
-        const int X1 = std::min(X0 + 1, cw - 1), Y1 = std::min(Y0 + 1, chh - 1);
-        const double* c00 = &conv[(size_t(Y0) * cw + X0) * 4];
-        const double* c01 = &conv[(size_t(Y0) * cw + X1) * 4];
-        const double* c10 = &conv[(size_t(Y1) * cw + X0) * 4];
-        const double* c11 = &conv[(size_t(Y1) * cw + X1) * 4];
-        double v[4];
-        for (int c = 0; c < 4; ++c)
-            v[c] = (1 - ty) * ((1 - tx) * c00[c] + tx * c01[c]) + ty * ((1 - tx) * c10[c] + tx * c11[c]);
-        const size_t i = size_t(y) * s.w + x;
-        const double dn = v[3] - (p.include_center ? 0.0 : 1.0);
-        for (int ch = 0; ch < 3; ++ch) {
-            double n = v[ch];
-            if (!p.include_center && !is_bright[i])
-                n -= s.c[ch][i];
-            if (!add.empty())
-                n += add[i * 3 + ch];
-            g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
-        }
+    auto klow = [&](int dx, int dy) {
+        return (std::abs(dx) > Rl || std::abs(dy) > Rl) ? 0.0 : Kl[size_t(dy + Rl) * nl + dx + Rl];
     };
-    if (only) {
-        for (auto [x, y] : *only)
-            finish(x, y);
-        return;
-    }
+    fft_convolve(low, cw, chh, std::min(Rl, cw - 1), std::min(Rl, chh - 1), klow, nthreads);
+    std::vector<double> conv(nc * 4);
+    for (size_t i = 0; i < nc; ++i)
+        for (int c = 0; c < 4; ++c)
+            conv[i * 4 + c] = low[c][i];
+    low = {};
+
+    // Each pixel's own share through the low-resolution path, for each
+    // place in a cell.
+    std::vector<double> self(size_t(k) * k);
+    for (int py = 0; py < k; ++py)
+        for (int px = 0; px < k; ++px) {
+            const int x = std::min(px, s.w - 1), y = std::min(py, s.h - 1);
+            double cx[7], cy[7], v = 0;
+            cross_weights(ax.w[x], ax.w[x], cx), cross_weights(ay.w[y], ay.w[y], cy);
+            for (int Dy = -3; Dy <= 3; ++Dy)
+                for (int Dx = -3; Dx <= 3; ++Dx)
+                    v += cx[Dx + 3] * cy[Dy + 3] * klow(Dx, Dy);
+            self[size_t(py) * k + px] = v;
+        }
+
+    std::vector<double> add[3];
+    for (auto& a : add)
+        a.assign(npix, 0.0);
+    add_bright(s, bright, d, p.include_center, add, nthreads);
+
+    // The near field.  Sources: pixels more than 4x the glow about them
+    // (estimated from the low-resolution sums at their nearest cell); the
+    // error left is then about 4 (k/d) 1e-3 of the glow (measured, see
+    // docs/bloom.md).
+    const int r0 = 2 * k;
+    std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
-        for (int x = 0; x < s.w; ++x)
-            finish(x, int(y));
+        for (int x = 0; x < s.w; ++x) {
+            const size_t i = size_t(y) * s.w + x;
+            if (is_bright[i])
+                continue;
+            const int X = ax.first[x] + 1 + (ax.w[x][2] > ax.w[x][1]);
+            const int Y = ay.first[y] + 1 + (ay.w[y][2] > ay.w[y][1]);
+            const double* c = &conv[(size_t(Y) * cw + X) * 4];
+            const double glow = c[3] > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / c[3] : 0.0;
+            const double mag = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
+            if (mag > 4 * glow)
+                near_src[y].push_back(x);
+        }
+    }, coarse(nthreads));
+    size_t nnear = 0;
+    for (const auto& r : near_src)
+        nnear += r.size();
+    if (report)
+        report->near = int(std::min<size_t>(nnear, INT32_MAX));
+    // K - K~ depends only on q's place in its cell and the offset p - q:
+    // tabulated, dk[(qy % k, qx % k)][offset].
+    const int nr = 2 * r0 + 1;
+    std::vector<double> dk;
+    if (nnear) {
+        dk.assign(size_t(k) * k * nr * nr, 0.0);
+        parallel_for(int64_t(0), int64_t(k) * k, [&](int64_t ph) {
+            const int qx = std::min(int(ph % k), s.w - 1), qy = std::min(int(ph / k), s.h - 1);
+            for (int oy = -r0; oy <= r0; ++oy)
+                for (int ox = -r0; ox <= r0; ++ox) {
+                    const int x = qx + k * (r0 / k + 1) + ox, y = qy + k * (r0 / k + 1) + oy;
+                    // A pixel at this offset, the source moved by whole cells
+                    // to keep both inside the axis tables.
+                    const int sx = qx + k * (r0 / k + 1), sy = qy + k * (r0 / k + 1);
+                    if (x < 0 || y < 0 || x >= s.w || y >= s.h || sx >= s.w || sy >= s.h
+                        || (ox == 0 && oy == 0))
+                        continue;
+                    double cx[7], cy[7], kt = 0;
+                    cross_weights(ax.w[x], ax.w[sx], cx), cross_weights(ay.w[y], ay.w[sy], cy);
+                    const int D0x = ax.first[x] - ax.first[sx], D0y = ay.first[y] - ay.first[sy];
+                    for (int Dy = -3; Dy <= 3; ++Dy)
+                        for (int Dx = -3; Dx <= 3; ++Dx)
+                            kt += cx[Dx + 3] * cy[Dy + 3] * klow(D0x + Dx, D0y + Dy);
+                    dk[(size_t(ph) * nr + oy + r0) * nr + ox + r0]
+                        = kernel(std::hypot(double(ox), double(oy)), d) - kt;
+                }
+        }, coarse(nthreads));
+    }
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t py) {
+        const int y = int(py);
+        for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
+            for (int qx : near_src[qy]) {
+                const size_t q = size_t(qy) * s.w + qx;
+                const double S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
+                const double* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
+                double* o0 = &add[0][size_t(y) * s.w];
+                double* o1 = &add[1][size_t(y) * s.w];
+                double* o2 = &add[2][size_t(y) * s.w];
+                for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
+                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
+            }
+    }, coarse(nthreads));
+
+    // Interpolate (the four cell rows onto the pixel row, then along it),
+    // take each pixel's own share out and the exact centre weight (0, or 1
+    // kept) in, and divide.
+    const double centre = p.include_center ? 1.0 : 0.0;
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        std::vector<double> u(size_t(cw) * 4, 0.0);
+        for (int jy = 0; jy < 4; ++jy) {
+            const double wy = ay.w[y][jy];
+            const double* c = &conv[size_t(ay.first[y] + jy) * cw * 4];
+            for (int i = 0; i < cw * 4; ++i)
+                u[i] += wy * c[i];
+        }
+        for (int x = 0; x < s.w; ++x) {
+            const double* c = &u[size_t(ax.first[x]) * 4];
+            const double* wx = ax.w[x].data();
+            double v[4];
+            for (int j = 0; j < 4; ++j)
+                v[j] = wx[0] * c[j] + wx[1] * c[4 + j] + wx[2] * c[8 + j] + wx[3] * c[12 + j];
+            const size_t i = size_t(y) * s.w + x;
+            const double own = centre - self[size_t(y % k) * k + x % k];
+            const double dn = v[3] + own;
+            for (int ch = 0; ch < 3; ++ch) {
+                const double n = v[ch] + (is_bright[i] ? 0.0 : own * s.c[ch][i]) + add[ch][i];
+                g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
+            }
+        }
     }, coarse(nthreads));
 }
 
@@ -558,7 +727,7 @@ double sampled_error(const Source& s, const BloomParams& p, double d, std::vecto
     meanY /= double(s.c[0].size());
     if (!(meanY > 0))
         return 0;
-    const std::vector<float> K = kernel_table(d, p.include_center);
+    const KernelTable K(d, p.include_center, s.w, s.h);
     double worst = 0;
     for (auto [x, y] : pts) {
         double num[3], den;
@@ -615,21 +784,19 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
         if (d < 1 || direct_cost < 3e7) {
             method = BloomMethod::Direct;
         } else {
-            // fast, checked against the definition at sampled pixels (fast
-            // evaluated there alone), else fft.
+            // fast, checked against the definition at sampled pixels, else fft.
             const int k = fast_factor_for(d);
             if (k >= 2) {
-                const Points pts = check_points(s, d);
-                glow_fast(s, p, d, k, g, nthreads, &rep, &pts);
-                rep.checked_error = sampled_error(s, p, d, g, pts);
+                glow_fast(s, p, d, k, g, nthreads, &rep);
+                rep.checked_error = sampled_error(s, p, d, g, check_points(s, d));
                 if (rep.checked_error <= p.tolerance) {
-                    glow_fast(s, p, d, k, g, nthreads, &rep);
                     rep.used = BloomMethod::Fast;
                     rep.factor = k;
                     if (report)
                         *report = rep;
                     return true;
                 }
+                rep.near = rep.splatted = 0;
             }
             method = BloomMethod::FFT;
         }
@@ -637,13 +804,13 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
     rep.used = method;
     switch (method) {
     case BloomMethod::Direct: glow_direct(s, p, d, g, nthreads); break;
-    case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, &rep); break;
+    case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads); break;
     case BloomMethod::Fast:
         rep.factor = factor > 0 ? factor : fast_factor_for(d);
         if (rep.factor > 1)
             glow_fast(s, p, d, rep.factor, g, nthreads, &rep);
         else
-            glow_fft(s, p, d, g, nthreads, &rep);
+            glow_fft(s, p, d, g, nthreads);
         break;
     case BloomMethod::Auto: break;
     }

@@ -37,7 +37,8 @@ double bloom_radius_px(const BloomParams& p, int w, int h);
 struct BloomReport {
     BloomMethod used = BloomMethod::Direct;
     int factor = 1;          ///< fast: the reduction factor
-    int splatted = 0;        ///< fft: bright pixels summed directly
+    int splatted = 0;        ///< fast: bright pixels summed directly over the disc
+    int near = 0;            ///< fast: pixels whose near field is corrected exactly
     double checked_error = 0;  ///< auto: largest sampled error / mean luminance
 };
 

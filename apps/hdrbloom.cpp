@@ -53,12 +53,18 @@ int main(int argc, const char** argv)
     BloomReport rep;
     if (!bloom(img, img, p, tool.threads(), &rep))
         tool.fail(tool.input(), img.geterror());
-    if (tool.verbose())
-        std::fprintf(stderr, "hdrbloom: d = %.4g px, method %s%s, factor %d, %d pixels summed "
-                             "directly, checked error %.3g of the mean luminance\n",
+    if (tool.verbose()) {
+        std::fprintf(stderr, "hdrbloom: d = %.4g px, method %s%s",
                      bloom_radius_px(p, img.spec().width, img.spec().height),
-                     bloom_method_name(rep.used), p.method == BloomMethod::Auto ? " (auto)" : "",
-                     rep.factor, rep.splatted, rep.checked_error);
+                     bloom_method_name(rep.used), p.method == BloomMethod::Auto ? " (auto)" : "");
+        if (rep.used == BloomMethod::Fast)
+            std::fprintf(stderr, ", factor %d, %d bright pixels summed exactly, %d near fields "
+                                 "corrected", rep.factor, rep.splatted, rep.near);
+        if (p.method == BloomMethod::Auto && rep.checked_error > 0)
+            std::fprintf(stderr, ", fast's checked error %.3g of the mean luminance",
+                         rep.checked_error);
+        std::fprintf(stderr, "\n");
+    }
     tool.mark("bloom");
     tool.write_output(img);
     return kExitOk;

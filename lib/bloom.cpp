@@ -220,16 +220,17 @@ int fft_size(int n)
 }
 
 // The few brightest pixels, whose share of the glow is summed exactly:
-// those above 100x the mean magnitude, within a budget of direct work.
-// Float FFT round-off (~1e-7 of the total energy) and a reduced resolution
-// both err in proportion to the largest values: without the sun in them,
-// they err in proportion to the rest of the scene.
+// those above `times` the scene's level, within a budget of direct work.
+// FFT round-off and a reduced resolution both err in proportion to the
+// largest values: without the sun in them, they err in proportion to the
+// rest of the scene.  The level is the mean magnitude of the pixels below
+// 100x the mean (a sun can hold most of the mean itself).
 struct Bright {
     std::vector<size_t> index;  // the pixels
     std::vector<uint8_t> mask;  // 1 where a pixel is one of them
 };
 
-Bright select_bright(const Source& s, double d, double times_mean, BloomReport* report)
+Bright select_bright(const Source& s, double d, double times, BloomReport* report)
 {
     const size_t npix = s.c[0].size();
     std::vector<float> mag(npix);
@@ -239,12 +240,18 @@ Bright select_bright(const Source& s, double d, double times_mean, BloomReport* 
         mean += mag[i];
     }
     mean /= double(npix);
+    double level = 0;
+    size_t nlevel = 0;
+    for (size_t i = 0; i < npix; ++i)
+        if (mag[i] <= 100 * mean)
+            level += mag[i], ++nlevel;
+    level = nlevel ? level / double(nlevel) : mean;
     const size_t budget = size_t(std::max(0.0, 4e8 / (3.2 * d * d + 1)));
     std::vector<size_t> bright;
-    if (!(mean > 0))
+    if (!(level > 0))
         return {bright, std::vector<uint8_t>(npix, 0)};
     for (size_t i = 0; i < npix; ++i)
-        if (mag[i] > times_mean * mean)
+        if (mag[i] > times * level)
             bright.push_back(i);
     if (bright.size() > budget) {
         std::nth_element(bright.begin(), bright.begin() + budget, bright.end(),
@@ -426,17 +433,23 @@ void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx
 }
 
 // fft: the numerators by FFT in double, the weight sums exactly.  Double
-// round-off (~1e-16 of the total energy) leaves even a sun 10^9 times the
-// mean without a trace on the darkest pixels, so no pixel needs special care.
+// round-off is ~1e-16 of the largest values, which a sun 10^9 times the
+// darkest pixels would still lift to 1e-7 of them: pixels over 10^4 times
+// the mean are summed directly (a sun is a handful of pixels).
 void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-              int nthreads)
+              int nthreads, BloomReport* report)
 {
     const KernelTable K(d, p.include_center, s.w, s.h);
+    const Bright br = select_bright(s, d, 1e4, report);
     std::vector<std::vector<double>> num(3);
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < 3; ++c) {
         num[c].assign(s.c[c].begin(), s.c[c].end());
+        for (size_t i : br.index)
+            num[c][i] = 0;
+    }
     fft_convolve(num, s.w, s.h, K.Rx, K.Ry, [&](int dx, int dy) { return double(K.at(dx, dy)); },
                  nthreads);
+    add_bright(s, br.index, d, p.include_center, num.data(), nthreads);
     const WeightSums W(K, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
@@ -475,12 +488,16 @@ struct CellAxis {
     std::vector<std::array<double, 4>> w;
     CellAxis(int len, int k) : n((len + k - 1) / k + 4), first(len), w(len)
     {
-        for (int x = 0; x < len; ++x) {
-            const double f = (x + 0.5) / k - 0.5 + 2;
-            const int X = int(std::floor(f));
-            first[x] = X - 1;
-            keys_weights(f - X, w[x].data());
-        }
+        for (int x = 0; x < len; ++x)
+            place(x, k, first[x], w[x]);
+    }
+    /// The same for any pixel coordinate, inside the image or not.
+    static void place(int x, int k, int& first, std::array<double, 4>& w)
+    {
+        const double f = (x + 0.5) / k - 0.5 + 2;
+        const int X = int(std::floor(f));
+        first = X - 1;
+        keys_weights(f - X, w.data());
     }
     /// The pixels whose cells include X: [lo, hi).
     std::pair<int, int> pixels_of(int X) const
@@ -579,9 +596,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     std::vector<double> self(size_t(k) * k);
     for (int py = 0; py < k; ++py)
         for (int px = 0; px < k; ++px) {
-            const int x = std::min(px, s.w - 1), y = std::min(py, s.h - 1);
+            int fx, fy;
+            std::array<double, 4> wx, wy;
+            CellAxis::place(px, k, fx, wx), CellAxis::place(py, k, fy, wy);
             double cx[7], cy[7], v = 0;
-            cross_weights(ax.w[x], ax.w[x], cx), cross_weights(ay.w[y], ay.w[y], cy);
+            cross_weights(wx, wx, cx), cross_weights(wy, wy, cy);
             for (int Dy = -3; Dy <= 3; ++Dy)
                 for (int Dx = -3; Dx <= 3; ++Dx)
                     v += cx[Dx + 3] * cy[Dy + 3] * klow(Dx, Dy);
@@ -594,10 +613,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     add_bright(s, bright, d, p.include_center, add, nthreads);
 
     // The near field.  Sources: pixels more than 4x the glow about them
-    // (estimated from the low-resolution sums at their nearest cell); the
-    // error left is then about 4 (k/d) 1e-3 of the glow (measured, see
-    // docs/bloom.md).
+    // (estimated from the low-resolution sums at their nearest cell), times
+    // the part of the kernel's weight, pi d^2 / 15 in all, that falls inside
+    // the image there.
     const int r0 = 2 * k;
+    const double disc = M_PI * d * d / 15;
     std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
@@ -609,7 +629,9 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
             const double* c = &conv[(size_t(Y) * cw + X) * 4];
             const double glow = c[3] > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / c[3] : 0.0;
             const double mag = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
-            if (mag > 4 * glow)
+            // A pixel's share grows as less of the disc lies in the image.
+            const double inside = std::clamp(c[3] / disc, 0.0, 1.0);
+            if (mag > 4 * glow * inside)
                 near_src[y].push_back(x);
         }
     }, coarse(nthreads));
@@ -625,19 +647,22 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     if (nnear) {
         dk.assign(size_t(k) * k * nr * nr, 0.0);
         parallel_for(int64_t(0), int64_t(k) * k, [&](int64_t ph) {
-            const int qx = std::min(int(ph % k), s.w - 1), qy = std::min(int(ph / k), s.h - 1);
+            // The source at (qx, qy) in the first cell; the other pixel
+            // anywhere within r0 (the weights hold outside the image too).
+            const int qx = int(ph % k), qy = int(ph / k);
+            int fqx, fqy;
+            std::array<double, 4> wqx, wqy;
+            CellAxis::place(qx, k, fqx, wqx), CellAxis::place(qy, k, fqy, wqy);
             for (int oy = -r0; oy <= r0; ++oy)
                 for (int ox = -r0; ox <= r0; ++ox) {
-                    const int x = qx + k * (r0 / k + 1) + ox, y = qy + k * (r0 / k + 1) + oy;
-                    // A pixel at this offset, the source moved by whole cells
-                    // to keep both inside the axis tables.
-                    const int sx = qx + k * (r0 / k + 1), sy = qy + k * (r0 / k + 1);
-                    if (x < 0 || y < 0 || x >= s.w || y >= s.h || sx >= s.w || sy >= s.h
-                        || (ox == 0 && oy == 0))
+                    if (ox == 0 && oy == 0)
                         continue;
+                    int fpx, fpy;
+                    std::array<double, 4> wpx, wpy;
+                    CellAxis::place(qx + ox, k, fpx, wpx), CellAxis::place(qy + oy, k, fpy, wpy);
                     double cx[7], cy[7], kt = 0;
-                    cross_weights(ax.w[x], ax.w[sx], cx), cross_weights(ay.w[y], ay.w[sy], cy);
-                    const int D0x = ax.first[x] - ax.first[sx], D0y = ay.first[y] - ay.first[sy];
+                    cross_weights(wpx, wqx, cx), cross_weights(wpy, wqy, cy);
+                    const int D0x = fpx - fqx, D0y = fpy - fqy;
                     for (int Dy = -3; Dy <= 3; ++Dy)
                         for (int Dx = -3; Dx <= 3; ++Dx)
                             kt += cx[Dx + 3] * cy[Dy + 3] * klow(D0x + Dx, D0y + Dy);
@@ -646,6 +671,8 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 }
         }, coarse(nthreads));
     }
+    // Added to the numerators and, the source's weight, to the weight sums.
+    std::vector<double> near_den(nnear ? npix : 0, 0.0);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t py) {
         const int y = int(py);
         for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
@@ -656,8 +683,9 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 double* o0 = &add[0][size_t(y) * s.w];
                 double* o1 = &add[1][size_t(y) * s.w];
                 double* o2 = &add[2][size_t(y) * s.w];
+                double* o3 = &near_den[size_t(y) * s.w];
                 for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
-                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
+                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2, o3[x] += t[x];
             }
     }, coarse(nthreads));
 
@@ -681,7 +709,7 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 v[j] = wx[0] * c[j] + wx[1] * c[4 + j] + wx[2] * c[8 + j] + wx[3] * c[12 + j];
             const size_t i = size_t(y) * s.w + x;
             const double own = centre - self[size_t(y % k) * k + x % k];
-            const double dn = v[3] + own;
+            const double dn = v[3] + own + (near_den.empty() ? 0.0 : near_den[i]);
             for (int ch = 0; ch < 3; ++ch) {
                 const double n = v[ch] + (is_bright[i] ? 0.0 : own * s.c[ch][i]) + add[ch][i];
                 g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
@@ -804,13 +832,13 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
     rep.used = method;
     switch (method) {
     case BloomMethod::Direct: glow_direct(s, p, d, g, nthreads); break;
-    case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads); break;
+    case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, &rep); break;
     case BloomMethod::Fast:
         rep.factor = factor > 0 ? factor : fast_factor_for(d);
         if (rep.factor > 1)
             glow_fast(s, p, d, rep.factor, g, nthreads, &rep);
         else
-            glow_fft(s, p, d, g, nthreads);
+            glow_fft(s, p, d, g, nthreads, &rep);
         break;
     case BloomMethod::Auto: break;
     }

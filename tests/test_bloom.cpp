@@ -74,40 +74,73 @@ TEST(Bloom, ExactMethodsMatchTheDefinition)
         for (double d : {1.5, 4.0, 9.7}) {
             OIIO::ImageBuf ref = brute_glow(img, d, center);
             EXPECT_LT(max_rel(glow(img, d, BloomMethod::Direct, center), ref), 1e-5) << d;
-            EXPECT_LT(max_rel(glow(img, d, BloomMethod::FFT, center), ref), 1e-5) << d;
+            EXPECT_LT(max_rel(glow(img, d, BloomMethod::FFT, center), ref), 1e-6) << d;
         }
 }
 
 TEST(Bloom, FastIsCloseToTheDefinition)
 {
-    // The reduction factor d/32 keeps the error O((k/d)^2) ~ 1e-3.
+    // Reduction factor d/32, Keys' cubic splat and interpolation: within
+    // 2e-4 on a busy image, with or without the centre.
     struct Case { int w, h; double d; };
-    for (Case k : {Case{150, 100, 70.0}, Case{120, 80, 110.0}}) {
-        OIIO::ImageBuf img = noisy(k.w, k.h);
-        const double d = k.d;
-        OIIO::ImageBuf ref = brute_glow(img, d, false);
-        BloomReport rep;
-        BloomParams p;
-        p.radius_px = d;
-        OIIO::ImageBuf g;
-        ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
-        EXPECT_GE(rep.factor, 2);
-        EXPECT_LT(max_rel(g, ref), 2e-3) << d;
-    }
+    for (bool center : {false, true})
+        for (Case k : {Case{150, 100, 70.0}, Case{120, 80, 110.0}}) {
+            OIIO::ImageBuf img = noisy(k.w, k.h);
+            OIIO::ImageBuf ref = brute_glow(img, k.d, center);
+            BloomReport rep;
+            BloomParams p;
+            p.radius_px = k.d;
+            p.include_center = center;
+            OIIO::ImageBuf g;
+            ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+            EXPECT_GE(rep.factor, 2);
+            EXPECT_LT(max_rel(g, ref), 2e-4) << k.d;
+        }
+}
+
+TEST(Bloom, FastCorrectsTheNearFieldOfBrightPixels)
+{
+    // Lamps 20-40x the mean (not bright enough to be summed over the whole
+    // disc) on a dim ground: next to each, the low-resolution path misses
+    // the kernel's cusp by ~1e-2 of the glow; the near-field correction
+    // brings every pixel within 1e-3.
+    const int w = 160, h = 120;
+    OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
+        const bool lamp = (x % 23 == 5 && y % 17 == 3) || (x >= 70 && x < 74 && y >= 50 && y < 53);
+        return lamp ? 4.0f + 2 * hash01(x, y, c) : 0.1f + 0.1f * hash01(x, y, c);
+    });
+    const double d = 96;
+    OIIO::ImageBuf ref = brute_glow(img, d, false);
+    BloomParams p;
+    p.radius_px = d;
+    OIIO::ImageBuf g;
+    BloomReport rep;
+    ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+    EXPECT_EQ(rep.splatted, 0);
+    EXPECT_GT(rep.near, 0);
+    EXPECT_LT(max_rel(g, ref), 1e-3);
 }
 
 TEST(Bloom, DarkPixelsFarFromASunStayExact)
 {
-    // A sun 10^6 times the mean on a dim scene.
+    // A sun 10^6 times the mean on a dim scene whose darkest pixels are
+    // 1e-3 of the mean.
     const int w = 160, h = 96;
     OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
         bool sun = std::abs(x - 20) <= 1 && std::abs(y - 20) <= 1;
-        return sun ? 1e6f * 160 * 96 / 9 : 0.5f + 0.5f * hash01(x, y, c);
+        if (sun)
+            return 1e6f * 160 * 96 / 9;
+        return x > 100 ? 1e-3f * (1 + hash01(x, y, c)) : 0.5f + 0.5f * hash01(x, y, c);
     });
     const double d = 30;
     OIIO::ImageBuf ref = brute_glow(img, d, false);
+    // The exact methods to 1e-5 (a double-precision FFT, the sun summed
+    // directly).
     for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT}) {
-        OIIO::ImageBuf g = glow(img, d, m);
+        BloomParams p;
+        p.radius_px = d;
+        OIIO::ImageBuf g;
+        ASSERT_TRUE(bloom_glow(g, img, p, m));
         double worst = 0, near = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
@@ -117,9 +150,30 @@ TEST(Bloom, DarkPixelsFarFromASunStayExact)
                     (far ? worst : near) = std::max(far ? worst : near, e);
                 }
             }
-        EXPECT_LT(worst, 1e-4) << bloom_method_name(m);  // dark, far from the sun
-        EXPECT_LT(near, 1e-4) << bloom_method_name(m);   // in the sun's glow
+        EXPECT_LT(worst, 1e-5) << bloom_method_name(m);  // dark, far from the sun
+        EXPECT_LT(near, 1e-5) << bloom_method_name(m);   // in the sun's glow
     }
+}
+
+TEST(Bloom, FastBesideASun)
+{
+    // fast at its own factor (d/32 = 2): the sun summed exactly, the rest
+    // within 1e-3, near the sun and far from it.
+    const int w = 200, h = 120;
+    OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
+        bool sun = std::abs(x - 40) <= 1 && std::abs(y - 30) <= 1;
+        return sun ? 1e6f * 200 * 120 / 9 : 0.5f + 0.5f * hash01(x, y, c);
+    });
+    const double d = 64;
+    OIIO::ImageBuf ref = brute_glow(img, d, false);
+    BloomParams p;
+    p.radius_px = d;
+    OIIO::ImageBuf g;
+    BloomReport rep;
+    ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+    EXPECT_EQ(rep.factor, 2);
+    EXPECT_EQ(rep.splatted, 9);
+    EXPECT_LT(max_rel(g, ref), 1e-3);
 }
 
 TEST(Bloom, SmallRadiusGivesTheInputBack)
@@ -156,6 +210,18 @@ TEST(Bloom, HardShapesMatchTheDefinition)
                             << k.w << "x" << k.h << " " << bloom_method_name(m);
                     }
         }
+    }
+    // fast at its own factor (d/32) on thin and tiny images, d beyond them.
+    for (Case k : {Case{1, 1, 80.0}, Case{1, 200, 80.0}, Case{200, 1, 80.0}, Case{9, 6, 200.0}}) {
+        OIIO::ImageBuf img = noisy(k.w, k.h);
+        OIIO::ImageBuf ref = brute_glow(img, k.d, false);
+        BloomParams p;
+        p.radius_px = k.d;
+        OIIO::ImageBuf g;
+        BloomReport rep;
+        ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+        EXPECT_GE(rep.factor, 2);
+        EXPECT_LT(max_rel(g, ref), 1e-3) << k.w << "x" << k.h;
     }
     OIIO::ImageBuf zero = make_image(12, 8, 3, [](int, int, int) { return 0.0f; });
     for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT, BloomMethod::Fast})

@@ -8,6 +8,7 @@
 
 #include <OpenImageIO/timer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -72,8 +73,8 @@ int main(int argc, char** argv)
         }
         return 0;
     }
-    std::printf("%-10s %6s %8s %-7s %10s %12s %12s %s\n", "image", "radius", "d px", "method",
-                "ms", "max rel err", "mean rel err", "");
+    std::printf("%-10s %6s %8s %-7s %10s %12s %12s %12s %s\n", "image", "radius", "d px", "method",
+                "ms", "max rel err", "mean rel err", "max err/mY", "");
     double last_direct[2] = {0, 0}, last_cost[2] = {0, 0};  // per radius: s, N d^2
     for (int a = 1; a < argc; ++a) {
         OIIO::ImageBuf img;
@@ -84,6 +85,13 @@ int main(int argc, char** argv)
         }
         const int w = img.spec().width, h = img.spec().height;
         const bool sampled = double(w) * h > 1.1e6;
+        double meanY = 0;  // the unit of --tolerance
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float* q = static_cast<const float*>(img.pixeladdr(x, y));
+                meanY += std::abs(0.212671 * q[0] + 0.715160 * q[1] + 0.072169 * q[2]);
+            }
+        meanY /= double(w) * h;
         for (int ri = 0; ri < 2; ++ri) {
             const double radius = ri == 0 ? 0.05 : 0.2;
             BloomParams p;
@@ -117,50 +125,54 @@ int main(int argc, char** argv)
                         want[i * 3 + c] = q[c];
                 }
             }
-            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %12s %12s %s\n", w, h, radius, d,
-                        "direct", 1000 * tref, "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
+            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %12s %12s %12s %s\n", w, h, radius, d,
+                        "direct", 1000 * tref, "0", "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
             for (BloomMethod m : {BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
+                // Best of three runs (the host is shared and noisy).
                 OIIO::ImageBuf g;
                 BloomReport rep;
-                OIIO::Timer t;
-                double tm = 0;
-                if (m == BloomMethod::Auto) {
-                    // Auto as the tool runs it: the blend, then the glow
-                    // recovered for the error ((out - (1 - w) in) / w).
-                    OIIO::ImageBuf out;
-                    bloom(out, img, p, 0, &rep);
-                    tm = t();
-                    g = out.copy(OIIO::TypeFloat);
-                    for (int y = 0; y < h; ++y)
-                        for (int x = 0; x < w; ++x) {
-                            float* o = static_cast<float*>(g.pixeladdr(x, y));
-                            const float* in = static_cast<const float*>(img.pixeladdr(x, y));
-                            for (int c = 0; c < 3; ++c)
-                                o[c] = float((o[c] - (1 - p.weight) * in[c]) / p.weight);
-                        }
-                } else {
-                    bloom_glow(g, img, p, m, 0, &rep);
-                    tm = t();
+                double tm = 1e30;
+                for (int run = 0; run < 3; ++run) {
+                    OIIO::Timer t;
+                    if (m == BloomMethod::Auto) {
+                        // Auto as the tool runs it: the blend, then the glow
+                        // recovered for the error ((out - (1 - w) in) / w).
+                        OIIO::ImageBuf out;
+                        bloom(out, img, p, 0, &rep);
+                        tm = std::min(tm, t());
+                        g = out.copy(OIIO::TypeFloat);
+                        for (int y = 0; y < h; ++y)
+                            for (int x = 0; x < w; ++x) {
+                                float* o = static_cast<float*>(g.pixeladdr(x, y));
+                                const float* in = static_cast<const float*>(img.pixeladdr(x, y));
+                                for (int c = 0; c < 3; ++c)
+                                    o[c] = float((o[c] - (1 - p.weight) * in[c]) / p.weight);
+                            }
+                    } else {
+                        bloom_glow(g, img, p, m, 0, &rep);
+                        tm = std::min(tm, t());
+                    }
                 }
-                double worst = 0, sum = 0;
+                double worst = 0, sum = 0, worst_abs = 0;
                 for (size_t i = 0; i < pts.size(); ++i) {
                     const float* q = static_cast<const float*>(g.pixeladdr(pts[i].first, pts[i].second));
                     for (int c = 0; c < 3; ++c) {
-                        const double e = std::abs(q[c] - want[i * 3 + c])
-                                         / std::max(std::abs(want[i * 3 + c]), 1e-20);
+                        const double ea = std::abs(q[c] - want[i * 3 + c]);
+                        const double e = ea / std::max(std::abs(want[i * 3 + c]), 1e-20);
                         worst = std::max(worst, e), sum += e;
+                        worst_abs = std::max(worst_abs, ea / meanY);
                     }
                 }
-                char note[96];
+                char note[160];
                 note[0] = '\0';
                 if (m == BloomMethod::Auto)
                     std::snprintf(note, sizeof note, "chose %s", bloom_method_name(rep.used));
                 if (rep.factor > 1)
                     std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
-                                  " factor %d", rep.factor);
-                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %12.3g %12.3g %s%s\n", w, h, radius,
-                            d, bloom_method_name(m), 1000 * tm, worst, sum / (3 * pts.size()),
-                            note, "");
+                                  " factor %d, %d bright, %d near", rep.factor, rep.splatted, rep.near);
+                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %12.3g %12.3g %12.3g %s\n", w, h,
+                            radius, d, bloom_method_name(m), 1000 * tm, worst,
+                            sum / (3 * pts.size()), worst_abs, note);
             }
         }
     }

@@ -618,6 +618,8 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // the image there.
     const int r0 = 2 * k;
     const double disc = M_PI * d * d / 15;
+    const KernelTable KT(d, p.include_center, s.w, s.h);
+    const WeightSums W(KT, s.w, s.h);  // the weight sums, exactly
     std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
@@ -627,10 +629,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
             const int X = ax.first[x] + 1 + (ax.w[x][2] > ax.w[x][1]);
             const int Y = ay.first[y] + 1 + (ay.w[y][2] > ay.w[y][1]);
             const double* c = &conv[(size_t(Y) * cw + X) * 4];
-            const double glow = c[3] > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / c[3] : 0.0;
+            const double den = W.at(x, int(y));
+            const double glow = den > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / den : 0.0;
             const double mag = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
             // A pixel's share grows as less of the disc lies in the image.
-            const double inside = std::clamp(c[3] / disc, 0.0, 1.0);
+            const double inside = std::clamp(den / disc, 0.0, 1.0);
             if (mag > 4 * glow * inside)
                 near_src[y].push_back(x);
         }
@@ -671,8 +674,6 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 }
         }, coarse(nthreads));
     }
-    // Added to the numerators and, the source's weight, to the weight sums.
-    std::vector<double> near_den(nnear ? npix : 0, 0.0);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t py) {
         const int y = int(py);
         for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
@@ -683,9 +684,8 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 double* o0 = &add[0][size_t(y) * s.w];
                 double* o1 = &add[1][size_t(y) * s.w];
                 double* o2 = &add[2][size_t(y) * s.w];
-                double* o3 = &near_den[size_t(y) * s.w];
                 for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
-                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2, o3[x] += t[x];
+                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
             }
     }, coarse(nthreads));
 
@@ -709,7 +709,7 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 v[j] = wx[0] * c[j] + wx[1] * c[4 + j] + wx[2] * c[8 + j] + wx[3] * c[12 + j];
             const size_t i = size_t(y) * s.w + x;
             const double own = centre - self[size_t(y % k) * k + x % k];
-            const double dn = v[3] + own + (near_den.empty() ? 0.0 : near_den[i]);
+            const double dn = W.at(x, int(y));
             for (int ch = 0; ch < 3; ++ch) {
                 const double n = v[ch] + (is_bright[i] ? 0.0 : own * s.c[ch][i]) + add[ch][i];
                 g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);

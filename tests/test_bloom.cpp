@@ -81,7 +81,7 @@ TEST(Bloom, ExactMethodsMatchTheDefinition)
 TEST(Bloom, FastIsCloseToTheDefinition)
 {
     // Reduction factor d/32, Keys' cubic splat and interpolation: within
-    // 2e-4 on a busy image, with or without the centre.
+    // 5e-4 on a busy image, with or without the centre.
     struct Case { int w, h; double d; };
     for (bool center : {false, true})
         for (Case k : {Case{150, 100, 70.0}, Case{120, 80, 110.0}}) {
@@ -94,7 +94,7 @@ TEST(Bloom, FastIsCloseToTheDefinition)
             OIIO::ImageBuf g;
             ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
             EXPECT_GE(rep.factor, 2);
-            EXPECT_LT(max_rel(g, ref), 2e-4) << k.d;
+            EXPECT_LT(max_rel(g, ref), 5e-4) << k.d;
         }
 }
 

@@ -62,7 +62,13 @@ double bloom_radius_px(const BloomParams& p, int w, int h)
 namespace {
 
 // pbrt's glow kernel.
-inline double kernel(double r, double d) { return r < d ? std::pow(1 - r / d, 4) : 0.0; }
+inline double kernel(double r, double d)
+{
+    if (!(r < d))
+        return 0.0;
+    const double t = 1 - r / d, t2 = t * t;
+    return t2 * t2;
+}
 
 // The kernel tabulated for the offsets that can occur in a w x h image,
 // |dx| <= Rx = min(ceil d, w - 1), |dy| <= Ry = min(ceil d, h - 1) (d may
@@ -123,7 +129,7 @@ struct Source {
     float at(int ch, int x, int y) const { return c[ch][size_t(y) * w + x]; }
 };
 
-Source make_source(const ImageBuf& src, const BloomParams& p)
+Source make_source(const ImageBuf& src, const BloomParams& p, int nthreads)
 {
     Source s;
     const ROI roi = src.roi();
@@ -131,8 +137,8 @@ Source make_source(const ImageBuf& src, const BloomParams& p)
     for (auto& v : s.c)
         v.resize(size_t(s.w) * s.h);
     const int nch = src.nchannels();
-    for (int y = 0; y < s.h; ++y) {
-        const float* px = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + y));
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        const float* px = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
         for (int x = 0; x < s.w; ++x, px += nch) {
             double k = 1;
             if (p.threshold >= 0) {  // the excess above T feeds the glow
@@ -142,7 +148,7 @@ Source make_source(const ImageBuf& src, const BloomParams& p)
             for (int c = 0; c < 3; ++c)
                 s.c[c][size_t(y) * s.w + x] = float(px[c] * k);
         }
-    }
+    }, coarse(nthreads));
     return s;
 }
 
@@ -230,21 +236,31 @@ struct Bright {
     std::vector<uint8_t> mask;  // 1 where a pixel is one of them
 };
 
-Bright select_bright(const Source& s, double d, double times, BloomReport* report)
+Bright select_bright(const Source& s, double d, double times, int nthreads, BloomReport* report)
 {
     const size_t npix = s.c[0].size();
     std::vector<float> mag(npix);
+    std::vector<double> rsum(s.h, 0.0), rlevel(s.h, 0.0);  // per row
+    std::vector<size_t> rcount(s.h, 0);
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        for (size_t i = size_t(y) * s.w; i < size_t(y + 1) * s.w; ++i) {
+            mag[i] = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
+            rsum[y] += mag[i];
+        }
+    }, coarse(nthreads));
     double mean = 0;
-    for (size_t i = 0; i < npix; ++i) {
-        mag[i] = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
-        mean += mag[i];
-    }
+    for (double v : rsum)
+        mean += v;
     mean /= double(npix);
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        for (size_t i = size_t(y) * s.w; i < size_t(y + 1) * s.w; ++i)
+            if (mag[i] <= 100 * mean)
+                rlevel[y] += mag[i], ++rcount[y];
+    }, coarse(nthreads));
     double level = 0;
     size_t nlevel = 0;
-    for (size_t i = 0; i < npix; ++i)
-        if (mag[i] <= 100 * mean)
-            level += mag[i], ++nlevel;
+    for (int y = 0; y < s.h; ++y)
+        level += rlevel[y], nlevel += rcount[y];
     level = nlevel ? level / double(nlevel) : mean;
     const size_t budget = size_t(std::max(0.0, 4e8 / (3.2 * d * d + 1)));
     std::vector<size_t> bright;
@@ -268,19 +284,20 @@ Bright select_bright(const Source& s, double d, double times, BloomReport* repor
     return b;
 }
 
-// num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q, in double:
-// along each row, the chord of the disc.
-void add_bright(const Source& s, const std::vector<size_t>& bright, double d, bool center,
-                std::vector<double> num[3], int nthreads)
+// num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q: along each
+// row, the chord of the disc.  T = double for fft; float for fast, whose
+// own error is far above float round-off (and twice the speed).
+template <typename T>
+void add_bright(const Source& s, const std::vector<size_t>& bright, double d, const KernelTable& K,
+                std::vector<T> num[3], int nthreads)
 {
     if (bright.empty())
         return;
     const int R = int(std::ceil(d));
-    const KernelTable K(d, center, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
-        double* o0 = &num[0][size_t(y) * s.w];
-        double* o1 = &num[1][size_t(y) * s.w];
-        double* o2 = &num[2][size_t(y) * s.w];
+        T* o0 = &num[0][size_t(y) * s.w];
+        T* o1 = &num[1][size_t(y) * s.w];
+        T* o2 = &num[2][size_t(y) * s.w];
         for (size_t q : bright) {
             const int qx = int(q % s.w), qy = int(q / s.w);
             const int dy = int(y) - qy;
@@ -288,10 +305,10 @@ void add_bright(const Source& s, const std::vector<size_t>& bright, double d, bo
                 continue;
             const int half = std::min(R, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
             const float* krow = K.row(dy) - qx;
-            const double v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
+            const T v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
             const int x1 = std::min(s.w - 1, qx + half);
             for (int x = std::max(0, qx - half); x <= x1; ++x) {
-                const double f = krow[x];
+                const T f = krow[x];
                 o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
             }
         }
@@ -440,7 +457,7 @@ void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float
               int nthreads, BloomReport* report)
 {
     const KernelTable K(d, p.include_center, s.w, s.h);
-    const Bright br = select_bright(s, d, 1e4, report);
+    const Bright br = select_bright(s, d, 1e4, nthreads, report);
     std::vector<std::vector<double>> num(3);
     for (int c = 0; c < 3; ++c) {
         num[c].assign(s.c[c].begin(), s.c[c].end());
@@ -449,7 +466,7 @@ void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float
     }
     fft_convolve(num, s.w, s.h, K.Rx, K.Ry, [&](int dx, int dy) { return double(K.at(dx, dy)); },
                  nthreads);
-    add_bright(s, br.index, d, p.include_center, num.data(), nthreads);
+    add_bright(s, br.index, d, K, num.data(), nthreads);
     const WeightSums W(K, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
@@ -535,42 +552,44 @@ inline void cross_weights(const std::array<double, 4>& wp, const std::array<doub
 //    glow around them: for those q, K - K~ is added over the pixels within
 //    2k of q;
 //  - the bright pixels (100x the mean) are summed exactly over the disc.
-// Splat and interpolation are separable: 16 multiply-adds a pixel for the
-// four planes (S and 1).
+// Splat and interpolation are separable: 12 multiply-adds a pixel each for
+// the three planes of S.  The weight sums are exact, as in fft.
 void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],
                int nthreads, BloomReport* report)
 {
     const CellAxis ax(s.w, k), ay(s.h, k);
     const int cw = ax.n, chh = ay.n;
     const size_t nc = size_t(cw) * chh, npix = size_t(s.w) * s.h;
-    const Bright br = select_bright(s, d, 100, report);
+    const Bright br = select_bright(s, d, 100, nthreads, report);
     const std::vector<size_t>& bright = br.index;
     const std::vector<uint8_t>& is_bright = br.mask;
 
-    // Splat: rows onto cell columns, then those onto cell rows.
-    std::vector<double> rows(size_t(s.h) * cw * 4, 0.0);
+    // Splat: rows onto cell columns, then those onto cell rows (the three
+    // planes of S; the weight sums are exact, below).
+    std::vector<double> rows(size_t(s.h) * cw * 3, 0.0);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
-        double* r = &rows[size_t(y) * cw * 4];
+        double* r = &rows[size_t(y) * cw * 3];
         for (int x = 0; x < s.w; ++x) {
             const size_t i = size_t(y) * s.w + x;
-            const bool b = is_bright[i];
-            const double v0 = b ? 0.0 : s.c[0][i], v1 = b ? 0.0 : s.c[1][i], v2 = b ? 0.0 : s.c[2][i];
-            double* o = r + size_t(ax.first[x]) * 4;
-            for (int j = 0; j < 4; ++j, o += 4) {
+            if (is_bright[i])
+                continue;
+            const double v0 = s.c[0][i], v1 = s.c[1][i], v2 = s.c[2][i];
+            double* o = r + size_t(ax.first[x]) * 3;
+            for (int j = 0; j < 4; ++j, o += 3) {
                 const double wj = ax.w[x][j];
-                o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2, o[3] += wj;
+                o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2;
             }
         }
     }, coarse(nthreads));
-    std::vector<std::vector<double>> low(4, std::vector<double>(nc, 0.0));
+    std::vector<std::vector<double>> low(3, std::vector<double>(nc, 0.0));
     parallel_for(int64_t(0), int64_t(chh), [&](int64_t Y) {
         const auto [y0, y1] = ay.pixels_of(int(Y));
         for (int y = y0; y < y1; ++y) {
             const double wy = ay.w[y][int(Y) - ay.first[y]];
-            const double* r = &rows[size_t(y) * cw * 4];
+            const double* r = &rows[size_t(y) * cw * 3];
             for (int X = 0; X < cw; ++X)
-                for (int c = 0; c < 4; ++c)
-                    low[c][size_t(Y) * cw + X] += wy * r[X * 4 + c];
+                for (int c = 0; c < 3; ++c)
+                    low[c][size_t(Y) * cw + X] += wy * r[X * 3 + c];
         }
     }, coarse(nthreads));
     rows = std::vector<double>();
@@ -585,10 +604,10 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
         return (std::abs(dx) > Rl || std::abs(dy) > Rl) ? 0.0 : Kl[size_t(dy + Rl) * nl + dx + Rl];
     };
     fft_convolve(low, cw, chh, std::min(Rl, cw - 1), std::min(Rl, chh - 1), klow, nthreads);
-    std::vector<double> conv(nc * 4);
+    std::vector<double> conv(nc * 3);
     for (size_t i = 0; i < nc; ++i)
-        for (int c = 0; c < 4; ++c)
-            conv[i * 4 + c] = low[c][i];
+        for (int c = 0; c < 3; ++c)
+            conv[i * 3 + c] = low[c][i];
     low = {};
 
     // Each pixel's own share through the low-resolution path, for each
@@ -607,10 +626,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
             self[size_t(py) * k + px] = v;
         }
 
-    std::vector<double> add[3];
+    std::vector<float> add[3];
     for (auto& a : add)
-        a.assign(npix, 0.0);
-    add_bright(s, bright, d, p.include_center, add, nthreads);
+        a.assign(npix, 0.0f);
+    const KernelTable KT(d, p.include_center, s.w, s.h);
+    add_bright(s, bright, d, KT, add, nthreads);
 
     // The near field.  Sources: pixels more than 4x the glow about them
     // (estimated from the low-resolution sums at their nearest cell), times
@@ -618,7 +638,6 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // the image there.
     const int r0 = 2 * k;
     const double disc = M_PI * d * d / 15;
-    const KernelTable KT(d, p.include_center, s.w, s.h);
     const WeightSums W(KT, s.w, s.h);  // the weight sums, exactly
     std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
@@ -628,7 +647,7 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                 continue;
             const int X = ax.first[x] + 1 + (ax.w[x][2] > ax.w[x][1]);
             const int Y = ay.first[y] + 1 + (ay.w[y][2] > ay.w[y][1]);
-            const double* c = &conv[(size_t(Y) * cw + X) * 4];
+            const double* c = &conv[(size_t(Y) * cw + X) * 3];
             const double den = W.at(x, int(y));
             const double glow = den > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / den : 0.0;
             const double mag = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
@@ -646,9 +665,9 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // K - K~ depends only on q's place in its cell and the offset p - q:
     // tabulated, dk[(qy % k, qx % k)][offset].
     const int nr = 2 * r0 + 1;
-    std::vector<double> dk;
+    std::vector<float> dk;
     if (nnear) {
-        dk.assign(size_t(k) * k * nr * nr, 0.0);
+        dk.assign(size_t(k) * k * nr * nr, 0.0f);
         parallel_for(int64_t(0), int64_t(k) * k, [&](int64_t ph) {
             // The source at (qx, qy) in the first cell; the other pixel
             // anywhere within r0 (the weights hold outside the image too).
@@ -670,7 +689,7 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
                         for (int Dx = -3; Dx <= 3; ++Dx)
                             kt += cx[Dx + 3] * cy[Dy + 3] * klow(D0x + Dx, D0y + Dy);
                     dk[(size_t(ph) * nr + oy + r0) * nr + ox + r0]
-                        = kernel(std::hypot(double(ox), double(oy)), d) - kt;
+                        = float(kernel(std::hypot(double(ox), double(oy)), d) - kt);
                 }
         }, coarse(nthreads));
     }
@@ -679,11 +698,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
         for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
             for (int qx : near_src[qy]) {
                 const size_t q = size_t(qy) * s.w + qx;
-                const double S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
-                const double* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
-                double* o0 = &add[0][size_t(y) * s.w];
-                double* o1 = &add[1][size_t(y) * s.w];
-                double* o2 = &add[2][size_t(y) * s.w];
+                const float S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
+                const float* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
+                float* o0 = &add[0][size_t(y) * s.w];
+                float* o1 = &add[1][size_t(y) * s.w];
+                float* o2 = &add[2][size_t(y) * s.w];
                 for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
                     o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
             }
@@ -694,19 +713,19 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // kept) in, and divide.
     const double centre = p.include_center ? 1.0 : 0.0;
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
-        std::vector<double> u(size_t(cw) * 4, 0.0);
+        std::vector<double> u(size_t(cw) * 3, 0.0);
         for (int jy = 0; jy < 4; ++jy) {
             const double wy = ay.w[y][jy];
-            const double* c = &conv[size_t(ay.first[y] + jy) * cw * 4];
-            for (int i = 0; i < cw * 4; ++i)
+            const double* c = &conv[size_t(ay.first[y] + jy) * cw * 3];
+            for (int i = 0; i < cw * 3; ++i)
                 u[i] += wy * c[i];
         }
         for (int x = 0; x < s.w; ++x) {
-            const double* c = &u[size_t(ax.first[x]) * 4];
+            const double* c = &u[size_t(ax.first[x]) * 3];
             const double* wx = ax.w[x].data();
-            double v[4];
-            for (int j = 0; j < 4; ++j)
-                v[j] = wx[0] * c[j] + wx[1] * c[4 + j] + wx[2] * c[8 + j] + wx[3] * c[12 + j];
+            double v[3];
+            for (int j = 0; j < 3; ++j)
+                v[j] = wx[0] * c[j] + wx[1] * c[3 + j] + wx[2] * c[6 + j] + wx[3] * c[9 + j];
             const size_t i = size_t(y) * s.w + x;
             const double own = centre - self[size_t(y % k) * k + x % k];
             const double dn = W.at(x, int(y));
@@ -770,7 +789,7 @@ double sampled_error(const Source& s, const BloomParams& p, double d, std::vecto
 }
 
 bool write_result(ImageBuf& dst, const ImageBuf& src, const Source& s, std::vector<float> g[3],
-                  const BloomParams& p, bool blend)
+                  const BloomParams& p, bool blend, int nthreads)
 {
     ImageSpec spec = src.spec();
     spec.set_format(TypeFloat);
@@ -778,9 +797,9 @@ bool write_result(ImageBuf& dst, const ImageBuf& src, const Source& s, std::vect
     const ROI roi = src.roi();
     const int nch = src.nchannels();
     const double w = p.weight;
-    for (int y = 0; y < s.h; ++y) {
-        const float* in = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + y));
-        float* o = static_cast<float*>(out.pixeladdr(roi.xbegin, roi.ybegin + y));
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        const float* in = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
+        float* o = static_cast<float*>(out.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
         for (int x = 0; x < s.w; ++x, in += nch, o += nch) {
             const size_t i = size_t(y) * s.w + x;
             for (int c = 0; c < nch; ++c) {
@@ -795,7 +814,7 @@ bool write_result(ImageBuf& dst, const ImageBuf& src, const Source& s, std::vect
                 }
             }
         }
-    }
+    }, coarse(nthreads));
     dst = std::move(out);
     return true;
 }
@@ -856,10 +875,10 @@ bool bloom_glow(ImageBuf& glow, const ImageBuf& src, const BloomParams& p, Bloom
         glow.errorfmt("bloom needs a float image with 3 colour channels");
         return false;
     }
-    Source s = make_source(src, p);
+    Source s = make_source(src, p, nthreads);
     std::vector<float> g[3];
     compute_glow(s, p, method, nthreads, report, fast_factor, g);
-    return write_result(glow, src, s, g, p, false);
+    return write_result(glow, src, s, g, p, false, nthreads);
 }
 
 bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, int nthreads,
@@ -869,10 +888,10 @@ bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, int nthread
         dst.errorfmt("bloom needs a float image with 3 colour channels");
         return false;
     }
-    Source s = make_source(src, p);
+    Source s = make_source(src, p, nthreads);
     std::vector<float> g[3];
     compute_glow(s, p, p.method, nthreads, report, 0, g);
-    return write_result(dst, src, s, g, p, true);
+    return write_result(dst, src, s, g, p, true, nthreads);
 }
 
 }  // namespace hdrfilm

@@ -632,13 +632,13 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     const KernelTable KT(d, p.include_center, s.w, s.h);
     add_bright(s, bright, d, KT, add, nthreads);
 
-    // The near field.  Sources: pixels more than 4x the glow about them
+    // The near field.  Sources: pixels more than 2x the glow about them
     // (estimated from the low-resolution sums at their nearest cell), times
-    // the part of the kernel's weight, pi d^2 / 15 in all, that falls inside
-    // the image there.
+    // the part of the kernel's weight, W(q) of pi d^2 / 15 in all, that falls
+    // inside the image there (a pixel's share grows as less of the disc
+    // lies in the image).  W cancels: S(q) > 2 (sum / W) (W / (pi d^2/15)).
     const int r0 = 2 * k;
-    const double disc = M_PI * d * d / 15;
-    const WeightSums W(KT, s.w, s.h);  // the weight sums, exactly
+    const double thr = 2 / (M_PI * d * d / 15);
     std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
@@ -648,12 +648,9 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
             const int X = ax.first[x] + 1 + (ax.w[x][2] > ax.w[x][1]);
             const int Y = ay.first[y] + 1 + (ay.w[y][2] > ay.w[y][1]);
             const double* c = &conv[(size_t(Y) * cw + X) * 3];
-            const double den = W.at(x, int(y));
-            const double glow = den > 0 ? std::max({std::abs(c[0]), std::abs(c[1]), std::abs(c[2])}) / den : 0.0;
-            const double mag = std::max({std::abs(s.c[0][i]), std::abs(s.c[1][i]), std::abs(s.c[2][i])});
-            // A pixel's share grows as less of the disc lies in the image.
-            const double inside = std::clamp(den / disc, 0.0, 1.0);
-            if (mag > 4 * glow * inside)
+            const double sum = std::max(std::max(std::abs(c[0]), std::abs(c[1])), std::abs(c[2]));
+            const double mag = std::max(std::max(std::abs(s.c[0][i]), std::abs(s.c[1][i])), std::abs(s.c[2][i]));
+            if (mag > thr * sum)
                 near_src[y].push_back(x);
         }
     }, coarse(nthreads));
@@ -712,6 +709,7 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // take each pixel's own share out and the exact centre weight (0, or 1
     // kept) in, and divide.
     const double centre = p.include_center ? 1.0 : 0.0;
+    const WeightSums W(KT, s.w, s.h);  // the weight sums, exactly
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         std::vector<double> u(size_t(cw) * 3, 0.0);
         for (int jy = 0; jy < 4; ++jy) {

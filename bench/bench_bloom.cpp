@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 
 using namespace hdrfilm;
@@ -135,19 +136,10 @@ int main(int argc, char** argv)
                 for (int run = 0; run < 3; ++run) {
                     OIIO::Timer t;
                     if (m == BloomMethod::Auto) {
-                        // Auto as the tool runs it: the blend, then the glow
-                        // recovered for the error ((out - (1 - w) in) / w).
-                        OIIO::ImageBuf out;
-                        bloom(out, img, p, 0, &rep);
+                        // Auto as the tool runs it, the blend included; its
+                        // error is measured on that output, below.
+                        bloom(g, img, p, 0, &rep);
                         tm = std::min(tm, t());
-                        g = out.copy(OIIO::TypeFloat);
-                        for (int y = 0; y < h; ++y)
-                            for (int x = 0; x < w; ++x) {
-                                float* o = static_cast<float*>(g.pixeladdr(x, y));
-                                const float* in = static_cast<const float*>(img.pixeladdr(x, y));
-                                for (int c = 0; c < 3; ++c)
-                                    o[c] = float((o[c] - (1 - p.weight) * in[c]) / p.weight);
-                            }
                     } else {
                         bloom_glow(g, img, p, m, 0, &rep);
                         tm = std::min(tm, t());
@@ -156,8 +148,16 @@ int main(int argc, char** argv)
                 double worst = 0, sum = 0, worst_abs = 0;
                 for (size_t i = 0; i < pts.size(); ++i) {
                     const float* q = static_cast<const float*>(g.pixeladdr(pts[i].first, pts[i].second));
+                    const float* in = static_cast<const float*>(img.pixeladdr(pts[i].first, pts[i].second));
                     for (int c = 0; c < 3; ++c) {
-                        const double ea = std::abs(q[c] - want[i * 3 + c]);
+                        double ea = std::abs(q[c] - want[i * 3 + c]);
+                        if (m == BloomMethod::Auto) {
+                            // The output against the blend of the reference,
+                            // less the output's own float rounding.
+                            const double out = (1 - p.weight) * in[c] + p.weight * want[i * 3 + c];
+                            ea = std::max(0.0, std::abs(q[c] - out)
+                                                   - std::abs(out) * std::numeric_limits<float>::epsilon());
+                        }
                         const double e = ea / std::max(std::abs(want[i * 3 + c]), 1e-20);
                         worst = std::max(worst, e), sum += e;
                         worst_abs = std::max(worst_abs, ea / meanY);
@@ -166,7 +166,8 @@ int main(int argc, char** argv)
                 char note[160];
                 note[0] = '\0';
                 if (m == BloomMethod::Auto)
-                    std::snprintf(note, sizeof note, "chose %s", bloom_method_name(rep.used));
+                    std::snprintf(note, sizeof note, "output: chose %s (checked %.2g)",
+                                  bloom_method_name(rep.used), rep.checked_error);
                 if (rep.factor > 1)
                     std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
                                   " factor %d, %d bright, %d near", rep.factor, rep.splatted, rep.near);

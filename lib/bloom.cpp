@@ -168,7 +168,9 @@ void direct_at(const Source& s, double d, const KernelTable& K, int x, int y,
     den = 0;
     for (int yy = std::max(0, y - R); yy <= std::min(s.h - 1, y + R); ++yy) {
         const float* krow = K.row(yy - y);
-        for (int xx = std::max(0, x - R); xx <= std::min(s.w - 1, x + R); ++xx) {
+        const double dy = yy - y;  // the disc's chord on this row
+        const int half = std::min(R, int(std::ceil(std::sqrt(std::max(0.0, d * d - dy * dy)))));
+        for (int xx = std::max(0, x - half); xx <= std::min(s.w - 1, x + half); ++xx) {
             const double f = krow[xx - x];
             const size_t i = size_t(yy) * s.w + xx;
             den += f;
@@ -737,9 +739,12 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
 
 // Largest error of the result over sampled pixels, relative to the mean
 // luminance: |glow - direct| times the weight, with which the glow enters.
-// Where auto checks: a stratified 12x8 grid, the corners, and rings around
-// the brightest pixel.
-Points check_points(const Source& s, double d)
+// Where auto checks: a stratified 12x8 grid, the corners, rings around the
+// brightest pixel, and in each of 8x4 blocks the pixel of brightest glow
+// (where an error relative to the glow weighs most against the mean) and
+// the brightest pixel with its neighbours k and 2k away (where fast's near
+// field errs most).
+Points check_points(const Source& s, double d, int k, const std::vector<float> g[3])
 {
     Points pts;
     for (int j = 0; j < 8; ++j)
@@ -757,6 +762,27 @@ Points check_points(const Source& s, double d)
             int x = std::clamp(int(bx + rr * std::cos(a * 0.785)), 0, s.w - 1);
             int y = std::clamp(int(by + rr * std::sin(a * 0.785)), 0, s.h - 1);
             pts.emplace_back(x, y);
+        }
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 8; ++i) {
+            const int x0 = i * s.w / 8, x1 = (i + 1) * s.w / 8, y0 = j * s.h / 4, y1 = (j + 1) * s.h / 4;
+            int best = -1, src = -1;
+            float top = -1, srctop = -1;
+            for (int y = y0; y < y1; ++y)
+                for (int x = x0; x < x1; ++x) {
+                    const size_t q = size_t(y) * s.w + x;
+                    const float v = std::max(std::max(std::abs(g[0][q]), std::abs(g[1][q])), std::abs(g[2][q]));
+                    const float u = std::max(std::max(std::abs(s.c[0][q]), std::abs(s.c[1][q])), std::abs(s.c[2][q]));
+                    if (v > top)
+                        top = v, best = int(q);
+                    if (u > srctop)
+                        srctop = u, src = int(q);
+                }
+            if (best >= 0)
+                pts.emplace_back(best % s.w, best / s.w);
+            if (src >= 0)
+                for (int o : {0, k, 2 * k})
+                    pts.emplace_back(std::clamp(src % s.w + o, 0, s.w - 1), src / s.w);
         }
     std::sort(pts.begin(), pts.end());
     pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
@@ -829,12 +855,15 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
         if (d < 1 || direct_cost < 3e7) {
             method = BloomMethod::Direct;
         } else {
-            // fast, checked against the definition at sampled pixels, else fft.
+            // fast, checked against the definition at sampled pixels, else
+            // fft.  The check samples ~200 pixels, so it must pass with a
+            // margin of 2: on the eight test scenes the worst pixel erred
+            // up to 1.4x the worst sampled one.
             const int k = fast_factor_for(d);
             if (k >= 2) {
                 glow_fast(s, p, d, k, g, nthreads, &rep);
-                rep.checked_error = sampled_error(s, p, d, g, check_points(s, d));
-                if (rep.checked_error <= p.tolerance) {
+                rep.checked_error = sampled_error(s, p, d, g, check_points(s, d, k, g));
+                if (2 * rep.checked_error <= p.tolerance) {
                     rep.used = BloomMethod::Fast;
                     rep.factor = k;
                     if (report)

@@ -297,3 +297,40 @@ TEST(Bloom, AutoStaysWithinItsTolerance)
     mean /= 200 * 120;
     EXPECT_LT(worst / mean, p.tolerance) << bloom_method_name(rep.used);
 }
+
+TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
+{
+    // A dim room with lamps (20-40x the mean) and one window 10^4 times it:
+    // at d = 80 px auto may take fast (factor 2) when its sampled check
+    // passes, and then every pixel of the output is within the tolerance.
+    const int w = 256, h = 160;
+    OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
+        if (x >= 200 && x < 204 && y >= 30 && y < 34)
+            return 2000.0f;
+        const bool lamp = (x % 37 == 5 && y % 29 == 3);
+        return lamp ? 4.0f + 2 * hash01(x, y, c) : 0.1f + 0.1f * hash01(x, y, c);
+    });
+    BloomParams p;
+    p.radius_px = 80;
+    OIIO::ImageBuf out, ref;
+    BloomReport rep;
+    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    EXPECT_EQ(rep.used, BloomMethod::Fast);
+    EXPECT_GT(rep.checked_error, 0.0);
+    p.method = BloomMethod::Direct;
+    ASSERT_TRUE(bloom(ref, img, p));
+    double mean = 0, worst = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            mean += 0.212671 * px(img, x, y, 0) + 0.715160 * px(img, x, y, 1) + 0.072169 * px(img, x, y, 2);
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, double(std::abs(px(out, x, y, c) - px(ref, x, y, c))));
+        }
+    mean /= w * h;
+    EXPECT_LT(worst / mean, p.tolerance);
+    // A tolerance below fast's error sends auto to fft.
+    p.method = BloomMethod::Auto;
+    p.tolerance = rep.checked_error;
+    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    EXPECT_EQ(rep.used, BloomMethod::FFT);
+}

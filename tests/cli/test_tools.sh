@@ -115,6 +115,9 @@ check "weight 0 is the identity" bash -c "hdrbloom --weight 0 '$IMG' -o '$T/w0.e
 check "1x1 image through hdrbloom" bash -c "hdrbloom '$T/one.pfm' -o '$T/one_b.exr' && idiff -q -a '$T/one.pfm' '$T/one_b.exr' >/dev/null"
 check "NaN input blooms finite" bash -c "hdrbloom --radius-px 3 '$T/nan.pfm' -o '$T/nan_b.exr' 2>/dev/null && oiiotool '$T/nan_b.exr' --printstats | grep -q 'NanCount: 0 0 0'"
 check "-v names the method" bash -c "hdrbloom -v '$IMG' 2>&1 >/dev/null | grep -q 'method .* (auto)'"
+# fast against fft on the demo image: within 1e-3 of its mean luminance (0.54).
+check "bloom fast is close to fft" bash -c "hdrbloom --method fast '$IMG' -o '$T/b_fast.exr' && hdrbloom --method fft '$IMG' -o '$T/b_fft2.exr' && idiff -q -fail 5.4e-4 -failpercent 0 '$T/b_fft2.exr' '$T/b_fast.exr' >/dev/null"
+check "-v reports fast's corrections" bash -c "hdrbloom -v --method fast '$IMG' 2>&1 >/dev/null | grep -q 'factor 3, .* near fields corrected'"
 
 # --- hdrfilter ----------------------------------------------------------------
 # A text stream of a constant (awk), and the same samples in binary (perl).

@@ -26,7 +26,7 @@ int main(int argc, const char** argv)
         .help("Only luminance above T glows, added: out = in + W bloom (default off)");
     ap.arg("--method %s:M", &method)
         .help("direct (the definition), fft (the same by FFT), fast (reduced resolution), "
-              "auto (fast, checked; the default)");
+              "auto (direct if cheap, else fast if its check passes, else fft; the default)");
     ap.arg("--tolerance %s:E", &tolerance)
         .help("auto: per-pixel error allowed, relative to the mean luminance (default 1e-3)");
     tool.parse(argc, argv);

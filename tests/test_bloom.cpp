@@ -48,6 +48,17 @@ OIIO::ImageBuf glow(const OIIO::ImageBuf& src, double d, BloomMethod m, bool cen
     return g;
 }
 
+// fast at its own factor, with its report.
+OIIO::ImageBuf fast_glow(const OIIO::ImageBuf& src, double d, BloomReport& rep, bool center = false)
+{
+    BloomParams p;
+    p.radius_px = d;
+    p.include_center = center;
+    OIIO::ImageBuf g;
+    EXPECT_TRUE(bloom_glow(g, src, p, BloomMethod::Fast, 0, &rep));
+    return g;
+}
+
 // Largest |a - b| / max(|b|, floor) over the first three channels.
 double max_rel(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b, double floor = 1e-30)
 {
@@ -88,11 +99,7 @@ TEST(Bloom, FastIsCloseToTheDefinition)
             OIIO::ImageBuf img = noisy(k.w, k.h);
             OIIO::ImageBuf ref = brute_glow(img, k.d, center);
             BloomReport rep;
-            BloomParams p;
-            p.radius_px = k.d;
-            p.include_center = center;
-            OIIO::ImageBuf g;
-            ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+            OIIO::ImageBuf g = fast_glow(img, k.d, rep, center);
             EXPECT_GE(rep.factor, 2);
             EXPECT_LT(max_rel(g, ref), 5e-4) << k.d;
         }
@@ -111,11 +118,8 @@ TEST(Bloom, FastCorrectsTheNearFieldOfBrightPixels)
     });
     const double d = 96;
     OIIO::ImageBuf ref = brute_glow(img, d, false);
-    BloomParams p;
-    p.radius_px = d;
-    OIIO::ImageBuf g;
     BloomReport rep;
-    ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+    OIIO::ImageBuf g = fast_glow(img, d, rep);
     EXPECT_EQ(rep.splatted, 0);
     EXPECT_GT(rep.near, 0);
     EXPECT_LT(max_rel(g, ref), 1e-3);
@@ -166,11 +170,8 @@ TEST(Bloom, FastBesideASun)
     });
     const double d = 64;
     OIIO::ImageBuf ref = brute_glow(img, d, false);
-    BloomParams p;
-    p.radius_px = d;
-    OIIO::ImageBuf g;
     BloomReport rep;
-    ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+    OIIO::ImageBuf g = fast_glow(img, d, rep);
     EXPECT_EQ(rep.factor, 2);
     EXPECT_EQ(rep.splatted, 9);
     EXPECT_LT(max_rel(g, ref), 1e-3);
@@ -215,11 +216,8 @@ TEST(Bloom, HardShapesMatchTheDefinition)
     for (Case k : {Case{1, 1, 80.0}, Case{1, 200, 80.0}, Case{200, 1, 80.0}, Case{9, 6, 200.0}}) {
         OIIO::ImageBuf img = noisy(k.w, k.h);
         OIIO::ImageBuf ref = brute_glow(img, k.d, false);
-        BloomParams p;
-        p.radius_px = k.d;
-        OIIO::ImageBuf g;
         BloomReport rep;
-        ASSERT_TRUE(bloom_glow(g, img, p, BloomMethod::Fast, 0, &rep));
+        OIIO::ImageBuf g = fast_glow(img, k.d, rep);
         EXPECT_GE(rep.factor, 2);
         EXPECT_LT(max_rel(g, ref), 1e-3) << k.w << "x" << k.h;
     }

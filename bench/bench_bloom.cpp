@@ -1,5 +1,7 @@
 // Speed against error of hdrbloom's methods, against the direct sum.
 //   bench_bloom IMAGE.exr [IMAGE2.exr ...]
+//   bench_bloom --auto-check IMAGE...   (auto's check against its whole output)
+//   bench_bloom --kernel D OUT.exr      (the kernel as an image, for oiiotool)
 // For images over 1 Mpx the direct sum is evaluated on 4096 sampled pixels
 // only (the full sum takes minutes), and its time extrapolated from the
 // previous image's measured direct time at the same radius, by N d^2.
@@ -41,14 +43,60 @@ void direct_pixel(const OIIO::ImageBuf& img, double d, int x, int y, double out[
         out[c] = den > 0 ? num[c] / den : 0;
 }
 
+// auto's sampled check against its whole output: for each image, auto as
+// the tool runs it (R = 0.2) against the same blend by fft (exact to ~1e-7),
+// the worst pixel's error less the output's own float rounding, both in the
+// unit of --tolerance (the mean luminance).
+int auto_check(int argc, char** argv)
+{
+    std::printf("%-16s %-6s %14s %14s %8s\n", "image", "chose", "checked", "worst pixel", "ratio");
+    for (int a = 2; a < argc; ++a) {
+        OIIO::ImageBuf img;
+        std::string err;
+        if (!read_image(argv[a], img, err)) {
+            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[a], err.c_str());
+            return 1;
+        }
+        img = img.copy(OIIO::TypeFloat);
+        BloomParams p;
+        BloomReport rep;
+        OIIO::ImageBuf out, ref;
+        bloom(out, img, p, 0, &rep);
+        p.method = BloomMethod::FFT;
+        bloom(ref, img, p);
+        const int w = img.spec().width, h = img.spec().height;
+        double meanY = 0, worst = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float* q = static_cast<const float*>(img.pixeladdr(x, y));
+                const float* o = static_cast<const float*>(out.pixeladdr(x, y));
+                const float* r = static_cast<const float*>(ref.pixeladdr(x, y));
+                meanY += std::abs(0.212671 * q[0] + 0.715160 * q[1] + 0.072169 * q[2]);
+                for (int c = 0; c < 3; ++c)
+                    worst = std::max(worst, std::abs(double(o[c]) - r[c])
+                                                - 2 * std::abs(r[c]) * std::numeric_limits<float>::epsilon());
+            }
+        meanY /= double(w) * h;
+        std::string name = argv[a];
+        name = name.substr(name.find_last_of('/') + 1);
+        std::printf("%-16s %-6s %14.3g %14.3g %8.2f\n", name.c_str(), bloom_method_name(rep.used),
+                    rep.checked_error, worst / meanY,
+                    rep.checked_error > 0 ? worst / meanY / rep.checked_error : 0.0);
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
 {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: bench_bloom IMAGE...\n       bench_bloom --kernel D OUT.exr\n");
+        std::fprintf(stderr, "usage: bench_bloom IMAGE...\n       bench_bloom --kernel D OUT.exr\n"
+                             "       bench_bloom --auto-check IMAGE...\n");
         return 2;
     }
+    if (std::string(argv[1]) == "--auto-check")
+        return auto_check(argc, argv);
     if (std::string(argv[1]) == "--kernel" && argc == 4) {
         // pbrt's kernel as an image, centre left out, normalised: for
         // oiiotool --convolve.

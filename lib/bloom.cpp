@@ -4,8 +4,10 @@
 //   fft    -- the numerators by FFT convolution (KISS FFT in double), the
 //             weight sums exactly by a summed-area table;
 //   fast   -- the sums at a resolution reduced by k (the kernel is smooth
-//             and wide), bilinear back up, the centre term removed exactly.
-// auto checks fast against direct on sampled pixels and falls back.
+//             and wide), splatted and interpolated with Keys' cubic, each
+//             pixel's own share, the near field of bright pixels and the
+//             weight sums exact.
+// auto checks fast against direct on sampled pixels and falls back to fft.
 #include "hdrfilm/parallel.h"
 #include "hdrfilm/bloom.h"
 
@@ -856,9 +858,10 @@ bool compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
             method = BloomMethod::Direct;
         } else {
             // fast, checked against the definition at sampled pixels, else
-            // fft.  The check samples ~200 pixels, so it must pass with a
-            // margin of 2: on the eight test scenes the worst pixel erred
-            // up to 1.4x the worst sampled one.
+            // fft.  The check samples some 250 pixels, so it must pass with
+            // a margin of 2: on the eight held-in scenes the worst pixel
+            // erred 1.0-1.5x the worst sampled one, 2.5x where both were a
+            // tenth of the tolerance (bench_bloom --auto-check).
             const int k = fast_factor_for(d);
             if (k >= 2) {
                 glow_fast(s, p, d, k, g, nthreads, &rep);

@@ -483,8 +483,9 @@ void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float
 }
 
 // The reduction factor for fast: the kernel radius stays >= 32 cells (at
-// factor 1, fast is the FFT itself).
-int fast_factor_for(double d) { return std::max(1, int(d / 32)); }
+// factor 1, fast is the FFT itself), and k <= 16, which bounds the
+// near-field table (k^2 (4k+1)^2 values) whatever d is.
+int fast_factor_for(double d) { return std::clamp(int(d / 32), 1, 16); }
 
 using Points = std::vector<std::pair<int, int>>;
 
@@ -599,15 +600,20 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     rows = std::vector<double>();
 
     // The convolution at low resolution, by FFT, centre included.
-    const int Rl = int(std::ceil(d / k)), nl = 2 * Rl + 1;
-    std::vector<double> Kl(size_t(nl) * nl);  // the kernel at cell offsets
-    for (int dy = -Rl; dy <= Rl; ++dy)
-        for (int dx = -Rl; dx <= Rl; ++dx)
-            Kl[size_t(dy + Rl) * nl + dx + Rl] = kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
+    // The kernel at cell offsets, tabulated as far as the grid reaches (d
+    // may exceed the image), by its formula beyond.
+    const int Rl = int(std::ceil(d / k));
+    const int Rlx = std::min(Rl, cw - 1), Rly = std::min(Rl, chh - 1), nlx = 2 * Rlx + 1;
+    std::vector<double> Kl(size_t(nlx) * (2 * Rly + 1));
+    for (int dy = -Rly; dy <= Rly; ++dy)
+        for (int dx = -Rlx; dx <= Rlx; ++dx)
+            Kl[size_t(dy + Rly) * nlx + dx + Rlx] = kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
     auto klow = [&](int dx, int dy) {
-        return (std::abs(dx) > Rl || std::abs(dy) > Rl) ? 0.0 : Kl[size_t(dy + Rl) * nl + dx + Rl];
+        return (std::abs(dx) > Rlx || std::abs(dy) > Rly)
+                   ? kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d)
+                   : Kl[size_t(dy + Rly) * nlx + dx + Rlx];
     };
-    fft_convolve(low, cw, chh, std::min(Rl, cw - 1), std::min(Rl, chh - 1), klow, nthreads);
+    fft_convolve(low, cw, chh, Rlx, Rly, klow, nthreads);
     std::vector<double> conv(nc * 3);
     for (size_t i = 0; i < nc; ++i)
         for (int c = 0; c < 3; ++c)
@@ -641,8 +647,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // the part of the kernel's weight, W(q) of pi d^2 / 15 in all, that falls
     // inside the image there (a pixel's share grows as less of the disc
     // lies in the image).  W cancels: S(q) > 2 (sum / W) (W / (pi d^2/15)).
+    // And only where a source's own error, about 0.5 (k/d) S(q) / W, could
+    // exceed 1e-7 of the glow: with d far beyond the image (W << pi d^2/15)
+    // the first rule alone would take every pixel.
     const int r0 = 2 * k;
-    const double thr = 2 / (M_PI * d * d / 15);
+    const double thr = std::max(2 / (M_PI * d * d / 15), 2e-7 * d / k);
     std::vector<std::vector<int>> near_src(s.h);  // by row: x of each source
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {

@@ -12,7 +12,7 @@ namespace {
 OIIO::ImageBuf brute_glow(const OIIO::ImageBuf& src, double d, bool center)
 {
     const int w = src.spec().width, h = src.spec().height;
-    const int R = int(std::ceil(d)), n = 2 * R + 1;
+    const int R = int(std::min(std::ceil(d), double(std::max(w, h)))), n = 2 * R + 1;
     std::vector<double> K(size_t(n) * n);
     for (int dy = -R; dy <= R; ++dy)
         for (int dx = -R; dx <= R; ++dx) {
@@ -212,8 +212,10 @@ TEST(Bloom, HardShapesMatchTheDefinition)
                     }
         }
     }
-    // fast at its own factor (d/32) on thin and tiny images, d beyond them.
-    for (Case k : {Case{1, 1, 80.0}, Case{1, 200, 80.0}, Case{200, 1, 80.0}, Case{9, 6, 200.0}}) {
+    // fast at its own factor (d/32, at most 16) on thin and tiny images, d
+    // beyond them.
+    for (Case k : {Case{1, 1, 80.0}, Case{1, 200, 80.0}, Case{200, 1, 80.0}, Case{9, 6, 200.0},
+                   Case{40, 30, 1e6}}) {
         OIIO::ImageBuf img = noisy(k.w, k.h);
         OIIO::ImageBuf ref = brute_glow(img, k.d, false);
         BloomReport rep;

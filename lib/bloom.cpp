@@ -108,14 +108,24 @@ public:
                     + m_sat[size_t(j) * m_sx + i + 1] + m_sat[size_t(j + 1) * m_sx + i]
                     - m_sat[size_t(j) * m_sx + i];
     }
-    double at(int x, int y) const
+    double at(int x, int y) const { return at(row(y), x); }
+
+    // Offsets dx in [max(-Rx, -x), min(Rx, w-1-x)], likewise dy; as table
+    // indices i = dx + Rx, the half-open [i0, i1).  A row's pair of
+    // summed-area rows, then the columns: for loops along a row.
+    struct Row {
+        const double* hi;
+        const double* lo;
+    };
+    Row row(int y) const
     {
-        // Offsets dx in [max(-Rx, -x), min(Rx, w-1-x)], likewise dy; as
-        // table indices i = dx + Rx, the half-open [i0, i1).
-        const int i0 = std::max(-m_K.Rx, -x) + m_K.Rx, i1 = std::min(m_K.Rx, m_w - 1 - x) + m_K.Rx + 1;
         const int j0 = std::max(-m_K.Ry, -y) + m_K.Ry, j1 = std::min(m_K.Ry, m_h - 1 - y) + m_K.Ry + 1;
-        auto S = [&](int j, int i) { return m_sat[size_t(j) * m_sx + i]; };
-        return S(j1, i1) - S(j0, i1) - S(j1, i0) + S(j0, i0);
+        return {&m_sat[size_t(j1) * m_sx], &m_sat[size_t(j0) * m_sx]};
+    }
+    double at(const Row& r, int x) const
+    {
+        const int i0 = std::max(-m_K.Rx, -x) + m_K.Rx, i1 = std::min(m_K.Rx, m_w - 1 - x) + m_K.Rx + 1;
+        return (r.hi[i1] - r.lo[i1]) - (r.hi[i0] - r.lo[i0]);
     }
 
 private:
@@ -382,12 +392,20 @@ void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx
     const FFT2 fwd(M, N, false), inv(M, N, true);
 
     // Forward: (kernel, plane 0), (1, 2), (3, 4), ...
+    // Every pass over the M x N arrays runs over rows, shared out.
+    auto rows = [&](int n, const std::function<void(int)>& f) {
+        parallel_for(int64_t(0), int64_t(n), [&](int64_t y) { f(int(y)); }, coarse(nthreads));
+    };
     auto load = [&](std::vector<cpx>& z, int a, int b) {
-        z.assign(MN, cpx(0, 0));
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                z[size_t(y) * N + x] = cpx(a >= 0 ? planes[a][size_t(y) * w + x] : 0.0,
-                                           b >= 0 ? planes[b][size_t(y) * w + x] : 0.0);
+        z.resize(MN);
+        rows(M, [&](int y) {
+            cpx* o = &z[size_t(y) * N];
+            std::fill(o, o + N, cpx(0, 0));
+            if (y < h)
+                for (int x = 0; x < w; ++x)
+                    o[x] = cpx(a >= 0 ? planes[a][size_t(y) * w + x] : 0.0,
+                               b >= 0 ? planes[b][size_t(y) * w + x] : 0.0);
+        });
     };
     // Round-off in a shared transform is relative to both signals, so the
     // kernel is scaled to plane 0's size first, by a power of two (exact).
@@ -399,30 +417,29 @@ void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx
         pp += v * v;
     const double kscale = (kk > 0 && pp > 0 && std::isfinite(pp))
                               ? std::ldexp(1.0, int(std::lround(0.5 * std::log2(pp / kk)))) : 1.0;
-    std::vector<cpx> z0(MN, cpx(0, 0));
+    std::vector<cpx> z0;
+    load(z0, -1, 0);
     for (int dy = -Ry; dy <= Ry; ++dy)
         for (int dx = -Rx; dx <= Rx; ++dx)
-            z0[size_t((dy + M) % M) * N + (dx + N) % N] = cpx(k(dx, dy) * kscale, 0.0);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            z0[size_t(y) * N + x].imag(planes[0][size_t(y) * w + x]);
+            z0[size_t((dy + M) % M) * N + (dx + N) % N].real(k(dx, dy) * kscale);
     fwd.transform(z0.data(), nthreads);
     std::vector<double> K(MN);  // the kernel's spectrum (real)
     std::vector<cpx> s0(MN);     // plane 0's
-    for (int u = 0; u < M; ++u)
+    rows(M, [&](int u) {
         for (int v = 0; v < N; ++v) {
             const cpx Z = z0[size_t(u) * N + v];
             const cpx Zc = std::conj(z0[size_t((M - u) % M) * N + (N - v) % N]);
             K[size_t(u) * N + v] = 0.5 * (Z + Zc).real() / kscale;
             s0[size_t(u) * N + v] = (Z - Zc) * cpx(0, -0.5);
         }
+    });
     z0 = std::vector<cpx>();
 
     // Convolve, inverse, and store: z holds a*k + i b*k.
     const double scale = 1.0 / double(MN);
     auto store = [&](std::vector<cpx>& z, int a, int b) {
         inv.transform(z.data(), nthreads, -1, w);
-        for (int y = 0; y < h; ++y)
+        rows(h, [&](int y) {
             for (int x = 0; x < w; ++x) {
                 const cpx v = z[size_t(y) * N + x] * scale;
                 if (a >= 0)
@@ -430,25 +447,30 @@ void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx
                 if (b >= 0)
                     planes[b][size_t(y) * w + x] = v.imag();
             }
+        });
+    };
+    // z *= K, or z = (s0 + i z) K.
+    auto times_kernel = [&](std::vector<cpx>& z, bool with_s0) {
+        rows(M, [&](int u) {
+            for (size_t i = size_t(u) * N; i < size_t(u + 1) * N; ++i)
+                z[i] = (with_s0 ? s0[i] + cpx(0, 1) * z[i] : z[i]) * K[i];
+        });
     };
     std::vector<cpx> z;
     for (int a = 1; a + 1 < P; a += 2) {
         load(z, a, a + 1);
         fwd.transform(z.data(), nthreads, h);
-        for (size_t i = 0; i < MN; ++i)
-            z[i] *= K[i];
+        times_kernel(z, false);
         store(z, a, a + 1);
     }
     // Plane 0, with the last plane if that was left without a partner.
     if (P % 2 == 0) {
         load(z, P - 1, -1);
         fwd.transform(z.data(), nthreads, h);
-        for (size_t i = 0; i < MN; ++i)
-            z[i] = (s0[i] + cpx(0, 1) * z[i]) * K[i];
+        times_kernel(z, true);
         store(z, 0, P - 1);
     } else {
-        for (size_t i = 0; i < MN; ++i)
-            s0[i] *= K[i];
+        times_kernel(s0, false);
         store(s0, 0, -1);
     }
 }
@@ -731,18 +753,24 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
             for (int i = 0; i < cw * 3; ++i)
                 u[i] += wy * c[i];
         }
-        for (int x = 0; x < s.w; ++x) {
+        const double* selfrow = &self[size_t(y % k) * k];
+        const WeightSums::Row wrow = W.row(int(y));
+        for (int x = 0, px = 0; x < s.w; ++x, px = (px + 1 == k ? 0 : px + 1)) {
             const double* c = &u[size_t(ax.first[x]) * 3];
             const double* wx = ax.w[x].data();
             double v[3];
             for (int j = 0; j < 3; ++j)
                 v[j] = wx[0] * c[j] + wx[1] * c[3 + j] + wx[2] * c[6 + j] + wx[3] * c[9 + j];
             const size_t i = size_t(y) * s.w + x;
-            const double own = centre - self[size_t(y % k) * k + x % k];
-            const double dn = W.at(x, int(y));
-            for (int ch = 0; ch < 3; ++ch) {
-                const double n = v[ch] + (is_bright[i] ? 0.0 : own * s.c[ch][i]) + add[ch][i];
-                g[ch][i] = dn > 1e-9 ? float(n / dn) : no_glow(s, p, ch, i);
+            const double own = is_bright[i] ? 0.0 : centre - selfrow[px];
+            const double dn = W.at(wrow, x);
+            if (dn > 0) {
+                const double inv = 1 / dn;
+                for (int ch = 0; ch < 3; ++ch)
+                    g[ch][i] = float((v[ch] + own * s.c[ch][i] + add[ch][i]) * inv);
+            } else {
+                for (int ch = 0; ch < 3; ++ch)
+                    g[ch][i] = no_glow(s, p, ch, i);
             }
         }
     }, coarse(nthreads));

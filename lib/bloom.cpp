@@ -277,19 +277,25 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
         level += rlevel[y], nlevel += rcount[y];
     level = nlevel ? level / double(nlevel) : mean;
     const size_t budget = size_t(std::max(0.0, 4e8 / (3.2 * d * d + 1)));
-    std::vector<size_t> bright;
+    Bright b;
+    b.mask.assign(npix, 0);
     if (!(level > 0))
-        return {bright, std::vector<uint8_t>(npix, 0)};
-    for (size_t i = 0; i < npix; ++i)
-        if (mag[i] > times * level)
-            bright.push_back(i);
+        return b;
+    const double over = times * level;
+    std::vector<std::vector<size_t>> rows(s.h);
+    parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
+        for (size_t i = size_t(y) * s.w; i < size_t(y + 1) * s.w; ++i)
+            if (mag[i] > over)
+                rows[y].push_back(i);
+    }, coarse(nthreads));
+    std::vector<size_t> bright;
+    for (const auto& r : rows)
+        bright.insert(bright.end(), r.begin(), r.end());
     if (bright.size() > budget) {
         std::nth_element(bright.begin(), bright.begin() + budget, bright.end(),
                          [&](size_t a, size_t b) { return mag[a] > mag[b]; });
         bright.resize(budget);
     }
-    Bright b;
-    b.mask.assign(npix, 0);
     for (size_t i : bright)
         b.mask[i] = 1;
     b.index = std::move(bright);
@@ -346,15 +352,17 @@ public:
     void transform(cpx* a, int nthreads, int rows = -1, int cols = -1) const
     {
         rows = rows < 0 ? m_M : rows, cols = cols < 0 ? m_N : cols;
+        // Scratch per thread, kept between calls.
+        thread_local std::vector<cpx> in, out;
         parallel_for(int64_t(0), int64_t(rows), [&](int64_t y) {
-            std::vector<cpx> out(m_N);
+            out.resize(m_N);
             m_rows.transform(a + y * m_N, out.data());
-            std::copy(out.begin(), out.end(), a + y * m_N);
+            std::copy(out.begin(), out.begin() + m_N, a + y * m_N);
         }, coarse(nthreads));
         const int B = 8;
         parallel_for(int64_t(0), int64_t((cols + B - 1) / B), [&](int64_t b) {
             const int x0 = int(b) * B, nb = std::min(B, cols - x0);
-            std::vector<cpx> in(size_t(m_M) * B), out(m_M);
+            in.resize(size_t(m_M) * B), out.resize(m_M);
             for (int y = 0; y < m_M; ++y)
                 for (int j = 0; j < nb; ++j)
                     in[size_t(j) * m_M + y] = a[size_t(y) * m_N + x0 + j];

@@ -586,7 +586,8 @@ inline void cross_weights(const std::array<double, 4>& wp, const std::array<doub
 //    ~0.5 k/d.  That matters only beside pixels much brighter than the
 //    glow around them: for those q, K - K~ is added over the pixels within
 //    2k of q;
-//  - the bright pixels (100x the mean) are summed exactly over the disc.
+//  - the bright pixels (100x the scene's level) are summed exactly over
+//    the disc.
 // Splat and interpolation are separable: 12 multiply-adds a pixel each for
 // the three planes of S.  The weight sums are exact, as in fft.
 void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],

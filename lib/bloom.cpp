@@ -226,10 +226,12 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
     }, coarse(nthreads));
 }
 
-// Smallest n' >= n whose factors are 2, 3 and 5 (KISS FFT's fast radices).
+// Smallest n' >= max(n, 2) whose factors are 2, 3 and 5: KISS FFT's own
+// radices.  Any other radix, 1 included, runs its generic butterfly, which
+// writes scratch inside the (shared, const) kissfft object: not thread-safe.
 int fft_size(int n)
 {
-    for (int m = std::max(1, n);; ++m) {
+    for (int m = std::max(2, n);; ++m) {
         int r = m;
         for (int f : {2, 3, 5})
             while (r % f == 0)
@@ -342,7 +344,8 @@ using cpx = std::complex<double>;
 // Debian ships is float only, whose round-off of ~1e-7 of the total energy
 // would swamp the dark pixels beside a sun).  Rows, then columns in blocks
 // of 8 gathered into contiguous buffers; both shared out among threads.
-// Unnormalised: forward then inverse multiplies by M N.
+// Unnormalised: forward then inverse multiplies by M N.  Threads share the
+// two kissfft objects, so M and N must come from fft_size.
 class FFT2 {
 public:
     FFT2(int M, int N, bool inverse) : m_M(M), m_N(N), m_rows(N, inverse), m_cols(M, inverse) {}

@@ -334,3 +334,20 @@ TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
     ASSERT_TRUE(bloom(out, img, p, 0, &rep));
     EXPECT_EQ(rep.used, BloomMethod::FFT);
 }
+
+TEST(Bloom, RepeatedRunsAgreeBitForBit)
+{
+    // Threads share the FFT's passes out: the same input must give the same
+    // bits every time, on thin images (a 1-point transform on one axis) and
+    // ordinary ones alike.
+    const OIIO::ImageBuf big = noisy(96, 64);
+    for (auto [w, h] : {std::pair{1, 23}, std::pair{23, 1}, std::pair{29, 17}}) {
+        OIIO::ImageBuf img = noisy(w, h);
+        const OIIO::ImageBuf first = glow(img, 6, BloomMethod::FFT);
+        for (int run = 0; run < 300; ++run) {
+            glow(big, 20, BloomMethod::FFT);  // other sizes in between
+            const OIIO::ImageBuf again = glow(img, 6, BloomMethod::FFT);
+            ASSERT_EQ(max_rel(again, first), 0.0) << w << "x" << h << ", run " << run;
+        }
+    }
+}

@@ -92,6 +92,11 @@ struct KernelTable {
     /// Row dy, indexed by dx.
     const float* row(int dy) const { return &v[size_t(dy + Ry) * nx + Rx]; }
     float at(int dx, int dy) const { return row(dy)[dx]; }
+    /// Half the disc's chord on row dy: no weight lies beyond |dx| > half.
+    int half(int dy, double d) const
+    {
+        return std::min(Rx, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
+    }
 };
 
 // The weights that fall inside the image at each pixel, exactly: the sum
@@ -171,57 +176,36 @@ inline float no_glow(const Source& s, const BloomParams& p, int c, size_t i)
     return p.threshold >= 0 ? 0.0f : s.c[c][i];
 }
 
-// The definition at one pixel, in double.
+// The definition at one pixel, in double: the weighted sums `out` and the
+// weight sum `den`, over the disc.
 void direct_at(const Source& s, double d, const KernelTable& K, int x, int y,
                double out[3], double& den)
 {
     const int R = int(std::ceil(d));
-    double num[3] = {0, 0, 0};
-    den = 0;
+    out[0] = out[1] = out[2] = den = 0;
     for (int yy = std::max(0, y - R); yy <= std::min(s.h - 1, y + R); ++yy) {
         const float* krow = K.row(yy - y);
-        const double dy = yy - y;  // the disc's chord on this row
-        const int half = std::min(R, int(std::ceil(std::sqrt(std::max(0.0, d * d - dy * dy)))));
+        const int half = K.half(yy - y, d);
         for (int xx = std::max(0, x - half); xx <= std::min(s.w - 1, x + half); ++xx) {
             const double f = krow[xx - x];
             const size_t i = size_t(yy) * s.w + xx;
             den += f;
-            num[0] += f * s.c[0][i], num[1] += f * s.c[1][i], num[2] += f * s.c[2][i];
+            out[0] += f * s.c[0][i], out[1] += f * s.c[1][i], out[2] += f * s.c[2][i];
         }
     }
-    for (int c = 0; c < 3; ++c)
-        out[c] = num[c];
 }
 
 void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
                  int nthreads)
 {
-    const int R = int(std::ceil(d));
     const KernelTable K(d, p.include_center, s.w, s.h);
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t y) {
         for (int x = 0; x < s.w; ++x) {
-            double n0 = 0, n1 = 0, n2 = 0, dn = 0;
-            for (int dy = -R; dy <= R; ++dy) {
-                const int yy = int(y) + dy;
-                if (yy < 0 || yy >= s.h)
-                    continue;
-                const float* krow = K.row(dy);
-                const int x0 = std::max(-R, -x), x1 = std::min(R, s.w - 1 - x);
-                const float* r0 = &s.c[0][size_t(yy) * s.w + x];
-                const float* r1 = &s.c[1][size_t(yy) * s.w + x];
-                const float* r2 = &s.c[2][size_t(yy) * s.w + x];
-                for (int dx = x0; dx <= x1; ++dx) {
-                    const double f = krow[dx];
-                    dn += f, n0 += f * r0[dx], n1 += f * r1[dx], n2 += f * r2[dx];
-                }
-            }
+            double num[3], den;
+            direct_at(s, d, K, x, int(y), num, den);
             const size_t i = size_t(y) * s.w + x;
-            if (dn > 0) {
-                g[0][i] = float(n0 / dn), g[1][i] = float(n1 / dn), g[2][i] = float(n2 / dn);
-            } else {
-                for (int c = 0; c < 3; ++c)
-                    g[c][i] = no_glow(s, p, c, i);
-            }
+            for (int c = 0; c < 3; ++c)
+                g[c][i] = den > 0 ? float(num[c] / den) : no_glow(s, p, c, i);
         }
     }, coarse(nthreads));
 }
@@ -325,7 +309,7 @@ void add_bright(const Source& s, const std::vector<size_t>& bright, double d, co
             const int dy = int(y) - qy;
             if (dy < -R || dy > R)
                 continue;
-            const int half = std::min(R, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
+            const int half = K.half(dy, d);
             const float* krow = K.row(dy) - qx;
             const T v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
             const int x1 = std::min(s.w - 1, qx + half);
@@ -489,7 +473,7 @@ void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx
 // fft: the numerators by FFT in double, the weight sums exactly.  Double
 // round-off is ~1e-16 of the largest values, which a sun 10^9 times the
 // darkest pixels would still lift to 1e-7 of them: pixels over 10^4 times
-// the mean are summed directly (a sun is a handful of pixels).
+// the scene's level are summed directly (a sun is a handful of pixels).
 void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
               int nthreads, BloomReport* report)
 {
@@ -638,14 +622,30 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // may exceed the image), by its formula beyond.
     const int Rl = int(std::ceil(d / k));
     const int Rlx = std::min(Rl, cw - 1), Rly = std::min(Rl, chh - 1), nlx = 2 * Rlx + 1;
+    auto kcell = [&](int dx, int dy) { return kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d); };
     std::vector<double> Kl(size_t(nlx) * (2 * Rly + 1));
     for (int dy = -Rly; dy <= Rly; ++dy)
         for (int dx = -Rlx; dx <= Rlx; ++dx)
-            Kl[size_t(dy + Rly) * nlx + dx + Rlx] = kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d);
+            Kl[size_t(dy + Rly) * nlx + dx + Rlx] = kcell(dx, dy);
     auto klow = [&](int dx, int dy) {
-        return (std::abs(dx) > Rlx || std::abs(dy) > Rly)
-                   ? kernel(k * std::sqrt(double(dx) * dx + double(dy) * dy), d)
-                   : Kl[size_t(dy + Rly) * nlx + dx + Rlx];
+        return (std::abs(dx) > Rlx || std::abs(dy) > Rly) ? kcell(dx, dy)
+                                                         : Kl[size_t(dy + Rly) * nlx + dx + Rlx];
+    };
+    // K~ between pixels p and q, anywhere (the weights hold outside the
+    // image too): sum over cell offsets of the axes' weight correlations
+    // times Kl.
+    auto ktilde = [&](int px, int py, int qx, int qy) {
+        int fpx, fpy, fqx, fqy;
+        std::array<double, 4> wpx, wpy, wqx, wqy;
+        CellAxis::place(px, k, fpx, wpx), CellAxis::place(py, k, fpy, wpy);
+        CellAxis::place(qx, k, fqx, wqx), CellAxis::place(qy, k, fqy, wqy);
+        double cx[7], cy[7], kt = 0;
+        cross_weights(wpx, wqx, cx), cross_weights(wpy, wqy, cy);
+        const int D0x = fpx - fqx, D0y = fpy - fqy;
+        for (int Dy = -3; Dy <= 3; ++Dy)
+            for (int Dx = -3; Dx <= 3; ++Dx)
+                kt += cx[Dx + 3] * cy[Dy + 3] * klow(D0x + Dx, D0y + Dy);
+        return kt;
     };
     fft_convolve(low, cw, chh, Rlx, Rly, klow, nthreads);
     std::vector<double> conv(nc * 3);
@@ -658,17 +658,8 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     // place in a cell.
     std::vector<double> self(size_t(k) * k);
     for (int py = 0; py < k; ++py)
-        for (int px = 0; px < k; ++px) {
-            int fx, fy;
-            std::array<double, 4> wx, wy;
-            CellAxis::place(px, k, fx, wx), CellAxis::place(py, k, fy, wy);
-            double cx[7], cy[7], v = 0;
-            cross_weights(wx, wx, cx), cross_weights(wy, wy, cy);
-            for (int Dy = -3; Dy <= 3; ++Dy)
-                for (int Dx = -3; Dx <= 3; ++Dx)
-                    v += cx[Dx + 3] * cy[Dy + 3] * klow(Dx, Dy);
-            self[size_t(py) * k + px] = v;
-        }
+        for (int px = 0; px < k; ++px)
+            self[size_t(py) * k + px] = ktilde(px, py, px, py);
 
     std::vector<float> add[3];
     for (auto& a : add)
@@ -713,28 +704,15 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     if (nnear) {
         dk.assign(size_t(k) * k * nr * nr, 0.0f);
         parallel_for(int64_t(0), int64_t(k) * k, [&](int64_t ph) {
-            // The source at (qx, qy) in the first cell; the other pixel
-            // anywhere within r0 (the weights hold outside the image too).
+            // The source at (qx, qy) in the first cell, the other pixel
+            // anywhere within r0.
             const int qx = int(ph % k), qy = int(ph / k);
-            int fqx, fqy;
-            std::array<double, 4> wqx, wqy;
-            CellAxis::place(qx, k, fqx, wqx), CellAxis::place(qy, k, fqy, wqy);
             for (int oy = -r0; oy <= r0; ++oy)
-                for (int ox = -r0; ox <= r0; ++ox) {
-                    if (ox == 0 && oy == 0)
-                        continue;
-                    int fpx, fpy;
-                    std::array<double, 4> wpx, wpy;
-                    CellAxis::place(qx + ox, k, fpx, wpx), CellAxis::place(qy + oy, k, fpy, wpy);
-                    double cx[7], cy[7], kt = 0;
-                    cross_weights(wpx, wqx, cx), cross_weights(wpy, wqy, cy);
-                    const int D0x = fpx - fqx, D0y = fpy - fqy;
-                    for (int Dy = -3; Dy <= 3; ++Dy)
-                        for (int Dx = -3; Dx <= 3; ++Dx)
-                            kt += cx[Dx + 3] * cy[Dy + 3] * klow(D0x + Dx, D0y + Dy);
-                    dk[(size_t(ph) * nr + oy + r0) * nr + ox + r0]
-                        = float(kernel(std::hypot(double(ox), double(oy)), d) - kt);
-                }
+                for (int ox = -r0; ox <= r0; ++ox)
+                    if (ox != 0 || oy != 0)
+                        dk[(size_t(ph) * nr + oy + r0) * nr + ox + r0]
+                            = float(kernel(std::hypot(double(ox), double(oy)), d)
+                                    - ktilde(qx + ox, qy + oy, qx, qy));
         }, coarse(nthreads));
     }
     parallel_for(int64_t(0), int64_t(s.h), [&](int64_t py) {

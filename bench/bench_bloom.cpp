@@ -43,6 +43,31 @@ void direct_pixel(const OIIO::ImageBuf& img, double d, int x, int y, double out[
         out[c] = den > 0 ? num[c] / den : 0;
 }
 
+// An image as float, or a message on stderr.
+bool load(const char* path, OIIO::ImageBuf& img)
+{
+    std::string err;
+    if (!read_image(path, img, err)) {
+        std::fprintf(stderr, "bench_bloom: %s: %s\n", path, err.c_str());
+        return false;
+    }
+    img = img.copy(OIIO::TypeFloat);
+    return true;
+}
+
+// The mean relative luminance: the unit of --tolerance.
+double mean_luminance(const OIIO::ImageBuf& img)
+{
+    const int w = img.spec().width, h = img.spec().height;
+    double sum = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float* q = static_cast<const float*>(img.pixeladdr(x, y));
+            sum += std::abs(0.212671 * q[0] + 0.715160 * q[1] + 0.072169 * q[2]);
+        }
+    return sum / (double(w) * h);
+}
+
 // auto's sampled check against its whole output: for each image, auto as
 // the tool runs it (R = 0.2) against the same blend by fft (exact to ~1e-7),
 // the worst pixel's error less the output's own float rounding, both in the
@@ -52,12 +77,8 @@ int auto_check(int argc, char** argv)
     std::printf("%-16s %-6s %14s %14s %8s\n", "image", "chose", "checked", "worst pixel", "ratio");
     for (int a = 2; a < argc; ++a) {
         OIIO::ImageBuf img;
-        std::string err;
-        if (!read_image(argv[a], img, err)) {
-            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[a], err.c_str());
+        if (!load(argv[a], img))
             return 1;
-        }
-        img = img.copy(OIIO::TypeFloat);
         BloomParams p;
         BloomReport rep;
         OIIO::ImageBuf out, ref;
@@ -65,18 +86,16 @@ int auto_check(int argc, char** argv)
         p.method = BloomMethod::FFT;
         bloom(ref, img, p);
         const int w = img.spec().width, h = img.spec().height;
-        double meanY = 0, worst = 0;
+        const double meanY = mean_luminance(img);
+        double worst = 0;
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
-                const float* q = static_cast<const float*>(img.pixeladdr(x, y));
                 const float* o = static_cast<const float*>(out.pixeladdr(x, y));
                 const float* r = static_cast<const float*>(ref.pixeladdr(x, y));
-                meanY += std::abs(0.212671 * q[0] + 0.715160 * q[1] + 0.072169 * q[2]);
                 for (int c = 0; c < 3; ++c)
                     worst = std::max(worst, std::abs(double(o[c]) - r[c])
                                                 - 2 * std::abs(r[c]) * std::numeric_limits<float>::epsilon());
             }
-        meanY /= double(w) * h;
         std::string name = argv[a];
         name = name.substr(name.find_last_of('/') + 1);
         std::printf("%-16s %-6s %14.3g %14.3g %8.2f\n", name.c_str(), bloom_method_name(rep.used),
@@ -127,20 +146,11 @@ int main(int argc, char** argv)
     double last_direct[2] = {0, 0}, last_cost[2] = {0, 0};  // per radius: s, N d^2
     for (int a = 1; a < argc; ++a) {
         OIIO::ImageBuf img;
-        std::string err;
-        if (!read_image(argv[a], img, err)) {
-            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[a], err.c_str());
+        if (!load(argv[a], img))
             return 1;
-        }
         const int w = img.spec().width, h = img.spec().height;
         const bool sampled = double(w) * h > 1.1e6;
-        double meanY = 0;  // the unit of --tolerance
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
-                const float* q = static_cast<const float*>(img.pixeladdr(x, y));
-                meanY += std::abs(0.212671 * q[0] + 0.715160 * q[1] + 0.072169 * q[2]);
-            }
-        meanY /= double(w) * h;
+        const double meanY = mean_luminance(img);
         for (int ri = 0; ri < 2; ++ri) {
             const double radius = ri == 0 ? 0.05 : 0.2;
             BloomParams p;

@@ -78,11 +78,15 @@ inline double kernel(double r, double d)
 struct KernelTable {
     int Rx = 0, Ry = 0, nx = 1;
     std::vector<float> v;
+    std::vector<int> halves;  // per row, see half()
     KernelTable(double d, bool center, int w, int h)
     {
         const int R = int(std::ceil(d));
         Rx = std::clamp(R, 0, w - 1), Ry = std::clamp(R, 0, h - 1), nx = 2 * Rx + 1;
         v.resize(size_t(nx) * (2 * Ry + 1));
+        halves.resize(2 * Ry + 1);
+        for (int dy = -Ry; dy <= Ry; ++dy)
+            halves[dy + Ry] = std::min(Rx, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
         for (int dy = -Ry; dy <= Ry; ++dy)
             for (int dx = -Rx; dx <= Rx; ++dx)
                 v[size_t(dy + Ry) * nx + dx + Rx]
@@ -93,10 +97,7 @@ struct KernelTable {
     const float* row(int dy) const { return &v[size_t(dy + Ry) * nx + Rx]; }
     float at(int dx, int dy) const { return row(dy)[dx]; }
     /// Half the disc's chord on row dy: no weight lies beyond |dx| > half.
-    int half(int dy, double d) const
-    {
-        return std::min(Rx, int(std::ceil(std::sqrt(std::max(0.0, d * d - double(dy) * dy)))));
-    }
+    int half(int dy) const { return halves[dy + Ry]; }
 };
 
 // The weights that fall inside the image at each pixel, exactly: the sum
@@ -182,17 +183,20 @@ void direct_at(const Source& s, double d, const KernelTable& K, int x, int y,
                double out[3], double& den)
 {
     const int R = int(std::ceil(d));
-    out[0] = out[1] = out[2] = den = 0;
+    double n0 = 0, n1 = 0, n2 = 0, dn = 0;  // locals: out and den may alias
     for (int yy = std::max(0, y - R); yy <= std::min(s.h - 1, y + R); ++yy) {
+        const int half = K.half(yy - y);
+        const int x0 = std::max(-half, -x), x1 = std::min(half, s.w - 1 - x);
         const float* krow = K.row(yy - y);
-        const int half = K.half(yy - y, d);
-        for (int xx = std::max(0, x - half); xx <= std::min(s.w - 1, x + half); ++xx) {
-            const double f = krow[xx - x];
-            const size_t i = size_t(yy) * s.w + xx;
-            den += f;
-            out[0] += f * s.c[0][i], out[1] += f * s.c[1][i], out[2] += f * s.c[2][i];
+        const float* r0 = &s.c[0][size_t(yy) * s.w + x];
+        const float* r1 = &s.c[1][size_t(yy) * s.w + x];
+        const float* r2 = &s.c[2][size_t(yy) * s.w + x];
+        for (int dx = x0; dx <= x1; ++dx) {
+            const double f = krow[dx];
+            dn += f, n0 += f * r0[dx], n1 += f * r1[dx], n2 += f * r2[dx];
         }
     }
+    out[0] = n0, out[1] = n1, out[2] = n2, den = dn;
 }
 
 void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
@@ -309,7 +313,7 @@ void add_bright(const Source& s, const std::vector<size_t>& bright, double d, co
             const int dy = int(y) - qy;
             if (dy < -R || dy > R)
                 continue;
-            const int half = K.half(dy, d);
+            const int half = K.half(dy);
             const float* krow = K.row(dy) - qx;
             const T v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
             const int x1 = std::min(s.w - 1, qx + half);

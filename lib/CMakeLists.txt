@@ -9,6 +9,7 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
 
 add_library(hdrfilm SHARED
   ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
+  algo.cpp
   bloom.cpp
   blue_noise.cpp
   color.cpp
@@ -30,7 +31,7 @@ add_library(hdrfilm SHARED
   tonemap/nonlinear.cpp
   tonemap/reinhard02.cpp
   tonemap/reinhard02_local.cpp
-  tonemap/ward94.cpp
+  tonemap/contrast.cpp
   tonemap/ward97.cpp
 )
 add_library(hdrfilm::hdrfilm ALIAS hdrfilm)

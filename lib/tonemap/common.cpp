@@ -343,7 +343,7 @@ struct OpInfo {
 const OpInfo kOps[] = {
     {ToneOp::Linear, "linear", true, tmo::linear},
     {ToneOp::MaxWhite, "maxwhite", true, tmo::maxwhite},
-    {ToneOp::Contrast, "contrast", true, tmo::ward94},
+    {ToneOp::Contrast, "contrast", true, tmo::contrast},
     {ToneOp::HighContrast, "highcontrast", false, tmo::highcontrast},
     {ToneOp::Nonlinear, "nonlinear", true, tmo::nonlinear},
     {ToneOp::Reinhard02, "reinhard02", true, tmo::reinhard02},

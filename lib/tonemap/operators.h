@@ -51,7 +51,7 @@ inline void map_global(const Luminance& L, Scale& scale, int nthreads,
 
 void linear(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void maxwhite(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
-void ward94(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
+void contrast(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void highcontrast(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void nonlinear(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);
 void reinhard02(const Luminance&, const ToneStats&, const ToneParams&, Scale&, int);

@@ -3,6 +3,8 @@
 
 #include <OpenImageIO/parallel.h>
 
+#include <cstdint>
+
 namespace hdrfilm {
 
 /// Options for OIIO::parallel_for over rows or other coarse items: OIIO's
@@ -11,6 +13,13 @@ namespace hdrfilm {
 inline OIIO::paropt coarse(int nthreads)
 {
     return OIIO::paropt(nthreads, OIIO::paropt::SplitDir::Y, 1);
+}
+
+/// f(i) for every i in [begin, end), rows (or other coarse items) shared out
+/// among `nthreads` threads (0 = all) by OIIO's thread pool.
+template <class F> void parallel_rows(int64_t begin, int64_t end, int nthreads, F&& f)
+{
+    OIIO::parallel_for(begin, end, [&](int64_t i) { f(i); }, coarse(nthreads));
 }
 
 }  // namespace hdrfilm

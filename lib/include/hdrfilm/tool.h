@@ -9,6 +9,7 @@
 
 #include "hdrfilm/color.h"
 #include "hdrfilm/imageio.h"
+#include "hdrfilm/names.h"
 #include "hdrfilm/nonfinite.h"
 
 #include <OpenImageIO/argparse.h>
@@ -41,6 +42,16 @@ public:
     // [lo, hi].  `option` names the option in the message.
     double number(const char* option, const std::string& text, double lo, double hi) const;
     int64_t integer(const char* option, const std::string& text, int64_t lo, int64_t hi) const;
+    /// A name from `table` (names.h): a usage error listing the names unless
+    /// `text` is one of them.
+    template <class E, size_t N>
+    E choice(const char* option, const std::string& text, const Name<E> (&table)[N]) const
+    {
+        E v{};
+        if (!parse_name(table, text, v))
+            usage_error(std::string(option) + ": '" + text + "' is not " + name_list(table));
+        return v;
+    }
 
     /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
     /// warning naming the count), reports under -v.  Exits 1 on failure.

@@ -6,7 +6,7 @@
 
 namespace hdrfilm::tmo {
 
-void ward94(const Luminance& L, const ToneStats& s, const ToneParams& p, Scale& scale, int)
+void contrast(const Luminance& L, const ToneStats& s, const ToneParams& p, Scale& scale, int)
 {
     const double Yda = p.contrast.display_adaptation >= 0 ? p.contrast.display_adaptation
                                                       : p.common.display_nits / 2;

@@ -1,0 +1,31 @@
+#include "hdrfilm/algo.h"
+
+#include <OpenImageIO/imagebufalgo_util.h>
+
+namespace hdrfilm {
+
+using namespace OIIO;
+
+bool prep(ImageBuf& dst, const ImageBuf& src, ROI& roi, int min_channels, const char* name)
+{
+    if (!src.initialized()) {
+        dst.errorfmt("{}: no source image", name);
+        return false;
+    }
+    const ImageSpec& s = src.spec();
+    if (s.format != TypeFloat || !src.localpixels()) {
+        dst.errorfmt("{}: needs float pixels in memory (has {})", name, s.format);
+        return false;
+    }
+    if (s.nchannels < min_channels) {
+        dst.errorfmt("{}: needs {} colour channels, has {}", name, min_channels, s.nchannels);
+        return false;
+    }
+    roi = roi.defined() ? roi_intersection(roi, src.roi()) : src.roi();
+    roi.chbegin = 0, roi.chend = s.nchannels;
+    if (&dst != &src)
+        dst = src.copy(TypeFloat);
+    return true;
+}
+
+}  // namespace hdrfilm

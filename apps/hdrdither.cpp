@@ -11,34 +11,27 @@ int main(int argc, const char** argv)
 {
     Tool tool("hdrdither", "map display values to code values and dither before quantizing",
               "hdrgamma render.exr | hdrdither --bits 8 -o frame.png");
-    std::string bits, maxval, method = "bluenoise", amplitude = "0.5", seed;
+    DitherParams p;
+    std::string method = "bluenoise", seed;
+    int bits = 0, maxval = 0;
     auto& ap = tool.args();
     ap.separator("hdrdither options (1.0 in = the maximum code value):");
-    ap.arg("--bits %s:B", &bits).help("Bits per sample: 8 (default), 10, 12 or 16");
-    ap.arg("--max-value %s:V", &maxval)
+    tool.num_arg("--bits", "B", &bits, 1, 16).help("Bits per sample: 8 (default), 10, 12 or 16");
+    tool.num_arg("--max-value", "V", &maxval, 1, 65535)
         .help("Maximum code value instead of --bits (pbrt's maxDisplayValue, e.g. 255)");
     ap.arg("--method %s:M", &method)
         .help("none, uniform, tpdf, ordered, bluenoise (default), floyd-steinberg");
-    ap.arg("--amplitude %s:A", &amplitude)
+    tool.num_arg("--amplitude", "A", &p.amplitude, 0, 16)
         .help("Noise amplitude in code values: adds 2*A*(U-0.5) (default 0.5)");
     ap.arg("--seed %s:N", &seed).help("Noise seed (default: derived from the output name)");
     tool.parse(argc, argv);
-
-    DitherParams p;
-    if (!bits.empty() && !maxval.empty())
+    if (bits && maxval)
         tool.usage_error("--bits and --max-value are alternatives; give one");
-    if (!maxval.empty()) {
-        p.max_value = int(tool.integer("--max-value", maxval, 1, 65535));
-    } else if (!bits.empty()) {
-        int b = int(tool.integer("--bits", bits, 1, 16));
-        if (b != 8 && b != 10 && b != 12 && b != 16)
-            tool.usage_error("--bits: " + bits + " is not 8, 10, 12 or 16");
-        p.max_value = (1 << b) - 1;
-    }
-    if (!parse_dither_method(method, p.method))
-        tool.usage_error("--method: '" + method + "' is not none, uniform, tpdf, ordered, "
-                         "bluenoise or floyd-steinberg");
-    p.amplitude = float(tool.number("--amplitude", amplitude, 0, 16));
+    if (bits && bits != 8 && bits != 10 && bits != 12 && bits != 16)
+        tool.usage_error("--bits: " + std::to_string(bits) + " is not 8, 10, 12 or 16");
+    if (maxval || bits)
+        p.max_value = maxval ? maxval : (1 << bits) - 1;
+    p.method = tool.choice("--method", method, kDitherMethods);
     p.seed = seed.empty() ? seed_from_string(tool.output())
                           : uint64_t(tool.integer("--seed", seed, 0, INT64_MAX));
 
@@ -63,7 +56,7 @@ int main(int argc, const char** argv)
         std::fprintf(stderr, "hdrdither: method %s, max value %d, amplitude %g, seed %llu\n",
                      dither_method_name(p.method), p.max_value, p.amplitude,
                      (unsigned long long)p.seed);
-    if (!dither(img, img, p, tool.threads()))
+    if (!dither(img, img, p, {}, tool.threads()))
         tool.fail(tool.input(), img.geterror());
     tool.mark("dither");
     tool.write_output(img, wo);

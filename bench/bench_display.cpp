@@ -55,7 +55,7 @@ int main(int argc, char** argv)
         bench.verbose(false);
         bench(L.name, [&] {
             out = ramp.copy(OIIO::TypeFloat);
-            display_encode(out, cfg, "lin_rec709", p, err, 1);
+            display_encode(out, out, cfg, "lin_rec709", p, {}, 1);
         });
         double worst = 0;
         const float* q = static_cast<const float*>(out.localpixels());
@@ -87,7 +87,7 @@ int main(int argc, char** argv)
     std::printf("\nhdrdither on the encoded ramp, %dx%d px, 1 thread\n", w, h);
     std::printf("%-16s %12s\n", "method", "ms/Mpx");
     OIIO::ImageBuf enc = ramp.copy(OIIO::TypeFloat);
-    display_encode(enc, cfg, "lin_rec709", {}, err, 1);
+    display_encode(enc, enc, cfg, "lin_rec709", {}, {}, 1);
     blue_noise_mask();  // made once per process; not part of the per-image cost
     for (DitherMethod m : {DitherMethod::None, DitherMethod::Uniform, DitherMethod::TPDF,
                            DitherMethod::Ordered, DitherMethod::BlueNoise,
@@ -97,7 +97,7 @@ int main(int argc, char** argv)
         OIIO::ImageBuf out;
         OIIO::Benchmarker bench;
         bench.iterations(1).trials(5).verbose(false);
-        bench(dither_method_name(m), [&] { dither(out, enc, dp, 1); });
+        bench(dither_method_name(m), [&] { dither(out, enc, dp, {}, 1); });
         std::printf("%-16s %12.2f\n", dither_method_name(m), bench.median() * 1000.0 / (w * h / 1e6));
     }
     return 0;

@@ -6,7 +6,8 @@ namespace hdrfilm {
 
 using namespace OIIO;
 
-bool prep(ImageBuf& dst, const ImageBuf& src, ROI& roi, int min_channels, const char* name)
+bool prep(ImageBuf& dst, const ImageBuf& src, ROI& roi, int min_channels, const char* name,
+          int flags)
 {
     if (!src.initialized()) {
         dst.errorfmt("{}: no source image", name);
@@ -23,8 +24,18 @@ bool prep(ImageBuf& dst, const ImageBuf& src, ROI& roi, int min_channels, const 
     }
     roi = roi.defined() ? roi_intersection(roi, src.roi()) : src.roi();
     roi.chbegin = 0, roi.chend = s.nchannels;
-    if (&dst != &src)
+    if (&dst == &src)
+        return true;
+    if ((flags & kPrepWritesAll) && roi == src.roi()) {
+        const ImageSpec& d = dst.spec();
+        if (!dst.initialized() || !dst.localpixels() || d.format != TypeFloat
+            || dst.roi() != src.roi() || d.nchannels != s.nchannels)
+            dst.reset(s);
+        else
+            dst.specmod() = s;  // the metadata; the pixels are all written
+    } else {
         dst = src.copy(TypeFloat);
+    }
     return true;
 }
 

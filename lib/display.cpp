@@ -1,5 +1,7 @@
 #include "hdrfilm/display.h"
 
+#include "hdrfilm/algo.h"
+
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/strutil.h>
 
@@ -10,19 +12,6 @@
 namespace hdrfilm {
 
 using namespace OIIO;
-
-bool parse_gamut(const std::string& s, Gamut& g)
-{
-    if (s == "scale")
-        g = Gamut::Scale;
-    else if (s == "clip")
-        g = Gamut::Clip;
-    else if (s == "none")
-        g = Gamut::None;
-    else
-        return false;
-    return true;
-}
 
 std::string known_display_linear(const std::string& display)
 {
@@ -178,22 +167,22 @@ void DisplayPipeline::apply_rows(float* rows, int width, int nrows, int nch,
     }
 }
 
-bool display_encode(ImageBuf& img, const ColorConfig& cfg, const std::string& src,
-                    const DisplayParams& p, std::string& err, int nthreads)
+bool display_encode(ImageBuf& dst, const ImageBuf& src, const ColorConfig& cfg,
+                    const std::string& src_cs, const DisplayParams& p, ROI roi, int nthreads)
 {
-    if (img.nchannels() < 3) {
-        err = Strutil::fmt::format("needs 3 colour channels, has {}", img.nchannels());
+    if (!prep(dst, src, roi, 3, "display_encode"))
+        return false;
+    DisplayPipeline pipe;
+    std::string err;
+    if (!pipe.build(cfg, src_cs, p, err)) {
+        dst.errorfmt("display_encode: {}", err);
         return false;
     }
-    DisplayPipeline pipe;
-    if (!pipe.build(cfg, src, p, err))
-        return false;
-    const ROI all = img.roi();
-    ImageBufAlgo::parallel_image(all, nthreads, [&](ROI r) {
-        float* px = static_cast<float*>(img.pixeladdr(r.xbegin, r.ybegin, r.zbegin));
-        pipe.apply_rows(px, r.width(), r.height(), img.nchannels(), all.width());
+    ImageBufAlgo::parallel_image(roi, nthreads, [&](ROI r) {
+        float* px = static_cast<float*>(dst.pixeladdr(r.xbegin, r.ybegin, r.zbegin));
+        pipe.apply_rows(px, r.width(), r.height(), dst.nchannels(), dst.spec().width);
     });
-    img.specmod().attribute("oiio:ColorSpace", pipe.output_colorspace());
+    dst.specmod().attribute("oiio:ColorSpace", pipe.output_colorspace());
     return true;
 }
 

@@ -1,6 +1,8 @@
 #include "hdrfilm/parallel.h"
 #include "hdrfilm/dither.h"
 
+#include "hdrfilm/algo.h"
+
 #include <OpenImageIO/imagebufalgo_util.h>
 
 #include <algorithm>
@@ -9,35 +11,6 @@
 namespace hdrfilm {
 
 using namespace OIIO;
-
-bool parse_dither_method(const std::string& s, DitherMethod& m)
-{
-    static const struct { const char* name; DitherMethod m; } table[] = {
-        {"none", DitherMethod::None},       {"uniform", DitherMethod::Uniform},
-        {"tpdf", DitherMethod::TPDF},       {"ordered", DitherMethod::Ordered},
-        {"bluenoise", DitherMethod::BlueNoise},
-        {"floyd-steinberg", DitherMethod::FloydSteinberg},
-    };
-    for (const auto& t : table)
-        if (s == t.name) {
-            m = t.m;
-            return true;
-        }
-    return false;
-}
-
-const char* dither_method_name(DitherMethod m)
-{
-    switch (m) {
-    case DitherMethod::None: return "none";
-    case DitherMethod::Uniform: return "uniform";
-    case DitherMethod::TPDF: return "tpdf";
-    case DitherMethod::Ordered: return "ordered";
-    case DitherMethod::BlueNoise: return "bluenoise";
-    case DitherMethod::FloydSteinberg: return "floyd-steinberg";
-    }
-    return "?";
-}
 
 uint64_t seed_from_string(const std::string& s)
 {
@@ -109,12 +82,11 @@ inline float quantize(float v, float maxv)
     return q >= 0.0f ? std::min(q, maxv) : 0.0f;
 }
 
-void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, float maxv, int nthreads)
+void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, ROI roi, float maxv, int nthreads)
 {
-    const ROI roi = src.roi();
     const int w = roi.width(), h = roi.height(), nch = src.nchannels();
     // Channels are independent: one thread per channel.
-    parallel_for(int64_t(0), int64_t(nch), [&](int64_t c) {
+    parallel_rows(0, nch, nthreads, [&](int64_t c) {
         std::vector<float> cur(w + 2, 0.0f), next(w + 2, 0.0f);  // error, 1-padded
         for (int j = 0; j < h; ++j) {
             const int y = roi.ybegin + j;
@@ -150,30 +122,23 @@ void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, float maxv, int nthread
             std::swap(cur, next);
             std::fill(next.begin(), next.end(), 0.0f);
         }
-    }, coarse(nthreads));
+    });
 }
 
 }  // namespace
 
-bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, int nthreads)
+bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, ROI roi, int nthreads)
 {
-    const ImageSpec& spec = src.spec();
-    if (spec.format != TypeFloat) {
-        dst.errorfmt("dither: source must be float");
+    const bool in_place = &dst == &src;
+    if (!prep(dst, src, roi, 1, "dither", kPrepWritesAll))
         return false;
-    }
-    if (dst.spec().format != TypeFloat || dst.roi() != src.roi()
-        || dst.nchannels() != src.nchannels()) {
-        if (&dst != &src)
-            dst.reset(spec);
-    }
     const float maxv = float(p.max_value);
     if (p.method == DitherMethod::FloydSteinberg) {
-        if (&dst == &src) {  // error diffusion reads ahead of where it writes
+        if (in_place) {  // error diffusion reads ahead of where it writes
             ImageBuf copy = src.copy(TypeFloat);
-            floyd_steinberg(dst, copy, maxv, nthreads);
+            floyd_steinberg(dst, copy, roi, maxv, nthreads);
         } else {
-            floyd_steinberg(dst, src, maxv, nthreads);
+            floyd_steinberg(dst, src, roi, maxv, nthreads);
         }
         return true;
     }
@@ -181,7 +146,7 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, int nthre
     const std::vector<uint16_t>* mask
         = p.method == DitherMethod::BlueNoise ? &blue_noise_mask() : nullptr;
     const float a2 = 2.0f * p.amplitude;
-    const int nch = spec.nchannels;
+    const int nch = src.nchannels();
     // Per channel, a different toroidal offset of the mask (decorrelates the
     // channels' noise), derived from the seed.
     int ox[16], oy[16];
@@ -190,11 +155,11 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, int nthre
         ox[c] = int(h % kBlueNoiseSize);
         oy[c] = int((h >> 32) % kBlueNoiseSize);
     }
-    ImageBufAlgo::parallel_image(src.roi(), paropt(nthreads), [&](ROI roi) {
-        for (int y = roi.ybegin; y < roi.yend; ++y) {
-            const float* in = static_cast<const float*>(src.pixeladdr(roi.xbegin, y));
-            float* out = static_cast<float*>(dst.pixeladdr(roi.xbegin, y));
-            for (int x = roi.xbegin; x < roi.xend; ++x, in += nch, out += nch) {
+    ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
+        for (int y = r.ybegin; y < r.yend; ++y) {
+            const float* in = static_cast<const float*>(src.pixeladdr(r.xbegin, y));
+            float* out = static_cast<float*>(dst.pixeladdr(r.xbegin, y));
+            for (int x = r.xbegin; x < r.xend; ++x, in += nch, out += nch) {
                 for (int c = 0; c < nch; ++c) {
                     float noise = 0;
                     switch (p.method) {

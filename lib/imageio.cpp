@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <functional>
 #include <fcntl.h>
 #include <limits>
 #include <memory>
@@ -583,6 +584,23 @@ bool write_image(const ImageBuf& img, const std::string& path,
     std::string fmt = resolve_format(path, opt, err);
     if (fmt.empty())
         return false;
+    return write_file_atomic(path, [&](int fd, const std::string& tmp, std::string& e) {
+        if (fmt == "pfm") {
+            std::vector<unsigned char> bytes;
+            return encode_pfm(img, bytes, e) && write_all(fd, bytes.data(), bytes.size(), e);
+        }
+        return encode_with_oiio(img, fmt, opt, tmp, nullptr, e);
+    }, err);
+}
+
+bool write_file_atomic(const std::string& path,
+                       const std::function<bool(int, const std::string&, std::string&)>& fill,
+                       std::string& err)
+{
+    if (Filesystem::is_directory(path)) {
+        err = "is a folder";
+        return false;
+    }
     std::string dir = Filesystem::parent_path(path);
     if (dir.empty())
         dir = ".";
@@ -609,17 +627,10 @@ bool write_image(const ImageBuf& img, const std::string& path,
     umask(mask);
     fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode
 
-    bool ok;
-    if (fmt == "pfm") {
-        std::vector<unsigned char> bytes;
-        ok = encode_pfm(img, bytes, err) && write_all(fd, bytes.data(), bytes.size(), err);
-        if (::close(fd) != 0 && ok) {
-            err = std::string("write failed: ") + strerror(errno);
-            ok = false;
-        }
-    } else {
-        ::close(fd);
-        ok = encode_with_oiio(img, fmt, opt, tmp, nullptr, err);
+    bool ok = fill(fd, tmp, err);
+    if (::close(fd) != 0 && ok) {
+        err = std::string("write failed: ") + strerror(errno);
+        ok = false;
     }
     if (ok && ::rename(tmp.c_str(), path.c_str()) != 0) {
         err = std::string("cannot rename into place: ") + strerror(errno);
@@ -629,6 +640,13 @@ bool write_image(const ImageBuf& img, const std::string& path,
         ::unlink(tmp.c_str());
     g_pending_temp[0] = '\0';
     return ok;
+}
+
+bool write_file_atomic(const std::string& path, const std::string& bytes, std::string& err)
+{
+    return write_file_atomic(path, [&](int fd, const std::string&, std::string& e) {
+        return write_all(fd, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), e);
+    }, err);
 }
 
 }  // namespace hdrfilm

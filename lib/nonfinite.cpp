@@ -10,21 +10,6 @@ namespace hdrfilm {
 
 using namespace OIIO;
 
-bool parse_nonfinite(const std::string& s, Nonfinite& policy)
-{
-    if (s == "fix")
-        policy = Nonfinite::Fix;
-    else if (s == "black")
-        policy = Nonfinite::Black;
-    else if (s == "error")
-        policy = Nonfinite::Error;
-    else if (s == "keep")
-        policy = Nonfinite::Keep;
-    else
-        return false;
-    return true;
-}
-
 int64_t count_nonfinite(const ImageBuf& img, int nthreads)
 {
     std::atomic<int64_t> total{0};

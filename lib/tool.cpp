@@ -5,6 +5,7 @@
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -60,10 +61,39 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("--version", &m_version).help("Print the version and exit");
 }
 
+void Tool::list_option(const std::string& option, const std::string& help,
+                       std::vector<std::string>* values)
+{
+    // OIIO's ArgParse has no option of several values: these are taken out
+    // of argv before it parses; the entry here is for --help.
+    m_ap.arg((option + " FILE...").c_str()).help(help);
+    m_lists.emplace_back(option, values);
+}
+
+bool Tool::given(const std::string& option) const
+{
+    return std::find(m_args.begin(), m_args.end(), option) != m_args.end();
+}
+
 void Tool::parse(int argc, const char** argv)
 {
     m_ap.epilog("\nExample:\n    " + m_example + "\n\n");
-    if (m_ap.parse_args(argc, argv) < 0)
+    std::vector<const char*> args;
+    for (int i = 0; i < argc; ++i) {
+        m_args.emplace_back(argv[i]);
+        auto list = std::find_if(m_lists.begin(), m_lists.end(),
+                                 [&](const auto& l) { return l.first == argv[i]; });
+        if (i == 0 || list == m_lists.end()) {
+            args.push_back(argv[i]);
+            continue;
+        }
+        const size_t before = list->second->size();
+        while (i + 1 < argc && argv[i + 1][0] != '-')
+            list->second->emplace_back(argv[++i]);
+        if (list->second->size() == before)
+            usage_error(list->first + " needs at least one FILE");
+    }
+    if (m_ap.parse_args(int(args.size()), args.data()) < 0)
         usage_error(m_ap.geterror());
     if (m_help) {
         m_ap.print_help();
@@ -73,6 +103,9 @@ void Tool::parse(int argc, const char** argv)
         std::printf("%s (hdrfilm) %s\n", m_name.c_str(), version());
         std::exit(kExitOk);
     }
+    for (auto& n : m_nums)
+        if (given(n.option))
+            n.set(n.text);
     if (m_positional.size() > 1)
         usage_error("one input at a time (got '" + m_positional[0] + "' and '"
                     + m_positional[1] + "')");
@@ -80,8 +113,7 @@ void Tool::parse(int argc, const char** argv)
         m_input = m_positional[0];
     if (m_output.empty())
         usage_error("-o needs a file name (or - for standard output)");
-    if (!parse_nonfinite(m_nonfinite_text, m_nonfinite))
-        usage_error("--nonfinite: '" + m_nonfinite_text + "' is not fix, black, error or keep");
+    m_nonfinite = choice("--nonfinite", m_nonfinite_text, kNonfinitePolicies);
     m_threads = int(integer("--threads", m_threads_text, 0, 1024));
     m_max_pixels = integer("--max-pixels", m_max_pixels_text, 1, int64_t(1) << 40);
     if (!m_format.empty()) {

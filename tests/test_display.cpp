@@ -35,8 +35,7 @@ void pbrt_rgb_to_xyz(const float rgb[3], float xyz[3])
 OIIO::ImageBuf encode(OIIO::ImageBuf img, const std::string& cs, const DisplayParams& p,
                       int nthreads = 0)
 {
-    std::string err;
-    EXPECT_TRUE(display_encode(img, test_config(), cs, p, err, nthreads)) << err;
+    EXPECT_TRUE(display_encode(img, img, test_config(), cs, p, {}, nthreads)) << img.geterror();
     return img;
 }
 
@@ -207,38 +206,27 @@ TEST(Display, AlphaAndThreadsUntouched)
 
 TEST(Display, UnknownNamesAreErrors)
 {
-    OIIO::ImageBuf img = one_pixel(1, 1, 1);
-    std::string err;
+    OIIO::ImageBuf img = one_pixel(1, 1, 1), out;
     DisplayParams p;
     p.display = "Nope";
-    EXPECT_FALSE(display_encode(img, test_config(), "lin_rec709", p, err));
+    EXPECT_FALSE(display_encode(out, img, test_config(), "lin_rec709", p));
+    std::string err = out.geterror();
+    EXPECT_EQ(err.rfind("display_encode: ", 0), 0u) << err;
     EXPECT_NE(err.find("unknown display 'Nope'"), std::string::npos) << err;
     EXPECT_NE(err.find("Rec.2100-PQ"), std::string::npos) << err;
     p.display = "sRGB";
     p.view = "Fancy";
-    EXPECT_FALSE(display_encode(img, test_config(), "lin_rec709", p, err));
+    EXPECT_FALSE(display_encode(out, img, test_config(), "lin_rec709", p));
+    EXPECT_NE(out.geterror().find("Fancy"), std::string::npos);
     p.view = "Standard";
-    EXPECT_FALSE(display_encode(img, test_config(), "not_a_space", p, err));
+    EXPECT_FALSE(display_encode(out, img, test_config(), "not_a_space", p));
+    err = out.geterror();
     EXPECT_NE(err.find("not_a_space"), std::string::npos) << err;
-}
-
-TEST(Color, LuminanceWeightsFromTheConfig)
-{
-    float w[3];
-    std::string err;
-    ASSERT_TRUE(test_config().luminance_weights("lin_rec709", w, err)) << err;
-    EXPECT_NEAR(w[0], 0.212671f, 1e-6);
-    EXPECT_NEAR(w[1], 0.715160f, 1e-6);
-    EXPECT_NEAR(w[2], 0.072169f, 1e-6);
-    ASSERT_TRUE(test_config().luminance_weights("CIE-XYZ-D65", w, err)) << err;
-    EXPECT_NEAR(w[0], 0.0f, 1e-7);
-    EXPECT_NEAR(w[1], 1.0f, 1e-7);
-    EXPECT_NEAR(w[2], 0.0f, 1e-7);
-    for (const char* cs : {"lin_rec2020", "lin_p3d65", "ACEScg", "ACES2065-1"}) {
-        ASSERT_TRUE(test_config().luminance_weights(cs, w, err)) << err;
-        EXPECT_NEAR(w[0] + w[1] + w[2], 1.0f, 1e-4) << cs;  // D65 white has Y = 1
-    }
-    EXPECT_EQ(test_config().find("linear"), "lin_rec709");
-    EXPECT_EQ(test_config().find("scene_linear"), "lin_rec709");
-    EXPECT_EQ(test_config().find("nope"), "");
+    // Not float, or too few channels: refused before any pixel is read.
+    OIIO::ImageBuf half(OIIO::ImageSpec(2, 2, 3, OIIO::TypeHalf));
+    EXPECT_FALSE(display_encode(out, half, test_config(), "lin_rec709", {}));
+    EXPECT_NE(out.geterror().find("float"), std::string::npos) << out.geterror();
+    OIIO::ImageBuf grey(OIIO::ImageSpec(2, 2, 1, OIIO::TypeFloat));
+    EXPECT_FALSE(display_encode(out, grey, test_config(), "lin_rec709", {}));
+    EXPECT_NE(out.geterror().find("3 colour channels, has 1"), std::string::npos) << out.geterror();
 }

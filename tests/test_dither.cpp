@@ -21,7 +21,7 @@ OIIO::ImageBuf run(const OIIO::ImageBuf& src, DitherMethod m, int maxv = 255,
     p.max_value = maxv;
     p.seed = seed;
     OIIO::ImageBuf dst;
-    EXPECT_TRUE(dither(dst, src, p, nthreads));
+    EXPECT_TRUE(dither(dst, src, p, {}, nthreads));
     return dst;
 }
 

@@ -88,10 +88,12 @@ TEST(Nonfinite, BlackErrorKeep)
 TEST(Nonfinite, ParsePolicy)
 {
     Nonfinite p;
-    EXPECT_TRUE(parse_nonfinite("fix", p));
+    EXPECT_TRUE(parse_name(kNonfinitePolicies, "fix", p));
     EXPECT_EQ(p, Nonfinite::Fix);
-    EXPECT_TRUE(parse_nonfinite("keep", p));
+    EXPECT_TRUE(parse_name(kNonfinitePolicies, "keep", p));
     EXPECT_EQ(p, Nonfinite::Keep);
-    EXPECT_FALSE(parse_nonfinite("FIX", p));
-    EXPECT_FALSE(parse_nonfinite("", p));
+    EXPECT_FALSE(parse_name(kNonfinitePolicies, "FIX", p));
+    EXPECT_FALSE(parse_name(kNonfinitePolicies, "", p));
+    EXPECT_STREQ(name_of(kNonfinitePolicies, Nonfinite::Black), "black");
+    EXPECT_EQ(name_list(kNonfinitePolicies), "fix, black, error or keep");
 }

@@ -35,7 +35,7 @@ OIIO::ImageBuf run(const OIIO::ImageBuf& src, const ToneParams& p, const float* 
     OIIO::ImageBuf img = src.copy(OIIO::TypeFloat);
     Luminance L = luminance(img, w);
     ToneStats s = compute_stats(L, p.common.scene_nits);
-    tonemap(img, w, s, p);
+    EXPECT_TRUE(tonemap(img, img, p, w, &s));
     return img;
 }
 

@@ -1,5 +1,7 @@
 // The common model of tone reproduction: luminance, shot statistics, the
 // operator table, and applying a scale.  See tonemap.h and docs/tonemap.md.
+#include "hdrfilm/algo.h"
+#include "hdrfilm/imageio.h"
 #include "hdrfilm/parallel.h"
 #include "operators.h"
 
@@ -9,8 +11,10 @@
 #include <OpenImageIO/strutil.h>
 
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <mutex>
+#include <sstream>
 
 namespace hdrfilm {
 
@@ -336,21 +340,20 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
 namespace {
 struct OpInfo {
     ToneOp op;
-    const char* name;
     bool global;
     void (*fn)(const Luminance&, const ToneStats&, const ToneParams&, std::vector<float>&, int);
 };
 const OpInfo kOps[] = {
-    {ToneOp::Linear, "linear", true, tmo::linear},
-    {ToneOp::MaxWhite, "maxwhite", true, tmo::maxwhite},
-    {ToneOp::Contrast, "contrast", true, tmo::contrast},
-    {ToneOp::HighContrast, "highcontrast", false, tmo::highcontrast},
-    {ToneOp::Nonlinear, "nonlinear", true, tmo::nonlinear},
-    {ToneOp::Reinhard02, "reinhard02", true, tmo::reinhard02},
-    {ToneOp::Reinhard02Local, "reinhard02-local", false, tmo::reinhard02_local},
-    {ToneOp::Drago03, "drago03", true, tmo::drago03},
-    {ToneOp::Durand02, "durand02", false, tmo::durand02},
-    {ToneOp::Ward97, "ward97", true, tmo::ward97},
+    {ToneOp::Linear, true, tmo::linear},
+    {ToneOp::MaxWhite, true, tmo::maxwhite},
+    {ToneOp::Contrast, true, tmo::contrast},
+    {ToneOp::HighContrast, false, tmo::highcontrast},
+    {ToneOp::Nonlinear, true, tmo::nonlinear},
+    {ToneOp::Reinhard02, true, tmo::reinhard02},
+    {ToneOp::Reinhard02Local, false, tmo::reinhard02_local},
+    {ToneOp::Drago03, true, tmo::drago03},
+    {ToneOp::Durand02, false, tmo::durand02},
+    {ToneOp::Ward97, true, tmo::ward97},
 };
 const OpInfo& info(ToneOp op)
 {
@@ -361,17 +364,6 @@ const OpInfo& info(ToneOp op)
 }
 }  // namespace
 
-bool parse_tone_op(const std::string& s, ToneOp& op)
-{
-    for (const auto& o : kOps)
-        if (s == o.name) {
-            op = o.op;
-            return true;
-        }
-    return false;
-}
-
-const char* tone_op_name(ToneOp op) { return info(op).name; }
 bool tone_op_is_global(ToneOp op) { return info(op).global; }
 
 std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const ToneParams& p,
@@ -382,24 +374,59 @@ std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const Tone
     return scale;
 }
 
-void tonemap(ImageBuf& img, const float w[3], const ToneStats& s, const ToneParams& p,
-             int nthreads)
+ToneStats frame_stats(const ImageBuf& img, const float w[3], const ToneParams& p, bool fovea,
+                      int nthreads)
 {
     Luminance L = luminance(img, w, nthreads);
-    apply_tone_scale(img, L, tone_scale(L, s, p, nthreads), p.common.saturation, nthreads);
+    ToneStats s = compute_stats(L, p.common.scene_nits, nthreads);
+    if (fovea || tone_needs_fovea(p.op))
+        add_fovea_stats(s, L, p.common.scene_nits, p.ward97.fov);
+    return s;
+}
+
+bool read_stats(const std::vector<std::string>& paths, ToneStats& s, std::string& bad,
+                std::string& err)
+{
+    s = ToneStats();
+    for (const auto& f : paths) {
+        bad = f;
+        std::ifstream in(f);
+        if (!in) {
+            err = "cannot read the statistics file";
+            return false;
+        }
+        std::stringstream ss;
+        ss << in.rdbuf();
+        ToneStats one;
+        if (!one.from_json(ss.str(), err))
+            return false;
+        s.merge(one);
+    }
+    bad.clear();
+    return true;
+}
+
+bool write_stats(const std::string& path, const ToneStats& s, std::string& err)
+{
+    if (!write_file_atomic(path, s.to_json(), err)) {
+        err = "cannot write the statistics: " + err;
+        return false;
+    }
+    return true;
 }
 
 bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const float w[3],
              const ToneStats* stats, ROI roi, int nthreads)
 {
-    if (src.spec().format != TypeFloat || src.nchannels() < 3) {
-        dst.errorfmt("tonemap: needs a float image with 3 colour channels");
+    if (!prep(dst, src, roi, 3, "tonemap"))
         return false;
-    }
-    roi = roi.defined() ? roi_intersection(roi, src.roi()) : src.roi();
-    roi.chbegin = 0, roi.chend = src.nchannels();
-    // The region alone: its luminance, its statistics (unless given).
-    ImageBuf region = ImageBufAlgo::cut(src, roi, nthreads);
+    // The region alone: its luminance, its statistics (unless given).  A
+    // region that is the whole image is mapped where it lies.
+    const bool whole = roi == dst.roi();
+    ImageBuf cut;
+    if (!whole)
+        cut = ImageBufAlgo::cut(dst, roi, nthreads);
+    ImageBuf& region = whole ? dst : cut;
     Luminance L = luminance(region, w, nthreads);
     ToneStats own;
     if (!stats) {
@@ -407,9 +434,8 @@ bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const floa
         stats = &own;
     }
     apply_tone_scale(region, L, tone_scale(L, *stats, p, nthreads), p.common.saturation, nthreads);
-    ImageBuf out = src.copy(TypeFloat);
-    ImageBufAlgo::paste(out, roi.xbegin, roi.ybegin, roi.zbegin, 0, region, {}, nthreads);
-    dst = std::move(out);
+    if (!whole)
+        ImageBufAlgo::paste(dst, roi.xbegin, roi.ybegin, roi.zbegin, 0, region, {}, nthreads);
     return true;
 }
 

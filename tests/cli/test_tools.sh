@@ -80,7 +80,7 @@ expect_error 1 "^hdrgamma: .*nan.pfm: 1 pixels are NaN or Inf \(--nonfinite erro
 
 # --- hdrtonemap -------------------------------------------------------------
 check "hdrtonemap --help" bash -c "hdrtonemap --help | grep -q 'reinhard02-local'"
-expect_error 2 "^hdrtonemap: --op: 'magic' is not an operator" "" -- hdrtonemap --op magic "$IMG"
+expect_error 2 "^hdrtonemap: --op: 'magic' is not linear, maxwhite, .* or ward97 " "" -- hdrtonemap --op magic "$IMG"
 expect_error 2 "^hdrtonemap: --accuracy: 'perfect'" "" -- hdrtonemap --accuracy perfect "$IMG"
 expect_error 2 "^hdrtonemap: --stats-in needs at least one" "" -- hdrtonemap "$IMG" --stats-in
 check "every operator through a pipe" bash -c "for op in linear maxwhite contrast highcontrast nonlinear reinhard02 reinhard02-local drago03 durand02 ward97; do hdrtonemap --op \$op '$IMG' | hdrgamma | hdrdither -o '$T/tm.png' || exit 1; done"

@@ -27,12 +27,17 @@
 
 namespace hdrfilm {
 
+/// prep's flags: kPrepWritesAll, the algorithm writes every channel of
+/// every pixel of `roi`, so when `roi` is the whole image `dst` only needs
+/// `src`'s size and metadata, not its pixels (OIIO's IBAprep_NO_COPY_ROI_FULL).
+enum PrepFlags { kPrepDefault = 0, kPrepWritesAll = 1 };
+
 /// The checks and set-up every algorithm starts with (OIIO's IBAprep):
 /// `src` initialised, float, in memory, with at least `min_channels`
 /// channels; `roi` made concrete (all of `src` when undefined, else clipped
 /// to it, always all channels); `dst` made a float copy of `src` unless it
 /// is `src`.  On failure returns false with "name: what" on `dst`.
 bool prep(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, OIIO::ROI& roi, int min_channels,
-          const char* name);
+          const char* name, int flags = kPrepDefault);
 
 }  // namespace hdrfilm

@@ -12,6 +12,7 @@
 #pragma once
 
 #include "hdrfilm/color.h"
+#include "hdrfilm/names.h"
 
 #include <OpenImageIO/imagebuf.h>
 
@@ -21,8 +22,8 @@ namespace hdrfilm {
 
 enum class Gamut { Scale, Clip, None };
 
-/// "scale", "clip", "none" -> Gamut; false for anything else.
-bool parse_gamut(const std::string& s, Gamut& g);
+inline constexpr Name<Gamut> kGamuts[] = {
+    {Gamut::Scale, "scale"}, {Gamut::Clip, "clip"}, {Gamut::None, "none"}};
 
 struct DisplayParams {
     std::string display = "sRGB";  ///< OCIO display
@@ -64,11 +65,12 @@ private:
     std::string m_out_cs;
 };
 
-/// ImageBufAlgo-shaped: display-encodes `img` in place (first three
-/// channels) and tags it with the output colour space.  False and `err`
-/// on failure (unknown display, view or colour space).
-bool display_encode(OIIO::ImageBuf& img, const ColorConfig& cfg,
+/// ImageBufAlgo-shaped (algo.h): `dst` = `src` display-encoded within
+/// `roi`, tagged with the output colour space; `src_colorspace` is `src`'s.
+/// Errors ("display_encode: unknown display ...", or view, or colour
+/// space) on `dst`.
+bool display_encode(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ColorConfig& cfg,
                     const std::string& src_colorspace, const DisplayParams& p,
-                    std::string& err, int nthreads = 0);
+                    OIIO::ROI roi = {}, int nthreads = 0);
 
 }  // namespace hdrfilm

@@ -3,6 +3,8 @@
 // maxDisplayValue), add dither, round to nearest and clamp.
 #pragma once
 
+#include "hdrfilm/names.h"
+
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstdint>
@@ -13,9 +15,12 @@ namespace hdrfilm {
 
 enum class DitherMethod { None, Uniform, TPDF, Ordered, BlueNoise, FloydSteinberg };
 
-/// "none", "uniform", "tpdf", "ordered", "bluenoise", "floyd-steinberg".
-bool parse_dither_method(const std::string& s, DitherMethod& m);
-const char* dither_method_name(DitherMethod m);
+inline constexpr Name<DitherMethod> kDitherMethods[] = {
+    {DitherMethod::None, "none"},           {DitherMethod::Uniform, "uniform"},
+    {DitherMethod::TPDF, "tpdf"},           {DitherMethod::Ordered, "ordered"},
+    {DitherMethod::BlueNoise, "bluenoise"}, {DitherMethod::FloydSteinberg, "floyd-steinberg"},
+};
+inline const char* dither_method_name(DitherMethod m) { return name_of(kDitherMethods, m); }
 
 struct DitherParams {
     int max_value = 255;  ///< code value of display white (2^bits - 1)
@@ -39,11 +44,12 @@ const std::vector<uint16_t>& blue_noise_mask();
 /// Makes that mask afresh (the build runs this; tests compare the two).
 std::vector<uint16_t> make_blue_noise_mask();
 
-/// ImageBufAlgo-shaped: quantizes every channel of float `src` (1.0 =
-/// max_value) to integer code values, stored in `dst` as float q/max_value,
-/// exact for max_value < 2^24, so writing to an integer file of 2^bits - 1
-/// levels stores q itself.  Finite values in [0, max] out.
+/// ImageBufAlgo-shaped (algo.h): quantizes every channel of `src` within
+/// `roi` (1.0 = max_value) to integer code values, stored in `dst` as float
+/// q/max_value, exact for max_value < 2^24, so writing to an integer file
+/// of 2^bits - 1 levels stores q itself.  Finite values in [0, max] out.
+/// Errors ("dither: ...") on `dst`.
 bool dither(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DitherParams& p,
-            int nthreads = 0);
+            OIIO::ROI roi = {}, int nthreads = 0);
 
 }  // namespace hdrfilm

@@ -9,6 +9,7 @@
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,17 @@ bool write_image(const OIIO::ImageBuf& img, const std::string& path,
 /// their first three; 2-channel images are refused.
 bool encode_pfm(const OIIO::ImageBuf& img, std::vector<unsigned char>& bytes,
                 std::string& err);
+
+/// The atomic writer behind write_image(), for any file: `fill` writes the
+/// contents to `fd` (open on a hidden temporary `tmp` beside `path`, which
+/// an encoder may also reopen by name); the temporary is renamed over
+/// `path` when `fill` succeeds, removed otherwise (and on SIGINT, SIGTERM,
+/// SIGHUP in the tools).  False and `err` on failure.
+bool write_file_atomic(const std::string& path,
+                       const std::function<bool(int fd, const std::string& tmp, std::string& err)>& fill,
+                       std::string& err);
+/// The same for bytes held in memory (a statistics file).
+bool write_file_atomic(const std::string& path, const std::string& bytes, std::string& err);
 
 /// Remove the temporary file write_image() is writing, if any.  Safe to call
 /// from a signal handler.

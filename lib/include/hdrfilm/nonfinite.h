@@ -1,6 +1,8 @@
 // The shared policy for NaN and Inf pixels (--nonfinite).
 #pragma once
 
+#include "hdrfilm/names.h"
+
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstdint>
@@ -15,8 +17,9 @@ enum class Nonfinite {
     Keep,   ///< leave as is
 };
 
-/// "fix", "black", "error", "keep" -> policy; false for anything else.
-bool parse_nonfinite(const std::string& s, Nonfinite& policy);
+inline constexpr Name<Nonfinite> kNonfinitePolicies[] = {
+    {Nonfinite::Fix, "fix"}, {Nonfinite::Black, "black"}, {Nonfinite::Error, "error"},
+    {Nonfinite::Keep, "keep"}};
 
 /// Number of pixels of `img` that hold a NaN or an Inf in any channel.
 int64_t count_nonfinite(const OIIO::ImageBuf& img, int nthreads = 0);

@@ -11,6 +11,8 @@
 //    with saturation sat != 1, out_c = (c / Yr)^sat Yr s.
 #pragma once
 
+#include "hdrfilm/names.h"
+
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstdint>
@@ -72,13 +74,22 @@ enum class ToneOp {
     Linear, MaxWhite, Contrast, HighContrast, Nonlinear,
     Reinhard02, Reinhard02Local, Drago03, Durand02, Ward97,
 };
-bool parse_tone_op(const std::string& s, ToneOp& op);
-const char* tone_op_name(ToneOp op);
+/// The operators' names, as hdrtonemap --op takes them.
+inline constexpr Name<ToneOp> kToneOps[] = {
+    {ToneOp::Linear, "linear"},           {ToneOp::MaxWhite, "maxwhite"},
+    {ToneOp::Contrast, "contrast"},       {ToneOp::HighContrast, "highcontrast"},
+    {ToneOp::Nonlinear, "nonlinear"},     {ToneOp::Reinhard02, "reinhard02"},
+    {ToneOp::Reinhard02Local, "reinhard02-local"}, {ToneOp::Drago03, "drago03"},
+    {ToneOp::Durand02, "durand02"},       {ToneOp::Ward97, "ward97"},
+};
+inline const char* tone_op_name(ToneOp op) { return name_of(kToneOps, op); }
 /// Operators whose scale depends only on the pixel's own Yr (and stats).
 bool tone_op_is_global(ToneOp op);
 
 /// How exactly the local operators evaluate their filters.
 enum class Accuracy { Exact, Fast, Draft };
+inline constexpr Name<Accuracy> kAccuracies[] = {
+    {Accuracy::Exact, "exact"}, {Accuracy::Fast, "fast"}, {Accuracy::Draft, "draft"}};
 
 /// What every operator shares: the common model's constants.
 struct ToneCommon {
@@ -142,16 +153,23 @@ std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const Tone
 void apply_tone_scale(OIIO::ImageBuf& img, const Luminance& L, const std::vector<float>& scale,
                       double saturation, int nthreads = 0);
 
-/// Tone maps the first three channels of float `img` in place with the
-/// luminance weights `w` and statistics `s`; other channels are untouched.
-void tonemap(OIIO::ImageBuf& img, const float w[3], const ToneStats& s, const ToneParams& p,
-             int nthreads = 0);
+/// The statistics mapping `img` by `p.op` uses: its luminance (weights
+/// `w`) through compute_stats, plus the foveal histogram when `fovea` (ward97,
+/// or a statistics file that must serve every operator).
+ToneStats frame_stats(const OIIO::ImageBuf& img, const float w[3], const ToneParams& p,
+                      bool fovea, int nthreads = 0);
 
-/// ImageBufAlgo-shaped: `dst` = `src` tone mapped by `p.op` within `roi`
-/// (default all; statistics from that region unless `stats` is given),
-/// `src`'s other pixels and channels copied.  `w`: the luminance weights of
-/// `src`'s colour space (ColorConfig::luminance_weights).  False and an
-/// error on `dst` for a non-float image or fewer than 3 channels.
+/// Statistics files (JSON, ToneStats::to_json): `paths` read and merged
+/// into `s` (a shot); false with `bad` the file and `err` the reason.
+bool read_stats(const std::vector<std::string>& paths, ToneStats& s, std::string& bad,
+                std::string& err);
+/// Writes `s` to `path` atomically (imageio's write_file_atomic).
+bool write_stats(const std::string& path, const ToneStats& s, std::string& err);
+
+/// ImageBufAlgo-shaped (algo.h): `dst` = `src` tone mapped by `p.op` within
+/// `roi` (statistics from that region unless `stats` is given).  `w`: the
+/// luminance weights of `src`'s colour space (ColorConfig::luminance_weights).
+/// Errors: "tonemap: ..." on `dst`.
 bool tonemap(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ToneParams& p,
              const float w[3], const ToneStats* stats = nullptr, OIIO::ROI roi = {},
              int nthreads = 0);

@@ -17,6 +17,11 @@
 #include <OpenImageIO/timer.h>
 
 #include <cstdint>
+#include <deque>
+#include <functional>
+#include <type_traits>
+#include <utility>
+#include <vector>
 #include <string>
 
 namespace hdrfilm {
@@ -33,6 +38,33 @@ public:
 
     /// The parser, for the tool's own options (add them before parse()).
     OIIO::ArgParse& args() { return m_ap; }
+
+    /// A number option bound to `target`, whose value is the default: after
+    /// parse() it holds the given value, checked to lie in [lo, hi] (a usage
+    /// error otherwise).  Integral targets take whole numbers.  Returns the
+    /// parser's entry, for .help().
+    template <class T>
+    OIIO::ArgParse::Arg& num_arg(const std::string& option, const std::string& meta, T* target,
+                                 double lo, double hi)
+    {
+        NumArg& n = m_nums.emplace_back();
+        n.option = option;
+        n.set = [this, option, target, lo, hi](const std::string& text) {
+            if constexpr (std::is_integral_v<T>)
+                *target = T(integer(option.c_str(), text, int64_t(lo), int64_t(hi)));
+            else
+                *target = T(number(option.c_str(), text, lo, hi));
+        };
+        return m_ap.arg((option + " %s:" + meta).c_str(), &n.text);
+    }
+
+    /// An option that takes one or more values (`--stats-in A.json B.json`):
+    /// the words after it up to the next one starting with '-'.  A usage
+    /// error if none follows.  Add before parse().
+    void list_option(const std::string& option, const std::string& help,
+                     std::vector<std::string>* values);
+    /// Whether the command line named `option` (after parse()).
+    bool given(const std::string& option) const;
 
     /// Parses the command line; --help and --version exit 0, usage errors
     /// exit 2.  Sets up threads, signal handling and OIIO's attributes.
@@ -95,6 +127,13 @@ private:
     std::string m_name, m_summary, m_example;
     OIIO::ArgParse m_ap;
     std::vector<std::string> m_positional;
+    std::vector<std::pair<std::string, std::vector<std::string>*>> m_lists;
+    std::vector<std::string> m_args;
+    struct NumArg {
+        std::string option, text;
+        std::function<void(const std::string&)> set;
+    };
+    std::deque<NumArg> m_nums;  // a deque: ArgParse keeps pointers to the texts
     std::string m_input = "-", m_output = "-";
     std::string m_threads_text = "0", m_colorconfig, m_colorspace;
     std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";

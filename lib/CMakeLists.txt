@@ -20,6 +20,7 @@ add_library(hdrfilm SHARED
   imageio.cpp
   nonfinite.cpp
   samples.cpp
+  sequence.cpp
   tool.cpp
   tonemap/blur.cpp
   tonemap/common.cpp

@@ -1,0 +1,319 @@
+// Frame sequences: patterns and --frames lists.  See sequence.h.
+#include "hdrfilm/sequence.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <dirent.h>
+#include <limits>
+#include <sys/stat.h>
+
+namespace hdrfilm {
+
+namespace {
+
+constexpr int kMaxDigits = 20;
+
+struct Token {
+    size_t begin = 0, end = 0;  // [begin, end) in the name
+    int digits = 0;
+    bool space_padded = false;  // "%Nd"
+};
+
+// The frame-pattern tokens of `name`, left to right.
+std::vector<Token> tokens(const std::string& name)
+{
+    std::vector<Token> out;
+    for (size_t i = 0; i < name.size();) {
+        const char c = name[i];
+        if (c == '#' || c == '@') {
+            Token t;
+            t.begin = i;
+            while (i < name.size() && (name[i] == '#' || name[i] == '@'))
+                t.digits += name[i++] == '#' ? 4 : 1;
+            t.end = i;
+            out.push_back(t);
+        } else if (c == '%') {
+            size_t j = i + 1;
+            while (j < name.size() && name[j] >= '0' && name[j] <= '9')
+                ++j;
+            if (j < name.size() && name[j] == 'd') {
+                Token t;
+                t.begin = i;
+                t.end = j + 1;
+                const std::string width = name.substr(i + 1, j - i - 1);
+                t.space_padded = !width.empty() && width[0] != '0';
+                for (char w : width)  // saturating: over kMaxDigits is refused
+                    t.digits = std::min(t.digits * 10 + (w - '0'), 9999);
+                out.push_back(t);
+                i = j + 1;
+            } else {
+                ++i;
+            }
+        } else {
+            ++i;
+        }
+    }
+    return out;
+}
+
+std::string number(int frame, int digits)
+{
+    char buf[64];
+    snprintf(buf, sizeof(buf), "%0*d", std::min(digits, kMaxDigits), frame);
+    return buf;
+}
+
+// An int from "-?[0-9]+", nothing else; false on overflow.
+bool parse_int(const std::string& s, int& v)
+{
+    size_t i = 0;
+    const bool neg = !s.empty() && s[0] == '-';
+    if (neg)
+        ++i;
+    if (i == s.size())
+        return false;
+    int64_t x = 0;
+    for (; i < s.size(); ++i) {
+        if (s[i] < '0' || s[i] > '9')
+            return false;
+        x = x * 10 + (s[i] - '0');
+        if (x > int64_t(std::numeric_limits<int>::max()) + 1)
+            return false;
+    }
+    if (neg)
+        x = -x;
+    if (x < std::numeric_limits<int>::min() || x > std::numeric_limits<int>::max())
+        return false;
+    v = int(x);
+    return true;
+}
+
+bool match(const FramePattern& p, const std::string& name, int& frame)
+{
+    if (name.size() <= p.prefix.size() + p.suffix.size()
+        || name.compare(0, p.prefix.size(), p.prefix) != 0
+        || name.compare(name.size() - p.suffix.size(), p.suffix.size(), p.suffix) != 0)
+        return false;
+    const std::string mid
+        = name.substr(p.prefix.size(), name.size() - p.prefix.size() - p.suffix.size());
+    int n;
+    if (mid.size() > 32 || !parse_int(mid, n) || number(n, p.digits) != mid)
+        return false;
+    frame = n;
+    return true;
+}
+
+}  // namespace
+
+bool has_frame_pattern(const std::string& name)
+{
+    return !tokens(name).empty();
+}
+
+bool parse_frame_pattern(const std::string& name, FramePattern& p, std::string& err)
+{
+    const std::vector<Token> t = tokens(name);
+    if (t.empty()) {
+        err = "no frame pattern ('#', '@', '%0Nd' or '%d') in the name";
+        return false;
+    }
+    if (t.size() > 1) {
+        err = "more than one frame pattern ('" + name.substr(t[0].begin, t[0].end - t[0].begin)
+              + "' and '" + name.substr(t[1].begin, t[1].end - t[1].begin) + "')";
+        return false;
+    }
+    const std::string text = name.substr(t[0].begin, t[0].end - t[0].begin);
+    if (t[0].space_padded) {
+        err = "'" + text + "' pads with spaces: use '%0" + text.substr(1) + "'";
+        return false;
+    }
+    if (t[0].digits > kMaxDigits) {
+        err = "frame pattern '" + text + "' pads to more than " + std::to_string(kMaxDigits)
+              + " digits";
+        return false;
+    }
+    p.prefix = name.substr(0, t[0].begin);
+    p.suffix = name.substr(t[0].end);
+    p.digits = t[0].digits;
+    return true;
+}
+
+std::string frame_name(const FramePattern& p, int frame)
+{
+    return p.prefix + number(frame, p.digits) + p.suffix;
+}
+
+std::string frame_name(const std::string& pattern, int frame)
+{
+    const std::vector<Token> t = tokens(pattern);
+    if (t.empty())
+        return pattern;
+    return pattern.substr(0, t[0].begin) + number(frame, t[0].digits)
+           + pattern.substr(t[0].end);
+}
+
+bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string& err)
+{
+    frames.clear();
+    if (spec.empty()) {
+        err = "empty frame list";
+        return false;
+    }
+    struct Range {
+        int first, last, step;
+        bool complement;
+    };
+    std::vector<Range> ranges;
+    int64_t total = 0;
+    size_t start = 0;
+    for (;;) {
+        const size_t comma = spec.find(',', start);
+        const std::string item
+            = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (item.empty()) {
+            err = "empty item in frame list '" + spec + "' (a comma too many?)";
+            return false;
+        }
+        auto bad = [&](const std::string& why) {
+            err = "bad frame range '" + item + "': " + why;
+            return false;
+        };
+        // START, START-END, START-ENDxSTEP, START-ENDySTEP; START and END may
+        // be negative, so the range's '-' is the first one after a digit.
+        size_t dash = std::string::npos;
+        for (size_t i = 1; i < item.size(); ++i)
+            if (item[i] == '-' && item[i - 1] >= '0' && item[i - 1] <= '9') {
+                dash = i;
+                break;
+            }
+        const std::string a = item.substr(0, dash);
+        std::string b, s;
+        bool complement = false;
+        if (dash != std::string::npos) {
+            b = item.substr(dash + 1);
+            const size_t x = b.find_first_of("xy");
+            if (x != std::string::npos) {
+                complement = b[x] == 'y';
+                s = b.substr(x + 1);
+                b = b.substr(0, x);
+                if (s.empty())
+                    return bad(std::string("no step after '") + (complement ? 'y' : 'x') + "'");
+            }
+            if (b.empty())
+                return bad("no end after '-'");
+        }
+        const std::string form = "expected N, A-B, A-BxSTEP or A-BySTEP";
+        auto parse = [&](const std::string& text, int& v) {
+            if (parse_int(text, v))
+                return true;
+            const bool digits_only = !text.empty()
+                && text.find_first_not_of("0123456789", text[0] == '-' ? 1 : 0)
+                       == std::string::npos && text != "-";
+            return digits_only ? bad("'" + text + "' is out of range")
+                               : bad("'" + text + "' is not a number (" + form + ")");
+        };
+        Range r{0, 0, 1, complement};
+        if (!parse(a, r.first))
+            return false;
+        r.last = r.first;
+        if (dash != std::string::npos && !parse(b, r.last))
+            return false;
+        if (!s.empty() && !parse(s, r.step))
+            return false;
+        if (r.step == 0)
+            return bad("the step is 0");
+        // oiiotool's direction rules.
+        if (r.step < 0 && r.first < r.last)
+            std::swap(r.first, r.last);
+        if (r.first > r.last && r.step > 0)
+            r.step = -r.step;
+        const int64_t n = std::abs(int64_t(r.last) - r.first) + 1;
+        const int64_t every = std::abs(int64_t(r.step));
+        const int64_t picked = (n - 1) / every + 1;
+        total += complement ? n - picked : picked;
+        if (total > kMaxFrames) {
+            err = "frame list '" + spec + "' has more than " + std::to_string(kMaxFrames)
+                  + " frames";
+            return false;
+        }
+        ranges.push_back(r);
+        if (comma == std::string::npos)
+            break;
+        start = comma + 1;
+    }
+    if (total == 0) {
+        err = "frame list '" + spec + "' selects no frames";
+        return false;
+    }
+    frames.reserve(size_t(total));
+    for (const Range& r : ranges) {
+        const int64_t dir = r.step > 0 ? 1 : -1, every = std::abs(int64_t(r.step));
+        for (int64_t i = r.first;; i += dir) {
+            if (((std::abs(i - r.first) % every) == 0) != r.complement)
+                frames.push_back(int(i));
+            if (i == r.last)
+                break;
+        }
+    }
+    return true;
+}
+
+bool frame_of(const std::string& pattern, const std::string& path, int& frame)
+{
+    FramePattern p;
+    std::string err;
+    return parse_frame_pattern(pattern, p, err) && match(p, path, frame);
+}
+
+bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err)
+{
+    frames.clear();
+    FramePattern p;
+    if (!parse_frame_pattern(pattern, p, err))
+        return false;
+    if (p.suffix.find('/') != std::string::npos) {
+        err = "the frame pattern is in a folder name (only file names are numbered)";
+        return false;
+    }
+    const size_t slash = p.prefix.rfind('/');
+    std::string dir = ".";
+    if (slash != std::string::npos) {
+        dir = p.prefix.substr(0, slash);
+        if (dir.empty())
+            dir = "/";
+        p.prefix = p.prefix.substr(slash + 1);
+    }
+    DIR* d = opendir(dir.c_str());
+    if (!d) {
+        err = errno == ENOENT    ? "no such folder"
+              : errno == ENOTDIR ? "not a folder: '" + dir + "'"
+                                 : "cannot read the folder: " + std::string(strerror(errno));
+        return false;
+    }
+    errno = 0;
+    while (const dirent* e = readdir(d)) {
+        int n;
+        if (!match(p, e->d_name, n))
+            continue;
+        struct stat st;
+        const std::string path = dir + "/" + e->d_name;
+        if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
+            frames.push_back(n);
+        errno = 0;
+    }
+    const int read_errno = errno;
+    closedir(d);
+    if (read_errno != 0) {
+        err = "cannot read the folder: " + std::string(strerror(read_errno));
+        frames.clear();
+        return false;
+    }
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    return true;
+}
+
+}  // namespace hdrfilm

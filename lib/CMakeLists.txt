@@ -17,6 +17,7 @@ add_library(hdrfilm SHARED
   dither.cpp
   film.cpp
   filters.cpp
+  framestream.cpp
   imageio.cpp
   nonfinite.cpp
   samples.cpp

@@ -17,9 +17,11 @@ add_library(hdrfilm SHARED
   dither.cpp
   film.cpp
   filters.cpp
+  framestream.cpp
   imageio.cpp
   nonfinite.cpp
   samples.cpp
+  sequence.cpp
   tool.cpp
   tonemap/blur.cpp
   tonemap/common.cpp

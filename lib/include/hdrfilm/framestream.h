@@ -34,12 +34,16 @@
 // seeking, short reads and EINTR are handled, and exactly one frame's bytes
 // are read from the descriptor at a time (never a byte of the next frame,
 // so after next() returns the descriptor is positioned just after the
-// frame).  Memory: only the frame being read is held, and its buffer grows
-// only as bytes arrive: geometrically, to at most twice the bytes received,
-// and for OpenEXR and PFM frames past their header never beyond the size
-// the bytes so far prove the frame to have.  So a lying size field costs an
-// error, not a huge allocation, and a frame's buffer never grows past the
-// frame's size (OpenEXR, PFM) or twice it (other formats, read to the end).
+// frame).  A non-blocking descriptor is waited on with poll(2).
+//
+// Memory: only the frame being read is held, in FrameBytes::bytes, and it
+// grows only as bytes arrive: geometrically (copies stay linear), to at
+// most twice the bytes received, and for OpenEXR and PFM frames, past
+// their header, never beyond the size the bytes so far prove the frame to
+// have.  So a lying size field costs an error, not a huge allocation.  A
+// buffer that had to grow ends with a capacity of exactly the frame's size
+// (OpenEXR, PFM) or at most twice it (other formats, read to the end); one
+// reused from a larger frame keeps its capacity.
 //
 // Validation (the parser is meant to survive any input): an OpenEXR header
 // over 16 MiB, unknown version flags, deep or multi-part files, missing or

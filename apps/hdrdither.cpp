@@ -32,8 +32,11 @@ int main(int argc, const char** argv)
     if (maxval || bits)
         p.max_value = maxval ? maxval : (1 << bits) - 1;
     p.method = tool.choice("--method", method, kDitherMethods);
-    p.seed = seed.empty() ? seed_from_string(tool.output())
-                          : uint64_t(tool.integer("--seed", seed, 0, INT64_MAX));
+    // Each frame's seed: its output file's name, or on a stream the name
+    // "-" and its frame number, so the noise differs from frame to frame
+    // and the same command gives the same bytes.
+    const bool given = !seed.empty();
+    const uint64_t fixed = given ? uint64_t(tool.integer("--seed", seed, 0, INT64_MAX)) : 0;
 
     // The container: 8 bits up to 255 levels, else 16; the file stores q.
     WriteOptions wo;
@@ -51,14 +54,18 @@ int main(int argc, const char** argv)
             tool.usage_error("JPEG holds 8 bits; use --bits 8 or a .png, .tif or .dpx output");
     }
 
-    OIIO::ImageBuf img = tool.read_input();
-    if (tool.verbose())
-        std::fprintf(stderr, "hdrdither: method %s, max value %d, amplitude %g, seed %llu\n",
-                     dither_method_name(p.method), p.max_value, p.amplitude,
-                     (unsigned long long)p.seed);
-    if (!dither(img, img, p, {}, tool.threads()))
-        tool.fail(tool.input(), img.geterror());
-    tool.mark("dither");
-    tool.write_output(img, wo);
+    tool.run([&](Frame& f) {
+        DitherParams fp = p;
+        fp.seed = given ? fixed : seed_from_string(f.output);
+        if (f.output == "-" || given)
+            fp.seed += uint64_t(f.number - 1) * 0x9E3779B97F4A7C15ull;
+        if (tool.verbose())
+            std::fprintf(stderr, "hdrdither: method %s, max value %d, amplitude %g, seed %llu\n",
+                         dither_method_name(fp.method), fp.max_value, fp.amplitude,
+                         (unsigned long long)fp.seed);
+        if (!dither(f.image, f.image, fp, {}, tool.threads()))
+            tool.fail(f.label, f.image.geterror());
+        tool.mark("dither");
+    }, wo);
     return kExitOk;
 }

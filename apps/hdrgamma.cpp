@@ -33,13 +33,14 @@ int main(int argc, const char** argv)
     if (!gamut.empty())
         p.gamut = tool.choice("--gamut", gamut, kGamuts);
 
-    OIIO::ImageBuf img = tool.read_input();
     const ColorConfig& cfg = tool.colors();
     if (!p.to.empty() && cfg.find(p.to).empty())
         tool.fail(cfg.path(), "unknown colour space '" + p.to + "'");
-    if (!display_encode(img, img, cfg, tool.input_colorspace(img), p, {}, tool.threads()))
-        tool.fail(tool.input(), img.geterror());
-    tool.mark("display transform");
-    tool.write_output(img);
+    tool.run([&](Frame& f) {
+        const std::string cs = tool.input_colorspace(f.image, f.label);
+        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads()))
+            tool.fail(f.label, f.image.geterror());
+        tool.mark("display transform");
+    });
     return kExitOk;
 }

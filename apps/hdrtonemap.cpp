@@ -1,5 +1,6 @@
 // hdrtonemap: tone reproduction, pbrt's four operators and their peers.
 // The algorithms are lib/tonemap/*.cpp; the common model is docs/tonemap.md.
+#include "hdrfilm/sequence.h"
 #include "hdrfilm/tonemap.h"
 #include "hdrfilm/tool.h"
 
@@ -44,7 +45,12 @@ int main(int argc, const char** argv)
         .help("ward97: field of view across the width, degrees (default 40)");
     ap.arg("--human", &p.ward97.human).help("ward97: the human contrast-sensitivity ceiling");
     ap.arg("--stats-out %s:FILE", &stats_out)
-        .help("Write the frame's statistics (JSON); without -o, only that");
+        .help("Write the statistics (JSON): a frame's, the run's merged, or one file per frame "
+              "with a pattern (st.#.json); without -o, only that");
+    double adapt = 0;
+    tool.num_arg("--adapt-frames", "N", &adapt, 1, 1e6)
+        .help("Stream: each frame's statistics a moving average of the frames' up to it, time "
+              "constant N frames (temporal adaptation in one pass)");
     tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot)", &stats_in);
     tool.parse(argc, argv);
     p.op = tool.choice("--op", op, kToneOps);
@@ -52,7 +58,7 @@ int main(int argc, const char** argv)
     p.nonlinear.white = p.reinhard02.white;  // one option, two operators' parameters
     p.reinhard02_local.key = p.reinhard02.key;
 
-    ToneStats shot;
+    ToneStats shot;  // --stats-in's
     std::string bad, err;
     if (!stats_in.empty()) {
         if (!read_stats(stats_in, shot, bad, err))
@@ -61,35 +67,48 @@ int main(int argc, const char** argv)
             tool.fail(stats_in[0], "has no ward97 histogram (written by an older --stats-out?)");
     }
 
-    OIIO::ImageBuf img = tool.read_input();
-    float w[3];
-    if (!tool.colors().luminance_weights(tool.input_colorspace(img), w, err))
-        tool.fail(tool.input(), err);
-    // The frame's own statistics: for --stats-out, or for the operator when
-    // no shot statistics replace them (linear and durand02 use none).
+    if (!stats_in.empty() && adapt > 0)
+        tool.usage_error("--stats-in and --adapt-frames are alternatives; give one");
+    // The frame's own statistics: for --stats-out, for the adaptation, or
+    // for the operator when no shot statistics replace them (linear and
+    // durand02 use none).
     const bool uses_stats = !(p.op == ToneOp::Linear || p.op == ToneOp::Durand02);
-    ToneStats stats = shot;
-    if (!stats_out.empty() || (stats_in.empty() && (uses_stats || tool.verbose())))
-        stats = frame_stats(img, w, p, !stats_out.empty(), tool.threads());
-    tool.mark("statistics");
-    if (!stats_out.empty()) {
-        if (!write_stats(stats_out, stats, err))
-            tool.fail(stats_out, err);
-        if (!tool.given("-o"))
-            return kExitOk;
-        if (!stats_in.empty())
+    const bool per_frame_stats = has_frame_pattern(stats_out);
+    const bool map = stats_out.empty() || tool.given("-o");
+    ToneAdaptation adaptation(std::max(adapt, 1.0));
+    ToneStats run_stats;  // --stats-out of the whole run
+    int frames = tool.run([&](Frame& f) {
+        float w[3];
+        if (!tool.colors().luminance_weights(tool.input_colorspace(f.image, f.label), w, err))
+            tool.fail(f.label, err);
+        ToneStats stats = shot;
+        if (!stats_out.empty() || adapt > 0 || (stats_in.empty() && (uses_stats || tool.verbose())))
+            stats = frame_stats(f.image, w, p, !stats_out.empty(), tool.threads());
+        if (per_frame_stats && !write_stats(frame_name(stats_out, f.number), stats, err))
+            tool.fail(frame_name(stats_out, f.number), err);
+        if (!stats_out.empty())
+            run_stats.merge(stats);
+        if (adapt > 0)
+            stats = adaptation.next(stats);
+        else if (!stats_in.empty())
             stats = shot;
-    }
-    if (tool.verbose())
-        std::fprintf(stderr,
-                     "hdrtonemap: %s: %lld pixels, log-average %.6g cd/m^2 (Yr %.6g), "
-                     "min %.6g, max %.6g cd/m^2, key %.3g, luminance %.6f R + %.6f G + %.6f B\n",
-                     tone_op_name(p.op), (long long)stats.count, stats.log_average(),
-                     stats.log_average() / p.common.scene_nits, stats.ymin, stats.ymax,
-                     p.reinhard02.key, w[0], w[1], w[2]);
-    if (!tonemap(img, img, p, w, &stats, {}, tool.threads()))
-        tool.fail(tool.input(), img.geterror());
-    tool.mark(std::string("operator ") + tone_op_name(p.op));
-    tool.write_output(img);
+        tool.mark("statistics");
+        f.write = map;
+        if (!map)
+            return;
+        if (tool.verbose())
+            std::fprintf(stderr,
+                         "hdrtonemap: %s: %lld pixels, log-average %.6g cd/m^2 (Yr %.6g), "
+                         "min %.6g, max %.6g cd/m^2, key %.3g, luminance %.6f R + %.6f G + %.6f B\n",
+                         tone_op_name(p.op), (long long)stats.count, stats.log_average(),
+                         stats.log_average() / p.common.scene_nits, stats.ymin, stats.ymax,
+                         p.reinhard02.key, w[0], w[1], w[2]);
+        if (!tonemap(f.image, f.image, p, w, &stats, {}, tool.threads()))
+            tool.fail(f.label, f.image.geterror());
+        tool.mark(std::string("operator ") + tone_op_name(p.op));
+    });
+    if (!stats_out.empty() && !per_frame_stats && !write_stats(stats_out, run_stats, err))
+        tool.fail(stats_out, err);
+    (void)frames;
     return kExitOk;
 }

@@ -16,6 +16,7 @@ add_library(hdrfilm SHARED
   display.cpp
   dither.cpp
   film.cpp
+  frameloop.cpp
   filters.cpp
   framestream.cpp
   imageio.cpp
@@ -23,6 +24,7 @@ add_library(hdrfilm SHARED
   samples.cpp
   sequence.cpp
   tool.cpp
+  tonemap/adapt.cpp
   tonemap/blur.cpp
   tonemap/common.cpp
   tonemap/drago03.cpp

@@ -7,6 +7,7 @@
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <functional>
@@ -22,9 +23,12 @@ using namespace OIIO;
 
 namespace {
 
-// Path of the temporary file being written, so that a signal handler can
-// remove it (see remove_pending_temporary()).
-char g_pending_temp[4096] = {0};
+// Paths of the temporary files being written (a tool's frame writer and its
+// main thread may each have one), so that a signal handler can remove them
+// (see remove_pending_temporary()).  A slot is claimed by its flag.
+constexpr int kPendingSlots = 4;
+char g_pending_temp[kPendingSlots][4096] = {};
+std::atomic<bool> g_pending_used[kPendingSlots] = {};
 
 struct FormatInfo {
     const char* name;  // our name, as in --format
@@ -248,8 +252,9 @@ std::unique_ptr<ImageInput> open_input(const std::string& fmt, const std::string
 
 void remove_pending_temporary() noexcept
 {
-    if (g_pending_temp[0])
-        ::unlink(g_pending_temp);
+    for (int i = 0; i < kPendingSlots; ++i)
+        if (g_pending_used[i].load() && g_pending_temp[i][0])
+            ::unlink(g_pending_temp[i]);
 }
 
 std::string detect_format(const unsigned char* b, size_t n)
@@ -610,7 +615,7 @@ bool write_file_atomic(const std::string& path,
     }
     // A hidden temporary beside the target, renamed over it when complete.
     std::string tmpl = dir + "/." + Filesystem::filename(path) + ".XXXXXX";
-    if (tmpl.size() >= sizeof(g_pending_temp)) {
+    if (tmpl.size() >= sizeof(g_pending_temp[0])) {
         err = "path too long";
         return false;
     }
@@ -622,7 +627,16 @@ bool write_file_atomic(const std::string& path,
         return false;
     }
     const std::string tmp(name.data());
-    strncpy(g_pending_temp, tmp.c_str(), sizeof(g_pending_temp) - 1);
+    int slot = -1;
+    for (int i = 0; i < kPendingSlots && slot < 0; ++i) {
+        bool expected = false;
+        if (g_pending_used[i].compare_exchange_strong(expected, true))
+            slot = i;
+    }
+    if (slot >= 0) {
+        g_pending_temp[slot][0] = '\0';
+        strncpy(g_pending_temp[slot], tmp.c_str(), sizeof(g_pending_temp[slot]) - 1);
+    }
     mode_t mask = umask(0);
     umask(mask);
     fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode
@@ -638,7 +652,10 @@ bool write_file_atomic(const std::string& path,
     }
     if (!ok)
         ::unlink(tmp.c_str());
-    g_pending_temp[0] = '\0';
+    if (slot >= 0) {
+        g_pending_temp[slot][0] = '\0';
+        g_pending_used[slot].store(false);
+    }
     return ok;
 }
 

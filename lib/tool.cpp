@@ -1,5 +1,7 @@
 #include "hdrfilm/tool.h"
 
+#include "hdrfilm/sequence.h"
+
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
@@ -58,6 +60,12 @@ Tool::Tool(std::string name, std::string summary, std::string example)
         .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
     m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
         .help("Refuse larger images before allocating (default 2^30)");
+    m_ap.arg("--frames %s:SPEC", &m_frames_text)
+        .help("Frames of a pattern INPUT (f.#.exr, f.@@.exr, f.%04d.exr): 1001-1100, 1-100x2, "
+              "1,5,9-12 (default: every file that matches)");
+    m_ap.arg("--progress", &m_progress).help("Show frame i of N, frames/s and time left (default: "
+                                             "on a terminal, for several frames or a long run)");
+    m_ap.arg("--no-progress", &m_no_progress).help("Never show progress");
     m_ap.arg("--version", &m_version).help("Print the version and exit");
 }
 
@@ -106,11 +114,19 @@ void Tool::parse(int argc, const char** argv)
     for (auto& n : m_nums)
         if (given(n.option))
             n.set(n.text);
-    if (m_positional.size() > 1)
-        usage_error("one input at a time (got '" + m_positional[0] + "' and '"
-                    + m_positional[1] + "')");
-    if (!m_positional.empty())
-        m_input = m_positional[0];
+    m_inputs = m_positional.empty() ? std::vector<std::string>{"-"} : m_positional;
+    m_input = m_inputs[0];
+    if (m_inputs.size() > 1 && std::count(m_inputs.begin(), m_inputs.end(), "-"))
+        usage_error("standard input (-) is a stream of its own: give it alone");
+    if (!m_frames_text.empty()) {
+        std::string err;
+        if (!parse_frames(m_frames_text, m_frames, err))
+            usage_error("--frames: '" + m_frames_text + "': " + err);
+        if (std::none_of(m_inputs.begin(), m_inputs.end(), has_frame_pattern))
+            usage_error("--frames selects frames of a pattern INPUT (f.#.exr); none given");
+    }
+    if (m_progress && m_no_progress)
+        usage_error("--progress and --no-progress are alternatives; give one");
     if (m_output.empty())
         usage_error("-o needs a file name (or - for standard output)");
     m_nonfinite = choice("--nonfinite", m_nonfinite_text, kNonfinitePolicies);
@@ -161,12 +177,16 @@ int64_t Tool::integer(const char* option, const std::string& text, int64_t lo, i
 
 void Tool::fail(const std::string& file, const std::string& what) const
 {
+    if (m_loop)
+        loop_exit(m_loop, m_name + ": " + file + ": " + what, kExitRuntime);
     std::fprintf(stderr, "%s: %s: %s\n", m_name.c_str(), file.c_str(), what.c_str());
     std::exit(kExitRuntime);
 }
 
 void Tool::usage_error(const std::string& what) const
 {
+    if (m_loop)
+        loop_exit(m_loop, m_name + ": " + what + " (try '" + m_name + " --help')", kExitUsage);
     std::fprintf(stderr, "%s: %s (try '%s --help')\n", m_name.c_str(), what.c_str(),
                  m_name.c_str());
     std::exit(kExitUsage);
@@ -216,8 +236,9 @@ const ColorConfig& Tool::colors()
     return m_colors;
 }
 
-std::string Tool::input_colorspace(const ImageBuf& img)
+std::string Tool::input_colorspace(const ImageBuf& img, const std::string& label)
 {
+    const std::string& m_input = label.empty() ? this->m_input : label;
     std::string tag = img.spec().get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
     std::string cs = colors().find(tag);
     if (cs.empty())
@@ -237,8 +258,9 @@ ImageBuf Tool::read_input()
     return finish_input(std::move(img));
 }
 
-ImageBuf Tool::finish_input(ImageBuf img)
+ImageBuf Tool::finish_input(ImageBuf img, const std::string& label_)
 {
+    const std::string& m_input = label_.empty() ? this->m_input : label_;
     if (!m_colorspace.empty())
         img.specmod().attribute("oiio:ColorSpace", m_colorspace);
     int64_t bad = repair_nonfinite(img, m_nonfinite, m_threads);

@@ -22,6 +22,10 @@ inline constexpr const char* kDefaultColorSpace = "lin_rec709";
 /// (OIIO 2.4's EXR writer does not store `oiio:ColorSpace`).
 inline constexpr const char* kColorSpaceAttr = "hdrfilm:ColorSpace";
 
+/// The EXR header attribute (int) that carries a frame's number in streams
+/// and sequences (docs/sequences.md).
+inline constexpr const char* kFrameAttr = "hdrfilm:Frame";
+
 struct ReadOptions {
     /// Refuse images with more pixels than this, before allocating.
     int64_t max_pixels = int64_t(1) << 30;

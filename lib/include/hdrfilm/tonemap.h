@@ -63,6 +63,26 @@ struct ToneStats {
     bool from_json(const std::string& text, std::string& err);
 };
 
+/// Temporal adaptation over a stream of frames (hdrtonemap --adapt-frames,
+/// lib/tonemap/adapt.cpp): the statistics used for frame i are an
+/// exponential moving average, time constant `frames`, of the frames' own
+/// statistics up to i (Krawczyk et al. 2005), in the log domain, starting
+/// from frame 1's own; the log-average, minimum, maximum, black share and
+/// every percentile alike.
+class ToneAdaptation {
+public:
+    explicit ToneAdaptation(double frames);
+    /// The adapted statistics for the next frame, given its own.
+    ToneStats next(const ToneStats& own);
+
+private:
+    double m_alpha;
+    bool m_first = true;
+    double m_mean_ln = 0, m_ln_min = 0, m_ln_max = 0, m_zero_share = 0;
+    double m_ln_fmin = 0, m_ln_fmax = 0;
+    std::vector<double> m_q, m_fq;  // quantiles of log10 Y: the image's, the fovea's
+};
+
 /// One pass over `L`: count, log-average, min, max, histogram.
 ToneStats compute_stats(const Luminance& L, double scene_nits, int nthreads = 0);
 

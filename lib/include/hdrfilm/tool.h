@@ -1,10 +1,19 @@
 // The command-line conventions every hdrfilm tool shares:
 //
-//   TOOL [options] [INPUT] [-o OUTPUT]      (INPUT and OUTPUT default to "-")
+//   TOOL [options] [INPUT ...] [-o OUTPUT]      (INPUT and OUTPUT default to "-")
 //
 // --help, --version, -v, --threads, --colorconfig, --colorspace,
-// --nonfinite, --max-pixels, --format; exit codes 0 (success), 1 (bad input
-// or I/O), 2 (usage); errors are one line: "tool: file: what is wrong".
+// --nonfinite, --max-pixels, --format, --frames, --progress; exit codes 0
+// (success), 1 (bad input or I/O), 2 (usage); errors are one line:
+// "tool: file: what is wrong".
+//
+// And the frame loop (run()), the one place where a tool meets a shot
+// (docs/sequences.md): INPUT is a file, a stream of frames on standard input
+// (concatenated OpenEXR or PFM files), a frame pattern (f.#.exr, f.@@.exr,
+// f.%04d.exr; with --frames, or every file that matches) or several names;
+// OUTPUT a file, the stream, or a pattern.  A reader thread decodes frame
+// k+1 while the tool works on frame k and a writer thread encodes frame
+// k-1: at most three frames in memory, whatever their number.
 #pragma once
 
 #include "hdrfilm/color.h"
@@ -19,6 +28,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -28,11 +38,29 @@ namespace hdrfilm {
 
 enum ExitCode { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
 
+/// One frame of a run.
+struct Frame {
+    OIIO::ImageBuf image;  ///< the input; the tool leaves its result here
+    int index = 1;         ///< 1-based position in the run
+    int number = 1;        ///< frame number: the file name's, else hdrfilm:Frame, else index
+    std::string label;     ///< for messages: the file, "-", or "- (frame N)"
+    std::string output;    ///< where the result goes: a file, or "-"
+    bool write = true;     ///< false: nothing is written for this frame
+    WriteOptions wopt;     ///< how it is written (run()'s options unless changed)
+};
+using FrameFn = std::function<void(Frame&)>;
+
+class FrameLoop;
+/// Within run(): the frames before the current one written, `message`
+/// printed, exit with `code` (tool.cpp's fail and usage_error call it).
+[[noreturn]] void loop_exit(FrameLoop* loop, const std::string& message, int code);
+
 /// hdrfilm's version, "MAJOR.MINOR.PATCH".
 const char* version();
 
 class Tool {
 public:
+    ~Tool();
     /// `example` is a pipeline shown at the end of --help.
     Tool(std::string name, std::string summary, std::string example);
 
@@ -85,13 +113,33 @@ public:
         return v;
     }
 
+    /// The frame loop: every frame of the inputs read (file, stream or
+    /// sequence), checked as read_input() checks, given to `fn`, and written
+    /// to its output (atomically for files, flushed frame by frame on the
+    /// stream) with `opt`.  Reading, `fn` and writing overlap.  On bad input
+    /// at frame k every frame before it is written whole, then the tool
+    /// exits 1 naming frame k.  Returns the number of frames.
+    int run(const FrameFn& fn, const WriteOptions& opt = {});
+    /// The same, for standard input whose first bytes `head` the tool read
+    /// already from `fd` (hdrfilter, which sniffs for a sample stream).
+    int run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head);
+    /// For frames a tool makes itself (hdrfilter's sample streams): `f`
+    /// (its index, number and image set) queued for the writer, in order;
+    /// its output and label are filled in.  finish() waits for the writer.
+    void emit(Frame f, const WriteOptions& opt = {});
+    void finish();
+    /// Where frame `number` goes: OUTPUT's pattern filled in, or OUTPUT.
+    std::string output_for(int number) const;
+    /// Whether OUTPUT is a frame pattern.
+    bool output_is_pattern() const;
+
     /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
     /// warning naming the count), reports under -v.  Exits 1 on failure.
     OIIO::ImageBuf read_input();
 
     /// The policies of read_input() (--colorspace, --nonfinite, -v) for an
     /// image the tool read itself.  Exits 1 under --nonfinite error.
-    OIIO::ImageBuf finish_input(OIIO::ImageBuf img);
+    OIIO::ImageBuf finish_input(OIIO::ImageBuf img, const std::string& label = "");
 
     /// --max-pixels.
     int64_t max_pixels() const { return m_max_pixels; }
@@ -104,8 +152,10 @@ public:
     const ColorConfig& colors();
 
     /// The input's colour space, resolved in the config (exits 1 if unknown).
-    std::string input_colorspace(const OIIO::ImageBuf& img);
+    std::string input_colorspace(const OIIO::ImageBuf& img, const std::string& label = "");
 
+    /// Prints "tool: file: what" and exits 1 (within run(), after the
+    /// frames before the current one are written).
     [[noreturn]] void fail(const std::string& file, const std::string& what) const;
     [[noreturn]] void usage_error(const std::string& what) const;
     void warn(const std::string& what) const;
@@ -119,6 +169,7 @@ public:
     bool verbose() const { return m_verbose; }
     int threads() const { return m_threads; }
     const std::string& input() const { return m_input; }
+    const std::vector<std::string>& inputs() const { return m_inputs; }
     const std::string& output() const { return m_output; }
     /// "" when --format was not given.
     const std::string& format() const { return m_format; }
@@ -135,6 +186,13 @@ private:
     };
     std::deque<NumArg> m_nums;  // a deque: ArgParse keeps pointers to the texts
     std::string m_input = "-", m_output = "-";
+    std::vector<std::string> m_inputs;  // as given, or {"-"}
+    std::string m_frames_text;
+    std::vector<int> m_frames;          // --frames
+    bool m_progress = false, m_no_progress = false;
+    FrameLoop* m_loop = nullptr;        // the loop under way, for fail()
+    FrameLoop* m_own_loop = nullptr;    // emit()'s (owned; deleted in ~Tool or finish())
+    friend class FrameLoop;
     std::string m_threads_text = "0", m_colorconfig, m_colorspace;
     std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";
     std::string m_format;

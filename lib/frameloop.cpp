@@ -1,0 +1,505 @@
+// The frame loop every tool runs (Tool::run, tool.h; docs/sequences.md).
+//
+// Three threads and two hand-over slots of one frame each:
+//
+//   reader thread --slot--> main thread (the tool's work) --slot--> writer thread
+//
+// The reader decodes frame k+1 only once the main thread has taken frame k,
+// and the main thread hands frame k to the writer only once the writer has
+// taken frame k-1, so a run holds at most three frames (the one being read,
+// the one being worked on, the one being written) whatever its length, and
+// on a two-core machine decoding, the tool's work and encoding overlap.
+// pfstools streams frames through its pipes the same way, one process per
+// stage; here each process's stages also overlap.
+#include "hdrfilm/framestream.h"
+#include "hdrfilm/sequence.h"
+#include "hdrfilm/tool.h"
+
+#include <OpenImageIO/strutil.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <cstdio>
+#include <mutex>
+#include <sys/stat.h>
+#include <thread>
+#include <unistd.h>
+
+namespace hdrfilm {
+
+using namespace OIIO;
+using Strutil::fmt::format;
+
+namespace {
+
+/// A hand-over between two threads that holds at most one item.
+template <class T> class Slot {
+public:
+    /// Waits until the slot is empty, then fills it; false if the taker
+    /// has gone (cancel()).
+    bool put(T v)
+    {
+        std::unique_lock<std::mutex> lk(m_m);
+        m_cv.wait(lk, [&] { return !m_full || m_cancelled; });
+        if (m_cancelled)
+            return false;
+        m_item = std::move(v);
+        m_full = true;
+        m_cv.notify_all();
+        return true;
+    }
+    /// Waits for an item; false once the giver has closed the slot and it
+    /// is empty.
+    bool take(T& v)
+    {
+        std::unique_lock<std::mutex> lk(m_m);
+        m_cv.wait(lk, [&] { return m_full || m_closed; });
+        if (!m_full)
+            return false;
+        v = std::move(m_item);
+        m_item = T();
+        m_full = false;
+        m_cv.notify_all();
+        return true;
+    }
+    /// Waits until an item is waiting (true) or the slot is closed (false).
+    bool peek()
+    {
+        std::unique_lock<std::mutex> lk(m_m);
+        m_cv.wait(lk, [&] { return m_full || m_closed; });
+        return m_full;
+    }
+    void close()
+    {
+        std::lock_guard<std::mutex> lk(m_m);
+        m_closed = true;
+        m_cv.notify_all();
+    }
+    void cancel()
+    {
+        std::lock_guard<std::mutex> lk(m_m);
+        m_cancelled = true;
+        m_cv.notify_all();
+    }
+
+private:
+    std::mutex m_m;
+    std::condition_variable m_cv;
+    T m_item{};
+    bool m_full = false, m_closed = false, m_cancelled = false;
+};
+
+struct ReadItem {
+    Frame frame;
+    std::string error, error_label;  // set: reading failed here
+};
+
+struct InputFile {
+    std::string path;
+    int number = 0;  // 0: from the image's hdrfilm:Frame, else the index
+};
+
+double now_seconds()
+{
+    using namespace std::chrono;
+    return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+/// The self-updating line on stderr: frame i of N, frames/s, time left.
+class Progress {
+public:
+    void init(const std::string& tool, bool forced, bool allowed, int total)
+    {
+        m_tool = tool;
+        m_forced = forced;
+        m_allowed = forced || (allowed && isatty(2));
+        m_total = total;
+        m_start = now_seconds();
+    }
+    void frame_done(int done)
+    {
+        if (!m_allowed)
+            return;
+        const double t = now_seconds(), elapsed = t - m_start;
+        // Shown for a run of several frames, or one that lasts; then at
+        // most about 8 times a second, and always for the last frame.
+        if (!m_forced && !(m_total > 1 || done > 1 || elapsed > 2))
+            return;
+        if (t - m_last < 0.125 && done != m_total)
+            return;
+        m_last = t;
+        const double fps = done / std::max(elapsed, 1e-9);
+        std::string line = format("{}: frame {}", m_tool, done);
+        if (m_total > 0)
+            line += format(" of {}", m_total);
+        line += format(", {:.2f} frames/s", fps);
+        if (m_total > 0 && done < m_total)
+            line += format(", {:.0f} s left", (m_total - done) / std::max(fps, 1e-9));
+        std::fprintf(stderr, "\r%s\033[K", line.c_str());
+        m_shown = true;
+    }
+    void end()
+    {
+        if (m_shown)
+            std::fputc('\n', stderr);
+        m_shown = false;
+    }
+
+private:
+    std::string m_tool;
+    bool m_forced = false, m_allowed = false, m_shown = false;
+    int m_total = 0;
+    double m_start = 0, m_last = 0;
+};
+
+}  // namespace
+
+class FrameLoop {
+public:
+    explicit FrameLoop(Tool& t) : tool(t) {}
+    ~FrameLoop()
+    {
+        if (m_reader.joinable())
+            m_reader.join();
+        if (m_writer.joinable()) {
+            m_wslot.close();
+            m_writer.join();
+        }
+    }
+
+    Tool& tool;
+    Progress progress;
+
+    // ---- the writer
+    void emit(Frame f)
+    {
+        if (!m_writer.joinable())
+            m_writer = std::thread([this] { write_frames(); });
+        if (m_wfailed.load() || !m_wslot.put(std::move(f)))
+            fail_written();
+    }
+    /// Waits until every frame handed over is written.
+    void drain()
+    {
+        if (m_writer.joinable()) {
+            m_wslot.close();
+            m_writer.join();
+        }
+    }
+    bool write_failed() const { return m_wfailed.load(); }
+    [[noreturn]] void fail_written()
+    {
+        drain();
+        loop_exit(this, tool.name() + ": " + m_werror, kExitRuntime);
+    }
+
+    // ---- the reader
+    void start_files(std::vector<InputFile> files)
+    {
+        m_reader = std::thread([this, files = std::move(files)] { read_files(files); });
+    }
+    void start_stream(int fd, std::string head)
+    {
+        m_reader = std::thread([this, fd, head = std::move(head)] { read_stream(fd, head); });
+    }
+    bool take(ReadItem& it) { return m_rslot.take(it); }
+    bool more() { return m_rslot.peek(); }
+    void join_reader()
+    {
+        if (m_reader.joinable())
+            m_reader.join();
+    }
+
+private:
+    void stage(const std::string& what, double seconds)
+    {
+        if (tool.verbose())
+            std::fprintf(stderr, "%s: %-28s %8.1f ms\n", tool.name().c_str(), what.c_str(),
+                         1000.0 * seconds);
+    }
+    ReadOptions read_options() const
+    {
+        ReadOptions ro;
+        ro.max_pixels = tool.max_pixels();
+        return ro;
+    }
+    void give(ReadItem it)
+    {
+        if (!m_rslot.put(std::move(it)))
+            m_stop = true;
+    }
+    void give_error(const std::string& label, const std::string& err)
+    {
+        ReadItem it;
+        it.error_label = label;
+        it.error = err;
+        give(std::move(it));
+    }
+
+    void read_files(const std::vector<InputFile>& files)
+    {
+        int index = 0;
+        for (const auto& in : files) {
+            if (m_stop)
+                break;
+            ++index;
+            const double t0 = now_seconds();
+            ReadItem it;
+            std::string err;
+            if (!read_image(in.path, it.frame.image, err, read_options())) {
+                give_error(in.path, err);
+                break;
+            }
+            stage("read " + in.path, now_seconds() - t0);
+            it.frame.index = index;
+            it.frame.number = in.number ? in.number
+                                        : it.frame.image.spec().get_int_attribute(kFrameAttr, index);
+            it.frame.label = in.path;
+            give(std::move(it));
+        }
+        m_rslot.close();
+    }
+
+    void read_stream(int fd, const std::string& head)
+    {
+        FrameReader reader(fd, head, read_options());
+        FrameBytes bytes;
+        for (int index = 1; !m_stop; ++index) {
+            const double t0 = now_seconds();
+            std::string err;
+            const int r = reader.next(bytes, err);
+            if (r == 0) {
+                if (index == 1)
+                    give_error("-", "empty input (nothing on standard input)");
+                break;
+            }
+            const std::string label = index == 1 ? "-" : format("- (frame {})", index);
+            if (r < 0) {
+                give_error("-", err);
+                break;
+            }
+            ReadItem it;
+            if (!read_image_from_memory(bytes.bytes, it.frame.image, err, read_options())) {
+                give_error("-", format("frame {} (byte {}): {}", index, bytes.offset, err));
+                break;
+            }
+            bytes.bytes.clear();
+            stage("read " + label, now_seconds() - t0);
+            it.frame.index = index;
+            it.frame.number = it.frame.image.spec().get_int_attribute(kFrameAttr, index);
+            it.frame.label = label;
+            give(std::move(it));
+        }
+        m_rslot.close();
+    }
+
+    void write_frames()
+    {
+        Frame f;
+        while (m_wslot.take(f)) {
+            const double t0 = now_seconds();
+            f.image.specmod().attribute(kFrameAttr, f.number);
+            std::string fmt = f.wopt.format.empty()
+                                  ? (f.output == "-" ? "exr" : format_from_extension(f.output))
+                                  : f.wopt.format;
+            if (fmt == "pfm" && f.image.nchannels() > 3 && !m_pfm_warned) {
+                tool.warn(format("PFM holds 1 or 3 channels: writing the first 3 of {}",
+                                 f.image.nchannels()));
+                m_pfm_warned = true;
+            }
+            tool.describe("output " + f.output, f.image);
+            std::string err;
+            if (!write_image(f.image, f.output, f.wopt, err)) {
+                m_werror = f.output + ": " + err;
+                m_wfailed = true;
+                m_wslot.cancel();
+                return;
+            }
+            stage("write " + f.output, now_seconds() - t0);
+            f.image.clear();
+            progress.frame_done(f.index);
+        }
+    }
+
+    Slot<ReadItem> m_rslot;
+    Slot<Frame> m_wslot;
+    std::thread m_reader, m_writer;
+    std::atomic<bool> m_stop{false}, m_wfailed{false};
+    std::string m_werror;
+    bool m_pfm_warned = false;
+};
+
+void loop_exit(FrameLoop* loop, const std::string& message, int code)
+{
+    // Every frame before this one is written whole (the writer finishes
+    // what it was given); the reader may be blocked on its input, so the
+    // process ends without running destructors.
+    if (!loop->write_failed())
+        loop->drain();
+    loop->progress.end();
+    std::fprintf(stderr, "%s\n", message.c_str());
+    std::fflush(stdout);
+    std::_Exit(code);
+}
+
+// ---- Tool's side
+
+Tool::~Tool() { delete m_own_loop; }
+
+namespace {
+
+std::string several_frames(const std::string& output, int n = 0)
+{
+    return Strutil::fmt::format("{} to one file '{}': give -o a frame pattern (out.#.exr) or - "
+                                "(several frames, one stream)",
+                                n ? Strutil::fmt::format("{} frames", n) : "several frames", output);
+}
+
+bool readable_file(const std::string& path, std::string& err)
+{
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) {
+        err = errno == ENOENT ? "no such file" : std::strerror(errno);
+        return false;
+    }
+    if (::access(path.c_str(), R_OK) != 0) {
+        err = std::strerror(errno);
+        return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+bool Tool::output_is_pattern() const { return m_output != "-" && has_frame_pattern(m_output); }
+
+std::string Tool::output_for(int number) const
+{
+    return output_is_pattern() ? frame_name(m_output, number) : m_output;
+}
+
+
+void Tool::emit(Frame f, const WriteOptions& opt)
+{
+    if (!m_loop) {
+        m_own_loop = new FrameLoop(*this);
+        m_loop = m_own_loop;
+        m_loop->progress.init(m_name, m_progress, !m_no_progress && !m_verbose, 0);
+    }
+    if (f.index > 1 && m_output != "-" && !output_is_pattern())
+        usage_error(several_frames(m_output));
+    f.output = output_for(f.number);
+    if (f.label.empty())
+        f.label = m_input;
+    f.wopt = opt;
+    m_loop->emit(std::move(f));
+}
+
+void Tool::finish()
+{
+    if (!m_own_loop)
+        return;
+    m_loop->drain();
+    if (m_loop->write_failed())
+        m_loop->fail_written();
+    m_loop->progress.end();
+    m_loop = nullptr;
+    delete m_own_loop;
+    m_own_loop = nullptr;
+}
+
+int Tool::run(const FrameFn& fn, const WriteOptions& opt)
+{
+    return run(fn, opt, 0, std::string());
+}
+
+int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head)
+{
+    FrameLoop loop(*this);
+    const bool stream = m_inputs.size() == 1 && m_inputs[0] == "-";
+    int total = 0;
+    std::vector<InputFile> files;
+    if (stream) {
+        if (head.empty() && isatty(fd))
+            fail("-", "no input: standard input is a terminal "
+                      "(give a file name, or pipe an image in)");
+    } else {
+        // The sequence, every frame checked before anything is written.
+        for (const auto& name : m_inputs) {
+            if (!has_frame_pattern(name)) {
+                files.push_back({name, 0});
+                continue;
+            }
+            std::vector<int> numbers = m_frames;
+            std::string err;
+            if (numbers.empty()) {
+                if (!existing_frames(name, numbers, err))
+                    fail(name, err);
+                if (numbers.empty())
+                    fail(name, "no file matches the frame pattern");
+            }
+            for (int n : numbers)
+                files.push_back({frame_name(name, n), n});
+        }
+        for (size_t i = 0; i < files.size(); ++i) {
+            std::string err;
+            if (!readable_file(files[i].path, err))
+                fail(files[i].path, files.size() > 1
+                                        ? Strutil::fmt::format("{} (frame {} of {})", err, i + 1, files.size())
+                                        : err);
+        }
+        total = int(files.size());
+        if (total > 1 && m_output != "-" && !output_is_pattern())
+            usage_error(several_frames(m_output, total));
+    }
+    loop.progress.init(m_name, m_progress, !m_no_progress && !m_verbose, total);
+    m_loop = &loop;
+    if (stream)
+        loop.start_stream(fd, std::move(head));
+    else
+        loop.start_files(std::move(files));
+
+    int n = 0;
+    ReadItem it;
+    const bool single_file_out = m_output != "-" && !output_is_pattern();
+    while (loop.take(it)) {
+        if (!it.error.empty())
+            fail(it.error_label, it.error);
+        Frame f = std::move(it.frame);
+        m_last_mark = m_timer();
+        f.image = finish_input(std::move(f.image), f.label);
+        f.output = output_for(f.number);
+        f.wopt = opt;
+        // Several frames of a stream to one file: refused before the first
+        // is written.
+        if (stream && single_file_out && f.index == 1 && loop.more()) {
+            ReadItem next;
+            if (loop.take(next) && next.error.empty())
+                usage_error(several_frames(m_output));
+            it = std::move(next);
+            fn(f);
+            if (f.write)
+                loop.emit(std::move(f));
+            ++n;
+            if (!it.error.empty())
+                fail(it.error_label, it.error);
+            continue;
+        }
+        fn(f);
+        if (f.write)
+            loop.emit(std::move(f));
+        ++n;
+    }
+    loop.join_reader();
+    loop.drain();
+    if (loop.write_failed())
+        loop.fail_written();
+    loop.progress.end();
+    m_loop = nullptr;
+    return n;
+}
+
+}  // namespace hdrfilm

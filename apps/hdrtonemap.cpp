@@ -46,7 +46,8 @@ int main(int argc, const char** argv)
     ap.arg("--human", &p.ward97.human).help("ward97: the human contrast-sensitivity ceiling");
     ap.arg("--stats-out %s:FILE", &stats_out)
         .help("Write the statistics (JSON): a frame's, the run's merged, or one file per frame "
-              "with a pattern (st.#.json); without -o, only that");
+              "with a pattern (st.#.json); without -o, only that; with --stats-in and no "
+              "INPUT, the files merged");
     double adapt = 0;
     tool.num_arg("--adapt-frames", "N", &adapt, 1, 1e6)
         .help("Stream: each frame's statistics a moving average of the frames' up to it, time "
@@ -67,6 +68,12 @@ int main(int argc, const char** argv)
             tool.fail(stats_in[0], "has no ward97 histogram (written by an older --stats-out?)");
     }
 
+    // Statistics files merged into one, without an image (a shot's merge step).
+    if (!stats_in.empty() && !stats_out.empty() && !tool.input_given() && !tool.given("-o")) {
+        if (!write_stats(stats_out, shot, err))
+            tool.fail(stats_out, err);
+        return kExitOk;
+    }
     if (!stats_in.empty() && adapt > 0)
         tool.usage_error("--stats-in and --adapt-frames are alternatives; give one");
     // The frame's own statistics: for --stats-out, for the adaptation, or

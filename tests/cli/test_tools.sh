@@ -40,7 +40,7 @@ for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
     check "$tool --version" bash -c "$tool --version | grep -qE '^$tool \(hdrfilm\) [0-9]+\.[0-9]+'"
     expect_error 2 "^$tool: Invalid option \"--bogus\"" "" -- $tool --bogus
     expect_error 2 "^$tool: --threads: 'abc' is not a whole number" "" -- $tool --threads abc "$IMG"
-    expect_error 2 "^$tool: one input at a time" "" -- $tool a.exr b.exr
+    expect_error 1 "^$tool: a.exr: no such file \\(frame 1 of 2\\)" "" -- $tool a.exr b.exr
     expect_error 2 "^$tool: --nonfinite: 'maybe'" "" -- $tool --nonfinite maybe "$IMG"
 done
 expect_error 2 "^hdrgamma: --gamut: 'wide' is not" "" -- hdrgamma --gamut wide "$IMG"

@@ -170,6 +170,8 @@ public:
     int threads() const { return m_threads; }
     const std::string& input() const { return m_input; }
     const std::vector<std::string>& inputs() const { return m_inputs; }
+    /// Whether INPUT was named (else it is standard input by default).
+    bool input_given() const { return !m_positional.empty(); }
     const std::string& output() const { return m_output; }
     /// "" when --format was not given.
     const std::string& format() const { return m_format; }

@@ -154,8 +154,9 @@ int main(int argc, const char** argv)
         return kExitOk;
     }
 
+    int64_t zero_weight = 0;
     auto result = [&]() {
-        OIIO::ImageBuf img = film.image(names);
+        OIIO::ImageBuf img = film.image(names, &zero_weight);
         img.specmod().attribute("oiio:ColorSpace", colorspace);
         if (!to.empty()) {
             if (img.nchannels() < 3)
@@ -207,7 +208,7 @@ int main(int argc, const char** argv)
                              "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
                      (long long)film.samples(), (long long)film.outside(), (long long)film.nonfinite(),
                      f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table,
-                     (long long)film.zero_weight);
+                     (long long)zero_weight);
     tool.write_output(img);
     return kExitOk;
 }

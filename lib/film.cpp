@@ -58,8 +58,7 @@ SampleExtent Film::sample_extent() const
 }
 
 template<int NCH>
-void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside, int64_t& bad,
-                    bool count, bool validate)
+void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
     const int stride = nch + 2, ps = nch + 1;
@@ -75,10 +74,8 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
             bool finite = std::isfinite(sx) && std::isfinite(sy);
             for (int c = 0; c < nch && finite; ++c)
                 finite = std::isfinite(rec[2 + c]);
-            if (!finite) {
-                bad += count;
+            if (!finite)
                 continue;
-            }
         }
         // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w).
         const float dx = sx - 0.5f, dy = sy - 0.5f;
@@ -87,10 +84,8 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
         const double fy0 = std::ceil(double(dy) - m_yw), fy1 = std::floor(double(dy) + m_yw);
         const double cx0 = std::max(fx0, double(m_x0)), cx1 = std::min(fx1, double(xend));
         const double cy0 = std::max(fy0, double(m_y0)), cy1 = std::min(fy1, double(yend));
-        if (cx1 < cx0 || cy1 < cy0) {  // decided in double: no int overflow
-            outside += count;
+        if (cx1 < cx0 || cy1 < cy0)  // decided in double: no int overflow
             continue;
-        }
         const int x0 = int(cx0), x1 = int(cx1), ya = int(cy0), yb = int(cy1);
         const int y0 = std::max(ya, yb0), y1 = std::min(yb, yb1 - 1);
         if (y1 < y0)
@@ -146,6 +141,15 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outsi
                 }
             }
         }
+    }
+}
+
+void Film::add_records(const float* rec, size_t n, int yb0, int yb1, bool validate)
+{
+    switch (m_nch) {  // 3 and 4 channels unrolled; any count otherwise
+    case 3: add_band<3>(rec, n, yb0, yb1, validate); break;
+    case 4: add_band<4>(rec, n, yb0, yb1, validate); break;
+    default: add_band<0>(rec, n, yb0, yb1, validate); break;
     }
 }
 
@@ -216,13 +220,7 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
         const int t0 = std::clamp(int(std::floor((yb0 - m_yw - 1 - m_y0) / T)), 0, nty - 1);
         const int t1 = std::clamp(int(std::floor((yb1 + m_yw + 1 - m_y0) / T)), 0, nty - 1);
         const size_t s0 = start[size_t(t0) * ntx], s1 = start[size_t(t1 + 1) * ntx];
-        int64_t unused = 0;
-        const float* rec = sorted.data() + s0 * stride;
-        switch (m_nch) {
-        case 3: add_band<3>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
-        case 4: add_band<4>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
-        default: add_band<0>(rec, s1 - s0, yb0, yb1, unused, unused, false, false); break;
-        }
+        add_records(sorted.data() + s0 * stride, s1 - s0, yb0, yb1, false);
     }, coarse(nb));
     m_samples += int64_t(n);
 }
@@ -237,7 +235,6 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
         const int j0 = std::max(0, int(std::floor((yb0 + 0.5 - m_yw) / sy - 0.5)) - 1);
         const int j1 = std::min(h - 1, int(std::ceil((yb1 - 0.5 + m_yw) / sy - 0.5)) + 1);
         std::vector<float> row(size_t(w) * (m_nch + 2));
-        int64_t unused = 0;
         for (int j = j0; j <= j1; ++j) {
             const float* px = pixels + size_t(j) * w * m_nch;
             float* r = row.data();
@@ -245,17 +242,13 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
                 std::copy(px, px + m_nch, r + 2);
             }
-            switch (m_nch) {
-            case 3: add_band<3>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
-            case 4: add_band<4>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
-            default: add_band<0>(row.data(), size_t(w), yb0, yb1, unused, unused, false, true); break;
-            }
+            add_records(row.data(), size_t(w), yb0, yb1, true);
         }
     }, coarse(nb));
     m_samples += int64_t(w) * h;
 }
 
-ImageBuf Film::image(const std::vector<std::string>& names) const
+ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight) const
 {
     ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
     spec.x = m_x0, spec.y = m_y0;
@@ -291,7 +284,8 @@ ImageBuf Film::image(const std::vector<std::string>& names) const
                         out[c] *= out[m_alpha];
         }
     }
-    zero_weight = zero;
+    if (zero_weight)
+        *zero_weight = zero;
     return img;
 }
 

@@ -220,12 +220,13 @@ TEST(Film, CropAndExtentFollowPbrt)
     EXPECT_EQ(e.x1, 15);
     EXPECT_EQ(e.y0, 3);
     EXPECT_EQ(e.y1, 9);
-    OIIO::ImageBuf img = film.image({"R", "G", "B"});
+    int64_t zero_weight = -1;
+    OIIO::ImageBuf img = film.image({"R", "G", "B"}, &zero_weight);
     EXPECT_EQ(img.spec().x, 6);
     EXPECT_EQ(img.spec().width, 6);
     EXPECT_EQ(img.spec().full_width, 17);
     EXPECT_EQ(img.spec().full_height, 9);
-    EXPECT_EQ(film.zero_weight, 6);  // no samples yet: every pixel counted
+    EXPECT_EQ(zero_weight, 6);  // no samples yet: every pixel counted
 }
 
 TEST(Film, AlphaIsClampedAndPremultiplied)

@@ -50,22 +50,24 @@ public:
     void add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads = 0);
 
     /// The image: sum w L / sum w per pixel; data window the crop, display
-    /// window the full resolution.  Channel names as given.
-    OIIO::ImageBuf image(const std::vector<std::string>& names) const;
+    /// window the full resolution.  Channel names as given.  `zero_weight`,
+    /// if given, receives the number of pixels whose |sum w| was below the
+    /// threshold (set to 0).
+    OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr) const;
 
     int64_t samples() const { return m_samples; }
     int64_t outside() const { return m_outside; }     ///< footprint misses the film
     int64_t nonfinite() const { return m_nonfinite; } ///< NaN/Inf position or value
-    mutable int64_t zero_weight = 0;  ///< pixels whose |sum w| was below the threshold, at image()
     /// |sum w| below this (times the filter's peak) gives a 0 pixel.
     static constexpr double kMinWeight = 1e-6;
 
 private:
-    // Adds the records to rows [yb0, yb1); `count`: tally what is skipped;
-    // `validate`: check for NaN/Inf (add_samples checks while binning).
     int bands(int nthreads) const;  // bands of rows, one per thread
-    template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, int64_t& outside,
-                                    int64_t& bad, bool count, bool validate);
+    // Adds the records to rows [yb0, yb1), skipping those that miss them;
+    // `validate`: skip NaN/Inf (add_samples drops and counts them while
+    // binning).  add_records picks add_band's instance for the channel count.
+    void add_records(const float* rec, size_t n, int yb0, int yb1, bool validate);
+    template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;

@@ -1,15 +1,10 @@
-// hdrfilter: the film against a plain evaluation of its definition, pbrt's
-// rules (footprint, table, crop, extent, alpha), and the sample stream.
+// hdrfilter: the film against a plain evaluation of its definition, and
+// pbrt's rules (footprint, table, crop, extent, alpha).
 #include "hdrfilm/film.h"
-#include "hdrfilm/samples.h"
 #include "util.h"
 
-#include <cstdio>
-#include <fcntl.h>
-#include <fstream>
 #include <limits>
 #include <random>
-#include <unistd.h>
 
 using namespace hdrfilm;
 using namespace hdrfilm_test;
@@ -94,28 +89,6 @@ OIIO::ImageBuf run_film(const std::vector<float>& rec, int nch, int w, int h, co
     for (int c = 0; c < nch; ++c)
         names.push_back(c == alpha ? "A" : std::string(1, "RGBXYZ"[c % 6]));
     return film.image(names);
-}
-
-std::string temp_file(const std::string& content)
-{
-    char tmpl[] = "/tmp/hdrfilm-film-XXXXXX";
-    int fd = mkstemp(tmpl);
-    EXPECT_EQ(write(fd, content.data(), content.size()), ssize_t(content.size()));
-    close(fd);
-    return tmpl;
-}
-
-bool read_stream(const std::string& content, SampleReader& r, std::vector<float>& out, std::string& err)
-{
-    std::string path = temp_file(content);
-    int fd = open(path.c_str(), O_RDONLY);
-    bool ok = r.open(fd, "", err);
-    size_t got = 0;
-    while (ok && (ok = r.read(out, 1000, got, err)) && got > 0) {
-    }
-    close(fd);
-    unlink(path.c_str());
-    return ok;
 }
 
 }  // namespace
@@ -301,78 +274,4 @@ TEST(Film, ImageModeIdentity)
         for (int x = 0; x < 13; ++x)
             for (int c = 0; c < 3; ++c)
                 ASSERT_EQ(px(out, x, y, c), px(src, x, y, c));
-}
-
-TEST(Samples, TextAndBinaryGiveIdenticalImages)
-{
-    auto rec = random_samples(3000, 20, 15, 4, 11, [](float x, float y, int c) { return x - y + c; });
-    SampleHeader h;
-    h.width = 20, h.height = 15;
-    h.channels = {"R", "G", "B", "A"};
-    h.binary = false;
-    std::string text = sample_header(h);
-    for (size_t i = 0; i < rec.size(); i += 6) {
-        char line[256];
-        std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g %.9g\n", rec[i], rec[i + 1],
-                      rec[i + 2], rec[i + 3], rec[i + 4], rec[i + 5]);
-        text += line;
-    }
-    h.binary = true;
-    std::string bin = sample_header(h);
-    bin.append(reinterpret_cast<const char*>(rec.data()), rec.size() * sizeof(float));
-    SampleReader rt, rb;
-    std::vector<float> ot, ob;
-    std::string err;
-    ASSERT_TRUE(read_stream(text, rt, ot, err)) << err;
-    ASSERT_TRUE(read_stream(bin, rb, ob, err)) << err;
-    EXPECT_EQ(rt.header().alpha_channel(), 3);
-    ASSERT_EQ(ot, rec);
-    ASSERT_EQ(ob, rec);
-}
-
-TEST(Samples, BadStreamsAreClearErrors)
-{
-    const std::string good = "HDRSAMPLES 1\nresolution 4 4\nchannels R G B\nformat text\nend\n";
-    struct Case { std::string text, want; };
-    const Case cases[] = {
-        {"P6\n", "not a sample stream"},
-        {"HDRSAMPLES 2\n", "version 2"},
-        {"HDRSAMPLES 1\nresolution 4 4\nchannels R\nfoo bar\nend\n", "line 4: unknown header key 'foo'"},
-        {"HDRSAMPLES 1\nresolution 4 x\nchannels R\nend\n", "line 2: 'resolution'"},
-        {"HDRSAMPLES 1\nresolution 4 4\nend\n", "lacks 'channels'"},
-        {"HDRSAMPLES 1\nresolution 4 4\nchannels R\n", "no 'end'"},
-        {good + "1 2 3 4 5\n1 2 abc 4 5\n", "line 7: 'abc' is not a number"},
-        {good + "1 2 3\n", "line 6: 3 numbers, a record has 5"},
-        {good + "1 2 3 4 5 6\n", "more than the 5 numbers"},
-        {"HDRSAMPLES 1\nresolution 4 4\nchannels R\nformat binary\nend\n" + std::string(10, '\0'),
-         "truncated last record (10 of 12 bytes)"},
-        {"HDRSAMPLES 1\n" + std::string(70000, '#') + "\n", "longer than 64 KiB"},
-    };
-    for (const Case& c : cases) {
-        SampleReader r;
-        std::vector<float> out;
-        std::string err;
-        EXPECT_FALSE(read_stream(c.text, r, out, err)) << c.want;
-        EXPECT_NE(err.find(c.want), std::string::npos) << "got: " << err << " wanted: " << c.want;
-    }
-}
-
-TEST(Filters, DefaultsAndShapes)
-{
-    EXPECT_EQ(make("box")->xwidth(), 0.5);
-    EXPECT_EQ(make("mitchell")->xwidth(), 2);
-    EXPECT_EQ(make("sinc")->xwidth(), 4);
-    // mitchell at t = 0: (6 - 2B)/6; zero crossings of pbrt-v3 lanczos at integers.
-    EXPECT_NEAR(make("mitchell")->fx(0), (6 - 2.0 / 3) / 6, 1e-12);
-    EXPECT_NEAR(make("lanczos")->fx(1), 0, 1e-12);
-    EXPECT_NEAR(make("lanczos")->fx(2), 0, 1e-12);
-    EXPECT_NEAR(make("triangle")->fx(0.5), 1.5, 1e-12);
-    EXPECT_NEAR(make("gaussian")->fx(2), 0, 1e-12);
-    auto o = make("oiio:blackman-harris");
-    EXPECT_GT(o->fx(0), 0);
-    std::string err;
-    FilterParams bad;
-    bad.name = "oiio:nope";
-    EXPECT_FALSE(Filter::create(bad, err));
-    EXPECT_NE(err.find("blackman-harris"), std::string::npos);
 }

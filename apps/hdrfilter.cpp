@@ -9,12 +9,27 @@
 #include <OpenImageIO/strutil.h>
 
 #include <cstdio>
-#include <cstring>
-#include <fcntl.h>
-#include <unistd.h>
 
 using namespace hdrfilm;
 using OIIO::Strutil::fmt::format;
+
+// An image input: a file through the shared reader; standard input, whose
+// first bytes `in` read already, with those bytes put back in front.
+static OIIO::ImageBuf read_image(Tool& tool, SniffedInput& in)
+{
+    if (tool.input() != "-") {
+        in.close();
+        return tool.read_input();
+    }
+    ReadOptions ro;
+    ro.max_pixels = tool.max_pixels();
+    OIIO::ImageBuf img;
+    std::string err;
+    if (!read_image_from_fd(in.fd, in.head, img, err, ro))
+        tool.fail(tool.input(), err);
+    tool.mark("read -");
+    return tool.finish_input(std::move(img));
+}
 
 int main(int argc, const char** argv)
 {
@@ -64,88 +79,45 @@ int main(int argc, const char** argv)
     film_p.table = int(tool.integer("--table", table, 0, 4096));
     film_p.keep_negative = keep_negative;
     film_p.straight_alpha = straight;
-    if (!crop.empty()) {
-        auto v = OIIO::Strutil::extract_from_list_string<float>(crop, 4, -1.0f);
-        if (v.size() != 4 || std::count(crop.begin(), crop.end(), ',') != 3)
-            tool.usage_error("--crop: '" + crop + "' is not X0,X1,Y0,Y1");
-        for (int i = 0; i < 4; ++i)
-            film_p.crop[i] = v[i];
-        if (!(v[0] >= 0 && v[0] < v[1] && v[1] <= 1 && v[2] >= 0 && v[2] < v[3] && v[3] <= 1))
-            tool.usage_error("--crop: need 0 <= X0 < X1 <= 1 and 0 <= Y0 < Y1 <= 1");
-    }
+    if (!crop.empty() && !parse_crop(crop, film_p.crop, err))
+        tool.usage_error("--crop: " + err);
     int rw = 0, rh = 0;
-    if (!resolution.empty()) {
-        if (std::sscanf(resolution.c_str(), "%dx%d", &rw, &rh) != 2 || rw < 1 || rh < 1)
-            tool.usage_error("--resolution: '" + resolution + "' is not WxH");
-    }
+    if (!resolution.empty() && (std::sscanf(resolution.c_str(), "%dx%d", &rw, &rh) != 2 || rw < 1 || rh < 1))
+        tool.usage_error("--resolution: '" + resolution + "' is not WxH");
     int64_t every = write_every.empty() ? 0 : tool.integer("--write-every", write_every, 1, INT64_MAX);
     if (every && tool.output() == "-")
         tool.usage_error("--write-every rewrites a file: give -o FILE");
 
-    // The input: a sample stream (by its first line) or an image.
+    // The input: a sample stream (by its first bytes) or an image, whose
+    // pixels are samples at their centres, mapped into the output raster.
     const std::string& in = tool.input();
-    int fd = 0;
-    if (in != "-") {
-        fd = ::open(in.c_str(), O_RDONLY);
-        if (fd < 0)
-            tool.fail(in, errno == ENOENT ? "no such file" : std::strerror(errno));
-    } else if (isatty(0)) {
-        tool.fail(in, "no input: standard input is a terminal (give a file name, or pipe samples or an image in)");
-    }
-    std::string head;
-    {
-        char buf[16];
-        while (head.size() < std::strlen(kSampleMagic)) {
-            ssize_t n = ::read(fd, buf, std::strlen(kSampleMagic) - head.size());
-            if (n <= 0)
-                break;
-            head.append(buf, size_t(n));
-        }
-    }
-    if (head.empty())
-        tool.fail(in, in == "-" ? "empty input (nothing on standard input)" : "empty file");
-    const bool stream = head == kSampleMagic;
-
-    std::vector<std::string> names;
-    int alpha_ch = -1;
-    std::string colorspace = kDefaultColorSpace;
-    Film film;
+    SniffedInput input;
+    if (!sniff_input(in, input, err))
+        tool.fail(in, err);
     SampleReader reader;
     OIIO::ImageBuf src;
-    if (stream) {
+    std::vector<std::string> names;
+    int alpha_ch = -1;
+    std::string colorspace;
+    if (input.samples) {
         if (!resolution.empty())
             tool.usage_error("--resolution is for image input: a sample stream gives its own");
-        if (!reader.open(fd, head, err))
+        if (!reader.open(input.fd, input.head, err))
             tool.fail(in, err);
         const SampleHeader& h = reader.header();
         film_p.xres = h.width, film_p.yres = h.height;
-        names = h.channels;
-        alpha_ch = h.alpha_channel();
-        colorspace = h.colorspace;
+        names = h.channels, alpha_ch = h.alpha_channel(), colorspace = h.colorspace;
     } else {
-        // An image: a file through the shared reader; standard input, whose
-        // first bytes are read already, with those bytes put back in front.
-        if (in != "-") {
-            ::close(fd);
-            fd = -1;
-            src = tool.read_input();
-        } else {
-            ReadOptions ro;
-            ro.max_pixels = tool.max_pixels();
-            if (!read_image_from_fd(fd, head, src, err, ro))
-                tool.fail(in, err);
-            tool.mark("read " + in);
-            src = tool.finish_input(std::move(src));
-        }
-        film_p.xres = rw ? rw : src.spec().width;
-        film_p.yres = rh ? rh : src.spec().height;
-        names = src.spec().channelnames;
-        alpha_ch = src.spec().alpha_channel;
-        colorspace = src.spec().get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
+        src = read_image(tool, input);
+        const OIIO::ImageSpec& s = src.spec();
+        film_p.xres = rw ? rw : s.width, film_p.yres = rh ? rh : s.height;
+        names = s.channelnames, alpha_ch = s.alpha_channel;
+        colorspace = s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
     }
     if (double(film_p.xres) * film_p.yres > double(tool.max_pixels()))
         tool.fail(in, format("resolution {}x{} is more than --max-pixels {}", film_p.xres,
                              film_p.yres, tool.max_pixels()));
+    Film film;
     if (!film.init(film_p, *f, int(names.size()), alpha_ch, err))
         tool.fail(in, err);
     if (extent) {
@@ -155,7 +127,7 @@ int main(int argc, const char** argv)
     }
 
     int64_t zero_weight = 0;
-    auto result = [&]() {
+    auto result = [&]() {  // the film's image, in --to's colour space
         OIIO::ImageBuf img = film.image(names, &zero_weight);
         img.specmod().attribute("oiio:ColorSpace", colorspace);
         if (!to.empty()) {
@@ -169,34 +141,11 @@ int main(int argc, const char** argv)
         }
         return img;
     };
-
-    std::vector<float> batch;
-    if (stream) {
-        const size_t kBatch = 1 << 20;  // binning wants many samples per batch
-        int64_t since_write = 0;
-        for (;;) {
-            batch.clear();
-            size_t got = 0;
-            if (!reader.read(batch, kBatch, got, err))
-                tool.fail(in, err);
-            if (got == 0)
-                break;
-            film.add_samples(batch.data(), got, tool.threads());
-            since_write += int64_t(got);
-            if (every && since_write >= every) {
-                tool.write_output(result());
-                since_write = 0;
-            }
-        }
-    } else {
-        // Each pixel a sample at its centre, mapped into the output raster.
-        const OIIO::ImageSpec& s = src.spec();
-        film.add_image(static_cast<const float*>(src.localpixels()), s.width, s.height,
-                       double(film_p.xres) / s.width, double(film_p.yres) / s.height,
-                       tool.threads());
-    }
-    if (fd > 0)
-        ::close(fd);
+    if (!input.samples)
+        film.add_image(src, tool.threads());
+    else if (!add_frame(reader, film, tool.threads(), err, every, [&] { tool.write_output(result()); }))
+        tool.fail(in, err);
+    input.close();
     tool.mark(format("{} samples", film.samples()));
     OIIO::ImageBuf img = result();
     // Samples outside a crop window are normal; all of them outside is not.
@@ -207,8 +156,7 @@ int main(int argc, const char** argv)
         std::fprintf(stderr, "hdrfilter: %lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
                              "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
                      (long long)film.samples(), (long long)film.outside(), (long long)film.nonfinite(),
-                     f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table,
-                     (long long)zero_weight);
+                     f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table, (long long)zero_weight);
     tool.write_output(img);
     return kExitOk;
 }

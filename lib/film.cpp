@@ -248,6 +248,13 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
     m_samples += int64_t(w) * h;
 }
 
+void Film::add_image(const ImageBuf& src, int nthreads)
+{
+    const ImageSpec& s = src.spec();
+    add_image(static_cast<const float*>(src.localpixels()), s.width, s.height,
+              double(m_p.xres) / s.width, double(m_p.yres) / s.height, nthreads);
+}
+
 ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight) const
 {
     ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
@@ -287,6 +294,22 @@ ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight
     if (zero_weight)
         *zero_weight = zero;
     return img;
+}
+
+bool parse_crop(const std::string& text, double crop[4], std::string& err)
+{
+    auto v = Strutil::extract_from_list_string<float>(text, 4, -1.0f);
+    if (v.size() != 4 || std::count(text.begin(), text.end(), ',') != 3) {
+        err = "'" + text + "' is not X0,X1,Y0,Y1";
+        return false;
+    }
+    if (!(v[0] >= 0 && v[0] < v[1] && v[1] <= 1 && v[2] >= 0 && v[2] < v[3] && v[3] <= 1)) {
+        err = "need 0 <= X0 < X1 <= 1 and 0 <= Y0 < Y1 <= 1";
+        return false;
+    }
+    for (int i = 0; i < 4; ++i)
+        crop[i] = v[i];
+    return true;
 }
 
 }  // namespace hdrfilm

@@ -1,5 +1,6 @@
 // The sample stream (see samples.h and docs/samples.md).
 #include "hdrfilm/samples.h"
+#include "hdrfilm/film.h"
 
 #include <OpenImageIO/fmath.h>
 #include <OpenImageIO/strutil.h>
@@ -7,6 +8,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <fcntl.h>
 #include <poll.h>
 #include <unistd.h>
 
@@ -234,6 +236,72 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
         ++got;
     }
     return true;
+}
+
+void SniffedInput::close()
+{
+    if (fd > 0)
+        ::close(fd);
+    fd = -1;
+}
+
+bool sniff_input(const std::string& path, SniffedInput& in, std::string& err)
+{
+    in.close();
+    in.head.clear();
+    in.samples = false;
+    if (path != "-") {
+        int fd = ::open(path.c_str(), O_RDONLY);
+        if (fd < 0) {
+            err = errno == ENOENT ? "no such file" : std::strerror(errno);
+            return false;
+        }
+        in.fd = fd;
+    } else if (isatty(0)) {
+        err = "no input: standard input is a terminal (give a file name, or pipe samples or an image in)";
+        return false;
+    } else {
+        in.fd = 0;
+    }
+    const size_t n = std::strlen(kSampleMagic);
+    char buf[16];
+    while (in.head.size() < n) {
+        ssize_t got = ::read(in.fd, buf, n - in.head.size());
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got <= 0)
+            break;
+        in.head.append(buf, size_t(got));
+    }
+    if (in.head.empty()) {
+        err = path == "-" ? "empty input (nothing on standard input)" : "empty file";
+        in.close();
+        return false;
+    }
+    in.samples = in.head == kSampleMagic;
+    return true;
+}
+
+bool add_frame(SampleReader& r, Film& film, int nthreads, std::string& err, int64_t every,
+               const std::function<void()>& progress)
+{
+    const size_t kBatch = 1 << 20;  // binning wants many samples per batch
+    std::vector<float> batch;
+    int64_t since = 0;
+    for (;;) {
+        batch.clear();
+        size_t got = 0;
+        if (!r.read(batch, kBatch, got, err))
+            return false;
+        if (got == 0)
+            return true;
+        film.add_samples(batch.data(), got, nthreads);
+        since += int64_t(got);
+        if (every > 0 && since >= every && progress) {
+            progress();
+            since = 0;
+        }
+    }
 }
 
 }  // namespace hdrfilm

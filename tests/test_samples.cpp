@@ -106,3 +106,79 @@ TEST(Samples, BadStreamsAreClearErrors)
         EXPECT_NE(err.find(c.want), std::string::npos) << "got: " << err << " wanted: " << c.want;
     }
 }
+
+TEST(Samples, SniffTellsAStreamFromAnImage)
+{
+    std::string err;
+    {
+        SniffedInput in;
+        ASSERT_TRUE(sniff_input(source_path("data/courtyard.exr"), in, err)) << err;
+        EXPECT_FALSE(in.samples);
+        EXPECT_GT(in.fd, 0);
+        EXPECT_EQ(in.head.substr(0, 4), std::string("\x76\x2f\x31\x01", 4));  // EXR magic
+        EXPECT_EQ(in.head.size(), std::string(kSampleMagic).size());
+    }
+    {
+        const std::string stream = "HDRSAMPLES 1\nresolution 2 2\nchannels Y\nend\n1 1 0.5\n";
+        const std::string path = temp_file(stream);
+        SniffedInput in;
+        ASSERT_TRUE(sniff_input(path, in, err)) << err;
+        EXPECT_TRUE(in.samples);
+        EXPECT_EQ(in.head, kSampleMagic);
+        // What was read goes to the reader in front of the rest.
+        SampleReader r;
+        ASSERT_TRUE(r.open(in.fd, in.head, err)) << err;
+        EXPECT_EQ(r.header().width, 2);
+        std::vector<float> out;
+        size_t got = 0;
+        ASSERT_TRUE(r.read(out, 10, got, err)) << err;
+        EXPECT_EQ(out, (std::vector<float>{1, 1, 0.5f}));
+        in.close();
+        EXPECT_EQ(in.fd, -1);
+        unlink(path.c_str());
+    }
+    {
+        const std::string path = temp_file("");
+        SniffedInput in;
+        EXPECT_FALSE(sniff_input(path, in, err));
+        EXPECT_EQ(err, "empty file");
+        EXPECT_EQ(in.fd, -1);
+        unlink(path.c_str());
+    }
+    {
+        const std::string path = temp_file("HDR");  // shorter than the magic: an image to try
+        SniffedInput in;
+        ASSERT_TRUE(sniff_input(path, in, err)) << err;
+        EXPECT_FALSE(in.samples);
+        EXPECT_EQ(in.head, "HDR");
+        unlink(path.c_str());
+    }
+    {
+        SniffedInput in;
+        EXPECT_FALSE(sniff_input("/nonexistent/hdrfilm-nope.exr", in, err));
+        EXPECT_EQ(err, "no such file");
+    }
+    {
+        // Standard input: an empty one, and one holding a stream.
+        const int saved = dup(0);
+        const std::string empty = temp_file(""), stream = temp_file("HDRSAMPLES 1\n");
+        int fd = open(empty.c_str(), O_RDONLY);
+        dup2(fd, 0);
+        close(fd);
+        SniffedInput in;
+        EXPECT_FALSE(sniff_input("-", in, err));
+        EXPECT_EQ(err, "empty input (nothing on standard input)");
+        fd = open(stream.c_str(), O_RDONLY);
+        dup2(fd, 0);
+        close(fd);
+        EXPECT_TRUE(sniff_input("-", in, err)) << err;
+        EXPECT_EQ(in.fd, 0);
+        EXPECT_TRUE(in.samples);
+        in.close();  // standard input stays open
+        EXPECT_NE(fcntl(0, F_GETFD), -1);
+        dup2(saved, 0);
+        close(saved);
+        unlink(empty.c_str());
+        unlink(stream.c_str());
+    }
+}

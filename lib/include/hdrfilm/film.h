@@ -48,6 +48,9 @@ public:
     /// `nch` floats (rows `w nch` apart) at ((i + 0.5) sx, (j + 0.5) sy).
     /// Each band reads only the rows that reach it.
     void add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads = 0);
+    /// The same for an image of float pixels in memory, mapped onto the
+    /// whole film: sx = xres / width, sy = yres / height (resampling).
+    void add_image(const OIIO::ImageBuf& src, int nthreads = 0);
 
     /// The image: sum w L / sum w per pixel; data window the crop, display
     /// window the full resolution.  Channel names as given.  `zero_weight`,
@@ -78,5 +81,9 @@ private:
     std::vector<float> m_acc;    // per pixel: nch values, then the weight sum
     int64_t m_samples = 0, m_outside = 0, m_nonfinite = 0;
 };
+
+/// Parses --crop's "X0,X1,Y0,Y1" (NDC, 0 <= X0 < X1 <= 1, likewise Y)
+/// into `crop`; false and a one-line `err` otherwise.
+bool parse_crop(const std::string& text, double crop[4], std::string& err);
 
 }  // namespace hdrfilm

@@ -12,10 +12,13 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace hdrfilm {
+
+class Film;
 
 inline constexpr const char* kSampleMagic = "HDRSAMPLES";
 
@@ -55,5 +58,32 @@ private:
 
 /// Writes a header (for renderers written in C++, and for tests).
 std::string sample_header(const SampleHeader& h);
+
+/// An input opened and told apart: a sample stream or an image.
+struct SniffedInput {
+    int fd = -1;           ///< the open input: a file, or 0 (standard input)
+    std::string head;      ///< its first bytes, already read: give them to
+                           ///< SampleReader::open or read_image_from_fd
+    bool samples = false;  ///< a sample stream (it starts with kSampleMagic)
+    SniffedInput() = default;
+    SniffedInput(const SniffedInput&) = delete;
+    SniffedInput& operator=(const SniffedInput&) = delete;
+    ~SniffedInput() { close(); }
+    void close();  ///< closes a file (never standard input); fd = -1
+};
+
+/// Opens `path` ("-" = standard input, refused when it is a terminal),
+/// reads its first bytes and tells a sample stream from an image.  False
+/// and a one-line `err` on failure: "no such file", "empty file", "empty
+/// input (nothing on standard input)", ...
+bool sniff_input(const std::string& path, SniffedInput& in, std::string& err);
+
+/// Adds the records `r` reads to `film` as they arrive, in batches of up
+/// to 2^20 (the film bins each batch), until read() gives none.  After a
+/// batch that brings the records added since the last call to `every` or
+/// more (0: never), calls `progress` (hdrfilter's --write-every).  False
+/// and read()'s `err` on a malformed record.
+bool add_frame(SampleReader& r, Film& film, int nthreads, std::string& err, int64_t every = 0,
+               const std::function<void()>& progress = {});
 
 }  // namespace hdrfilm

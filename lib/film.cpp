@@ -47,6 +47,7 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
                 m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
     }
     m_acc.assign(size_t(m_nx) * m_ny * (nch + 1), 0.0f);
+    m_samples = m_outside = m_nonfinite = 0;
     return true;
 }
 

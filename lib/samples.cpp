@@ -26,11 +26,30 @@ int SampleHeader::alpha_channel() const
 
 std::string sample_header(const SampleHeader& h)
 {
-    std::string s = format("{} 1\nresolution {} {}\nchannels", kSampleMagic, h.width, h.height);
+    std::string s = format("{} 1\n", kSampleMagic);
+    if (h.frame >= 0)
+        s += format("frame {}\n", h.frame);
+    s += format("resolution {} {}\nchannels", h.width, h.height);
     for (const auto& c : h.channels)
         s += " " + c;
-    s += format("\ncolorspace {}\nformat {}\nend\n", h.colorspace, h.binary ? "binary" : "text");
-    return s;
+    s += format("\ncolorspace {}\nformat {}\n", h.colorspace, h.binary ? "binary" : "text");
+    if (h.samples >= 0)
+        s += format("samples {}\n", h.samples);
+    return s + "end\n";
+}
+
+// "1 record", "20 records".
+static std::string count(int64_t n, const char* what)
+{
+    return format("{} {}{}", n, what, n == 1 ? "" : "s");
+}
+
+std::string SampleReader::where(int64_t line) const
+{
+    std::string s = m_named ? format("frame {}", m_index) : "";
+    if (line >= 0)
+        s += (s.empty() ? "" : ", ") + format("line {}", line);
+    return s.empty() ? s : s + ": ";
 }
 
 bool SampleReader::fill()
@@ -74,7 +93,7 @@ bool SampleReader::read_line(std::string& line, std::string& err)
             return true;
         }
         if (m_buf.size() - m_pos > 65536) {
-            err = format("line {}: longer than 64 KiB", m_line + 1);
+            err = where(m_line + 1) + "longer than 64 KiB";
             return false;
         }
         if (!fill()) {
@@ -94,23 +113,44 @@ bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
     m_fd = fd;
     m_buf = prefix;
     m_pos = 0;
+    m_eof = false;
+    m_index = 1;
+    return read_header(err);
+}
+
+// The frame's header, from its first line ("HDRSAMPLES 1") to "end".
+bool SampleReader::read_header(std::string& err)
+{
+    m_header = SampleHeader();
+    m_line = 0;
+    m_read = 0;
+    m_ended = false;
+    m_named = m_index > 1;
     std::string line;
     bool have_res = false, have_ch = false, ended = false;
     size_t header_bytes = 0;
+    auto whole = [](const std::string& w, int64_t hi, int64_t& v) {
+        char* e = nullptr;
+        errno = 0;
+        long long x = std::strtoll(w.c_str(), &e, 10);
+        v = x;
+        return !w.empty() && !*e && errno == 0 && x >= 0 && x <= hi;
+    };
     while (read_line(line, err)) {
         header_bytes += line.size() + 1;
         if (header_bytes > 65536) {
-            err = "header longer than 64 KiB (no 'end' line?)";
+            err = where() + "header longer than 64 KiB (no 'end' line?)";
             return false;
         }
         auto words = OIIO::Strutil::splits(line);
         if (m_line == 1) {
             if (words.size() != 2 || words[0] != kSampleMagic) {
-                err = "not a sample stream (the first line must be 'HDRSAMPLES 1')";
+                err = m_index == 1 ? "not a sample stream (the first line must be 'HDRSAMPLES 1')"
+                                   : where(1) + "not a frame's header (its first line must be 'HDRSAMPLES 1')";
                 return false;
             }
             if (words[1] != "1") {
-                err = "sample stream version " + words[1] + " is not supported (this reads 1)";
+                err = where() + "sample stream version " + words[1] + " is not supported (this reads 1)";
                 return false;
             }
             continue;
@@ -127,32 +167,46 @@ bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
             long w = words.size() == 3 ? std::strtol(words[1].c_str(), &e1, 10) : 0;
             long h = words.size() == 3 ? std::strtol(words[2].c_str(), &e2, 10) : 0;
             if (words.size() != 3 || *e1 || *e2 || w < 1 || h < 1 || w > (1 << 30) || h > (1 << 30)) {
-                err = format("line {}: 'resolution' needs two positive whole numbers", m_line);
+                err = where(m_line) + "'resolution' needs two positive whole numbers";
                 return false;
             }
             m_header.width = int(w), m_header.height = int(h);
             have_res = true;
         } else if (key == "channels") {
             if (words.size() < 2 || words.size() > 17) {
-                err = format("line {}: 'channels' needs 1 to 16 names", m_line);
+                err = where(m_line) + "'channels' needs 1 to 16 names";
                 return false;
             }
             m_header.channels.assign(words.begin() + 1, words.end());
             have_ch = true;
         } else if (key == "colorspace") {
             if (words.size() != 2) {
-                err = format("line {}: 'colorspace' needs one name", m_line);
+                err = where(m_line) + "'colorspace' needs one name";
                 return false;
             }
             m_header.colorspace = words[1];
         } else if (key == "format") {
             if (words.size() != 2 || (words[1] != "binary" && words[1] != "text")) {
-                err = format("line {}: 'format' is 'binary' or 'text'", m_line);
+                err = where(m_line) + "'format' is 'binary' or 'text'";
                 return false;
             }
             m_header.binary = words[1] == "binary";
+        } else if (key == "samples") {
+            int64_t n = 0;
+            if (words.size() != 2 || !whole(words[1], INT64_MAX, n)) {
+                err = where(m_line) + "'samples' needs the number of records, a whole number";
+                return false;
+            }
+            m_header.samples = n;
+        } else if (key == "frame") {
+            int64_t n = 0;
+            if (words.size() != 2 || !whole(words[1], INT32_MAX, n)) {
+                err = where(m_line) + "'frame' needs the frame's number, a whole number";
+                return false;
+            }
+            m_header.frame = int(n);
         } else {
-            err = format("line {}: unknown header key '{}'", m_line, key);
+            err = where(m_line) + format("unknown header key '{}'", key);
             return false;
         }
     }
@@ -163,19 +217,42 @@ bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
         return false;
     }
     if (!ended) {
-        err = "the header has no 'end' line";
+        err = where() + "the header has no 'end' line";
         return false;
     }
     if (!have_res || !have_ch) {
-        err = std::string("the header lacks '") + (have_res ? "channels" : "resolution") + "'";
+        err = where() + "the header lacks '" + (have_res ? "channels" : "resolution") + "'";
         return false;
     }
+    if (m_header.frame < 0)
+        m_header.frame = m_index;
+    m_named = m_index > 1 || m_header.samples >= 0;
     return true;
 }
 
 bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::string& err)
 {
     got = 0;
+    const int64_t n = m_header.samples;
+    if (m_ended || max == 0)
+        return true;
+    if (n >= 0 && uint64_t(n - m_read) < max)
+        max = size_t(n - m_read);
+    bool end = false;  // the stream's end
+    if (max > 0 && !read_records(out, max, got, end, err))
+        return false;
+    m_read += int64_t(got);
+    if (end && n >= 0 && m_read < n) {
+        err = where() + format("the stream ends after {} of {}", m_read, count(n, "record"));
+        return false;
+    }
+    m_ended = end || m_read == n;
+    return true;
+}
+
+bool SampleReader::read_records(std::vector<float>& out, size_t max, size_t& got, bool& end,
+                                std::string& err)
+{
     const int nf = m_header.record_floats();
     if (m_header.binary) {
         const size_t rec = size_t(nf) * 4;
@@ -184,9 +261,10 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
                 return true;  // the rest is still being rendered
             if (m_buf.size() - m_pos < rec && !fill()) {
                 if (m_buf.size() > m_pos) {
-                    err = format("truncated last record ({} of {} bytes)", m_buf.size() - m_pos, rec);
+                    err = where() + format("truncated last record ({} of {} bytes)", m_buf.size() - m_pos, rec);
                     return false;
                 }
+                end = true;
                 return true;
             }
             while (got < max && m_buf.size() - m_pos >= rec) {
@@ -205,36 +283,101 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
     while (got < max) {
         if (got > 0 && m_buf.find('\n', m_pos) == std::string::npos && !waiting())
             return true;  // the rest is still being rendered
-        if (!read_line(line, err))
-            return err.empty();
+        if (!read_line(line, err)) {
+            end = err.empty();
+            return end;
+        }
         const char* p = line.c_str();
         while (*p == ' ' || *p == '\t')
             ++p;
         if (!*p || *p == '#')
             continue;
+        if (!std::strncmp(p, kSampleMagic, std::strlen(kSampleMagic))) {
+            const int64_t n = m_header.samples, k = m_read + int64_t(got);
+            err = where(m_line) + (n >= 0 ? format("a new header after {} of {}", k, count(n, "record"))
+                                          : std::string("a new header, but this frame's has no 'samples N' "
+                                                        "(its records run to the end of the stream)"));
+            return false;
+        }
         const size_t at = out.size();
         out.resize(at + nf);
         for (int i = 0; i < nf; ++i) {
             while (*p == ' ' || *p == '\t')
                 ++p;
-            char* end = nullptr;
-            out[at + i] = std::strtof(p, &end);
-            if (end == p) {
-                err = *p ? format("line {}: '{}' is not a number", m_line,
-                                  std::string(p, std::strcspn(p, " \t")))
-                         : format("line {}: {} numbers, a record has {}", m_line, i, nf);
+            char* e = nullptr;
+            out[at + i] = std::strtof(p, &e);
+            if (e == p) {
+                err = where(m_line) + (*p ? format("'{}' is not a number", std::string(p, std::strcspn(p, " \t")))
+                                          : format("{} numbers, a record has {}", i, nf));
                 return false;
             }
-            p = end;
+            p = e;
         }
         while (*p == ' ' || *p == '\t')
             ++p;
         if (*p && *p != '#') {
-            err = format("line {}: more than the {} numbers of a record", m_line, nf);
+            err = where(m_line) + format("more than the {} numbers of a record", nf);
             return false;
         }
         ++got;
     }
+    return true;
+}
+
+void SampleReader::skip_blank_lines()
+{
+    for (;;) {
+        size_t nl = m_buf.find('\n', m_pos);
+        if (nl == std::string::npos) {
+            if (m_buf.size() - m_pos <= 65536 && fill())
+                continue;
+            nl = m_buf.size();  // a last line without newline, or a long one
+        }
+        size_t i = m_pos;
+        while (i < nl && (m_buf[i] == ' ' || m_buf[i] == '\t' || m_buf[i] == '\r'))
+            ++i;
+        if ((i < nl && m_buf[i] != '#') || m_pos == m_buf.size())
+            return;  // content, or nothing left
+        m_pos = std::min(nl + 1, m_buf.size());
+        ++m_line;
+    }
+}
+
+bool SampleReader::next_frame(bool& more, std::string& err)
+{
+    more = false;
+    std::vector<float> rest;  // the records not read, skipped
+    for (size_t got = 1; got > 0;) {
+        rest.clear();
+        if (!read(rest, 1 << 16, got, err))
+            return false;
+    }
+    if (m_header.samples < 0)
+        return true;  // its records ran to the end of the stream
+    if (!m_header.binary)
+        skip_blank_lines();
+    const size_t n = std::strlen(kSampleMagic);
+    while (m_buf.size() - m_pos < n && fill()) {
+    }
+    if (m_buf.size() == m_pos)
+        return true;  // the end of the stream
+    if (m_buf.compare(m_pos, n, kSampleMagic) != 0) {
+        // Count what follows (up to 1 MiB): too many records, or garbage.
+        const int64_t line = m_header.binary ? -1 : m_line + 1;
+        size_t extra = 0;
+        do {
+            extra += m_buf.size() - m_pos;
+            m_pos = m_buf.size();
+        } while (extra < (1 << 20) && fill());
+        err = where(line) + format("{}{} after its {} {} not a new header", extra < (1 << 20) ? "" : "at least ",
+                                   count(int64_t(extra), "byte"), count(m_header.samples, "record"),
+                                   extra == 1 ? "is" : "are");
+        return false;
+    }
+    ++m_index;
+    if (!read_header(err))
+        return false;
+    more = true;
     return true;
 }
 

@@ -30,6 +30,7 @@ struct SampleExtent {
 class Film {
 public:
     /// `nch` channels per sample, `alpha` the alpha channel's index or -1.
+    /// An empty film; init() again starts a new one (a frame).
     bool init(const FilmParams& p, const Filter& f, int nch, int alpha, std::string& err);
 
     // pbrt's crop rule: start ceil(W x0), count max(1, ceil(W x1) - start).

@@ -96,67 +96,87 @@ int main(int argc, const char** argv)
         tool.fail(in, err);
     SampleReader reader;
     OIIO::ImageBuf src;
-    std::vector<std::string> names;
-    int alpha_ch = -1;
-    std::string colorspace;
-    if (input.samples) {
+    if (!input.samples) {
+        src = read_image(tool, input);
+    } else {
         if (!resolution.empty())
             tool.usage_error("--resolution is for image input: a sample stream gives its own");
         if (!reader.open(input.fd, input.head, err))
             tool.fail(in, err);
-        const SampleHeader& h = reader.header();
-        film_p.xres = h.width, film_p.yres = h.height;
-        names = h.channels, alpha_ch = h.alpha_channel(), colorspace = h.colorspace;
-    } else {
-        src = read_image(tool, input);
-        const OIIO::ImageSpec& s = src.spec();
-        film_p.xres = rw ? rw : s.width, film_p.yres = rh ? rh : s.height;
-        names = s.channelnames, alpha_ch = s.alpha_channel;
-        colorspace = s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
-    }
-    if (double(film_p.xres) * film_p.yres > double(tool.max_pixels()))
-        tool.fail(in, format("resolution {}x{} is more than --max-pixels {}", film_p.xres,
-                             film_p.yres, tool.max_pixels()));
-    Film film;
-    if (!film.init(film_p, *f, int(names.size()), alpha_ch, err))
-        tool.fail(in, err);
-    if (extent) {
-        SampleExtent e = film.sample_extent();
-        std::printf("%d %d %d %d\n", e.x0, e.x1, e.y0, e.y1);
-        return kExitOk;
     }
 
-    int64_t zero_weight = 0;
-    auto result = [&]() {  // the film's image, in --to's colour space
-        OIIO::ImageBuf img = film.image(names, &zero_weight);
-        img.specmod().attribute("oiio:ColorSpace", colorspace);
-        if (!to.empty()) {
-            if (img.nchannels() < 3)
-                tool.fail(in, "--to needs 3 colour channels");
-            auto proc = tool.colors().processor(colorspace, to, err);
-            if (!proc)
-                tool.fail(in, err);
-            apply_processor(img, proc, tool.threads());
-            img.specmod().attribute("oiio:ColorSpace", tool.colors().find(to));
+    // Each frame of the stream (an image is one): a film, its samples, its
+    // image.  On standard output each frame is written when its records
+    // end; a file holds one.
+    const bool to_file = tool.output() != "-";
+    for (bool more = true; more;) {
+        std::vector<std::string> names;
+        int alpha_ch = -1;
+        std::string colorspace;
+        if (input.samples) {
+            const SampleHeader& h = reader.header();
+            film_p.xres = h.width, film_p.yres = h.height;
+            names = h.channels, alpha_ch = h.alpha_channel(), colorspace = h.colorspace;
+        } else {
+            const OIIO::ImageSpec& s = src.spec();
+            film_p.xres = rw ? rw : s.width, film_p.yres = rh ? rh : s.height;
+            names = s.channelnames, alpha_ch = s.alpha_channel;
+            colorspace = s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
         }
-        return img;
-    };
-    if (!input.samples)
-        film.add_image(src, tool.threads());
-    else if (!add_frame(reader, film, tool.threads(), err, every, [&] { tool.write_output(result()); }))
-        tool.fail(in, err);
-    input.close();
-    tool.mark(format("{} samples", film.samples()));
-    OIIO::ImageBuf img = result();
-    // Samples outside a crop window are normal; all of them outside is not.
-    if (film.nonfinite() || (film.samples() > 0 && film.outside() == film.samples()))
-        tool.warn(format("{}: {} samples outside the film and {} with NaN/Inf skipped", in,
-                         film.outside(), film.nonfinite()));
-    if (tool.verbose())
-        std::fprintf(stderr, "hdrfilter: %lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
-                             "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
-                     (long long)film.samples(), (long long)film.outside(), (long long)film.nonfinite(),
-                     f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table, (long long)zero_weight);
-    tool.write_output(img);
+        // In a stream of several frames, messages name the frame.
+        const std::string frame = reader.frame_label();
+        if (double(film_p.xres) * film_p.yres > double(tool.max_pixels()))
+            tool.fail(in, format("{}resolution {}x{} is more than --max-pixels {}", frame, film_p.xres,
+                                 film_p.yres, tool.max_pixels()));
+        Film film;
+        if (!film.init(film_p, *f, int(names.size()), alpha_ch, err))
+            tool.fail(in, frame + err);
+        if (extent) {
+            SampleExtent e = film.sample_extent();
+            std::printf("%d %d %d %d\n", e.x0, e.x1, e.y0, e.y1);
+            return kExitOk;
+        }
+
+        int64_t zero_weight = 0;
+        auto result = [&]() {  // the film's image, in --to's colour space
+            OIIO::ImageBuf img = film.image(names, &zero_weight);
+            img.specmod().attribute("oiio:ColorSpace", colorspace);
+            if (!to.empty()) {
+                if (img.nchannels() < 3)
+                    tool.fail(in, "--to needs 3 colour channels");
+                auto proc = tool.colors().processor(colorspace, to, err);
+                if (!proc)
+                    tool.fail(in, err);
+                apply_processor(img, proc, tool.threads());
+                img.specmod().attribute("oiio:ColorSpace", tool.colors().find(to));
+            }
+            return img;
+        };
+        if (!input.samples)
+            film.add_image(src, tool.threads());
+        else if (!add_frame(reader, film, tool.threads(), err, every, [&] { tool.write_output(result()); }))
+            tool.fail(in, err);
+        tool.mark(format("{}{} samples", frame, film.samples()));
+        OIIO::ImageBuf img = result();
+        // Samples outside a crop window are normal; all of them outside is not.
+        if (film.nonfinite() || (film.samples() > 0 && film.outside() == film.samples()))
+            tool.warn(format("{}: {}{} samples outside the film and {} with NaN/Inf skipped", in, frame,
+                             film.outside(), film.nonfinite()));
+        if (tool.verbose())
+            std::fprintf(stderr, "hdrfilter: %s%lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
+                                 "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
+                         frame.c_str(), (long long)film.samples(), (long long)film.outside(),
+                         (long long)film.nonfinite(), f->name().c_str(), f->xwidth(), f->ywidth(),
+                         film_p.table, (long long)zero_weight);
+        if (!to_file)
+            tool.write_output(img);
+        more = false;
+        if (input.samples && !reader.next_frame(more, err))
+            tool.fail(in, err);
+        if (more && to_file)
+            tool.usage_error(format("{} frames or more need a frame pattern in -o, or -o -", reader.frame_index()));
+        if (to_file)
+            tool.write_output(img);
+    }
     return kExitOk;
 }

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# hdrfilter on sample streams of several frames, as a user runs it.
+#   tests/cli/test_samples.sh BINDIR SOURCEDIR
+set -u
+BIN=$1
+SRC=$2
+T=$(mktemp -d /tmp/hdrfilm-cli-samples-XXXXXX)
+trap 'rm -rf "$T"' EXIT
+export PATH="$BIN:$PATH"
+unset OCIO
+
+pass=0 fail=0
+ok()  { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+check() {  # check DESCRIPTION COMMAND...: passes when the command succeeds
+    local what=$1; shift
+    if "$@"; then ok; else bad "$what"; fi
+}
+# expect_error CODE PATTERN OUTPUT -- COMMAND...: the command exits CODE, prints
+# exactly one line on stderr matching PATTERN, and leaves no OUTPUT file.
+expect_error() {
+    local code=$1 pattern=$2 out=$3; shift 4
+    local err rc
+    err=$("$@" 2>&1 >/dev/null); rc=$?
+    local lines; lines=$(printf '%s\n' "$err" | grep -c .)
+    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
+    if [ "$lines" -ne 1 ]; then bad "$lines stderr lines, wanted 1: $* -> $err"; return; fi
+    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
+    if [ -n "$out" ] && [ -e "$out" ]; then bad "output $out was written: $*"; return; fi
+    ok
+}
+# split2 FILE A B: FILE, two EXRs of equal size one after the other, into A and B.
+split2() {
+    local n; n=$(( $(stat -c %s "$1") / 2 ))
+    head -c "$n" "$1" > "$2" && tail -c +"$((n + 1))" "$1" > "$3"
+}
+same() { idiff -q -a "$1" "$2" > /dev/null; }
+export -f split2 same
+
+# Two frames' records (awk, text), each also as a one-frame stream.
+records() {  # records SEED N VALUE
+    awk -v s="$1" -v n="$2" -v v="$3" 'BEGIN { srand(s);
+        for (i = 0; i < n; i++) printf "%.6f %.6f %s 0.5 %.3f\n", rand() * 32, rand() * 24, v, rand() }'
+}
+header() {  # header FORMAT [SAMPLES]
+    printf 'HDRSAMPLES 1\nresolution 32 24\nchannels R G B\nformat %s\n' "$1"
+    [ -n "${2:-}" ] && printf 'samples %s\n' "$2"
+    printf 'end\n'
+}
+records 3 8000 0.25 > "$T/a.rec"
+records 4 6000 2.0 > "$T/b.rec"
+{ header text; cat "$T/a.rec"; } > "$T/a.txt"
+{ header text; cat "$T/b.rec"; } > "$T/b.txt"
+{ header text 8000; cat "$T/a.rec"; header text 6000; cat "$T/b.rec"; } > "$T/two.txt"
+tobin() { perl -e 'while (<STDIN>) { print pack("f<*", split) }'; }
+export -f header tobin
+{ header binary 8000; tobin < "$T/a.rec"; header binary 6000; tobin < "$T/b.rec"; } > "$T/two.bin"
+{ header text 8000; cat "$T/a.rec"; header binary 6000; tobin < "$T/b.rec"; } > "$T/mixed"
+
+check "one-frame runs" bash -c "hdrfilter --filter mitchell '$T/a.txt' -o '$T/a.exr' && hdrfilter --filter mitchell '$T/b.txt' -o '$T/b.exr'"
+for s in two.txt two.bin mixed; do
+    check "$s: two frames on standard output" bash -c "hdrfilter --filter mitchell '$T/$s' > '$T/$s.exr'"
+    check "$s: they split into the two one-frame images" bash -c "split2 '$T/$s.exr' '$T/f1.exr' '$T/f2.exr' \
+        && same '$T/f1.exr' '$T/a.exr' && same '$T/f2.exr' '$T/b.exr'"
+done
+check "through a pipe" bash -c "cat '$T/two.bin' | hdrfilter --filter mitchell | cat > '$T/p.exr' && split2 '$T/p.exr' '$T/f1.exr' '$T/f2.exr' \
+    && same '$T/f1.exr' '$T/a.exr' && same '$T/f2.exr' '$T/b.exr'"
+check "-v names the frames" bash -c "hdrfilter -v '$T/two.txt' 2>&1 >/dev/null | grep -q '^hdrfilter: frame 2: 6000 samples (0 outside'"
+
+# Each frame is written when its records end: frame 1 is out while the renderer waits.
+early() {
+    rm -f "$T/early.exr" "$T/early.seen"
+    { header binary 8000; tobin < "$T/a.rec"
+      for i in $(seq 50); do [ -s "$T/early.exr" ] && break; sleep 0.1; done
+      [ -s "$T/early.exr" ] && touch "$T/early.seen"
+      header binary 6000; tobin < "$T/b.rec"; } | hdrfilter > "$T/early.exr" && [ -f "$T/early.seen" ]
+}
+check "a frame is written when its records end" early
+
+# A one-frame stream with its count, to a file, and --write-every.
+{ header text 8000; cat "$T/a.rec"; } > "$T/a_n.txt"
+check "one frame with 'samples N' to a file" bash -c "hdrfilter --filter mitchell '$T/a_n.txt' -o '$T/an.exr' && same '$T/an.exr' '$T/a.exr'"
+check "--write-every with 'samples N'" bash -c "hdrfilter --filter mitchell --write-every 3000 '$T/a_n.txt' -o '$T/w.exr' && same '$T/w.exr' '$T/a.exr'"
+
+expect_error 2 "^hdrfilter: 2 frames or more need a frame pattern in -o, or -o -" "$T/o.exr" -- hdrfilter "$T/two.txt" -o "$T/o.exr"
+{ header text 8000; cat "$T/a.rec"; header text 7000; cat "$T/b.rec"; } > "$T/short.txt"
+expect_error 1 "^hdrfilter: $T/short.txt: frame 2: the stream ends after 6000 of 7000 records" "" -- hdrfilter "$T/short.txt"
+{ header binary 8000; tobin < "$T/a.rec"; printf 'oops'; } > "$T/junk.bin"
+expect_error 1 "^hdrfilter: -: frame 1: 4 bytes after its 8000 records are not a new header" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/junk.bin'"
+
+echo "cli_samples: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -81,6 +81,9 @@ check "a frame is written when its records end" early
 { header text 8000; cat "$T/a.rec"; } > "$T/a_n.txt"
 check "one frame with 'samples N' to a file" bash -c "hdrfilter --filter mitchell '$T/a_n.txt' -o '$T/an.exr' && same '$T/an.exr' '$T/a.exr'"
 check "--write-every with 'samples N'" bash -c "hdrfilter --filter mitchell --write-every 3000 '$T/a_n.txt' -o '$T/w.exr' && same '$T/w.exr' '$T/a.exr'"
+check "the tiny renderer's two frames" bash -c "python3 '$SRC/docs/examples/tiny_renderer.py' | hdrfilter --filter mitchell > '$T/tiny.exr' \
+    && split2 '$T/tiny.exr' '$T/t1.exr' '$T/t2.exr' && iinfo '$T/t1.exr' | grep -q '320 x  200' \
+    && iinfo '$T/t2.exr' | grep -q '320 x  200' && ! same '$T/t1.exr' '$T/t2.exr'"
 
 expect_error 2 "^hdrfilter: 2 frames or more need a frame pattern in -o, or -o -" "$T/o.exr" -- hdrfilter "$T/two.txt" -o "$T/o.exr"
 { header text 8000; cat "$T/a.rec"; header text 7000; cat "$T/b.rec"; } > "$T/short.txt"

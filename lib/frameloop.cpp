@@ -395,6 +395,8 @@ void Tool::emit(Frame f, const WriteOptions& opt)
     if (f.label.empty())
         f.label = m_input;
     f.wopt = opt;
+    if (f.output == "-" && f.wopt.format.empty())
+        f.wopt.format = m_format;
     m_loop->emit(std::move(f));
 }
 
@@ -473,6 +475,8 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         f.image = finish_input(std::move(f.image), f.label);
         f.output = output_for(f.number);
         f.wopt = opt;
+        if (f.output == "-" && f.wopt.format.empty())
+            f.wopt.format = m_format;
         // Several frames of a stream to one file: refused before the first
         // is written.
         if (stream && single_file_out && f.index == 1 && loop.more()) {

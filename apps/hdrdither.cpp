@@ -3,6 +3,7 @@
 #include "hdrfilm/dither.h"
 #include "hdrfilm/tool.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
 
 using namespace hdrfilm;
@@ -32,8 +33,9 @@ int main(int argc, const char** argv)
     if (maxval || bits)
         p.max_value = maxval ? maxval : (1 << bits) - 1;
     p.method = tool.choice("--method", method, kDitherMethods);
-    // Each frame's seed: its output file's name, or on a stream the name
-    // "-" and its frame number, so the noise differs from frame to frame
+    // Each frame's seed: its output file's name (without the folder, so a
+    // shot written elsewhere is the same), or on a stream the name "-" and
+    // its frame number, so the noise differs from frame to frame
     // and the same command gives the same bytes.
     const bool given = !seed.empty();
     const uint64_t fixed = given ? uint64_t(tool.integer("--seed", seed, 0, INT64_MAX)) : 0;
@@ -56,7 +58,7 @@ int main(int argc, const char** argv)
 
     tool.run([&](Frame& f) {
         DitherParams fp = p;
-        fp.seed = given ? fixed : seed_from_string(f.output);
+        fp.seed = given ? fixed : seed_from_string(OIIO::Filesystem::filename(f.output));
         if (f.output == "-" || given)
             fp.seed += uint64_t(f.number - 1) * 0x9E3779B97F4A7C15ull;
         if (tool.verbose())

@@ -112,7 +112,13 @@ int main(int argc, const char** argv)
               s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace), fr.label);
         film.add_image(fr.image, tool.threads());
         tool.mark(format("{} samples", film.samples()));
-        fr.image = result(true);
+        OIIO::ImageBuf out = result(true);
+        // The input's metadata travels, as through the other tools.
+        OIIO::ParamValueList meta = fr.image.spec().extra_attribs;
+        for (const auto& a : out.spec().extra_attribs)
+            meta.add_or_replace(a);
+        out.specmod().extra_attribs = meta;
+        fr.image = std::move(out);
     };
 
     const std::string& in = tool.input();
@@ -147,6 +153,7 @@ int main(int argc, const char** argv)
         Frame fr;
         fr.index = reader.frame_index();
         fr.number = h.frame;
+        fr.numbered = fr.index > 1 || h.samples >= 0;
         fr.label = fl;
         if (!add_frame(reader, film, tool.threads(), err, every, [&] { tool.write_output(result(false)); }))
             tool.fail(in, err);

@@ -52,7 +52,8 @@ int main(int argc, const char** argv)
     tool.num_arg("--adapt-frames", "N", &adapt, 1, 1e6)
         .help("Stream: each frame's statistics a moving average of the frames' up to it, time "
               "constant N frames (temporal adaptation in one pass)");
-    tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot)", &stats_in);
+    tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot; "
+                     "FILE may be a pattern, st.#.json)", &stats_in);
     tool.parse(argc, argv);
     p.op = tool.choice("--op", op, kToneOps);
     p.common.accuracy = tool.choice("--accuracy", acc, kAccuracies);
@@ -62,6 +63,12 @@ int main(int argc, const char** argv)
     ToneStats shot;  // --stats-in's
     std::string bad, err;
     if (!stats_in.empty()) {
+        std::vector<SequenceFile> files;  // patterns: st.#.json
+        if (!expand_names(stats_in, tool.frames(), files, bad, err))
+            tool.fail(bad, err);
+        stats_in.clear();
+        for (const auto& f : files)
+            stats_in.push_back(f.path);
         if (!read_stats(stats_in, shot, bad, err))
             tool.fail(bad, err);
         if (tone_needs_fovea(p.op) && shot.fovea_hist.empty())

@@ -24,6 +24,7 @@
 #include <cstring>
 #include <cstdio>
 #include <mutex>
+#include <set>
 #include <sys/stat.h>
 #include <thread>
 #include <unistd.h>
@@ -255,8 +256,10 @@ private:
             }
             stage("read " + in.path, now_seconds() - t0);
             it.frame.index = index;
+            const bool tagged = it.frame.image.spec().find_attribute(kFrameAttr) != nullptr;
             it.frame.number = in.number ? in.number
                                         : it.frame.image.spec().get_int_attribute(kFrameAttr, index);
+            it.frame.numbered = in.number != 0 || tagged || files.size() > 1;
             it.frame.label = in.path;
             give(std::move(it));
         }
@@ -290,6 +293,7 @@ private:
             stage("read " + label, now_seconds() - t0);
             it.frame.index = index;
             it.frame.number = it.frame.image.spec().get_int_attribute(kFrameAttr, index);
+            it.frame.numbered = index > 1 || it.frame.image.spec().find_attribute(kFrameAttr);
             it.frame.label = label;
             give(std::move(it));
         }
@@ -301,7 +305,10 @@ private:
         Frame f;
         while (m_wslot.take(f)) {
             const double t0 = now_seconds();
-            f.image.specmod().attribute(kFrameAttr, f.number);
+            if (f.numbered)
+                f.image.specmod().attribute(kFrameAttr, f.number);
+            else
+                f.image.specmod().erase_attribute(kFrameAttr);
             std::string fmt = f.wopt.format.empty()
                                   ? (f.output == "-" ? "exr" : format_from_extension(f.output))
                                   : f.wopt.format;
@@ -392,6 +399,7 @@ void Tool::emit(Frame f, const WriteOptions& opt)
     if (f.index > 1 && m_output != "-" && !output_is_pattern())
         usage_error(several_frames(m_output));
     f.output = output_for(f.number);
+    f.numbered |= output_is_pattern();
     if (f.label.empty())
         f.label = m_input;
     f.wopt = opt;
@@ -430,22 +438,12 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
                       "(give a file name, or pipe an image in)");
     } else {
         // The sequence, every frame checked before anything is written.
-        for (const auto& name : m_inputs) {
-            if (!has_frame_pattern(name)) {
-                files.push_back({name, 0});
-                continue;
-            }
-            std::vector<int> numbers = m_frames;
-            std::string err;
-            if (numbers.empty()) {
-                if (!existing_frames(name, numbers, err))
-                    fail(name, err);
-                if (numbers.empty())
-                    fail(name, "no file matches the frame pattern");
-            }
-            for (int n : numbers)
-                files.push_back({frame_name(name, n), n});
-        }
+        std::vector<SequenceFile> named;
+        std::string bad, err;
+        if (!expand_names(m_inputs, m_frames, named, bad, err))
+            fail(bad, err);
+        for (const auto& f : named)
+            files.push_back({f.path, f.number});
         for (size_t i = 0; i < files.size(); ++i) {
             std::string err;
             if (!readable_file(files[i].path, err))
@@ -466,6 +464,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
 
     int n = 0;
     ReadItem it;
+    std::set<std::string> outputs;
     const bool single_file_out = m_output != "-" && !output_is_pattern();
     while (loop.take(it)) {
         if (!it.error.empty())
@@ -474,6 +473,11 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         m_last_mark = m_timer();
         f.image = finish_input(std::move(f.image), f.label);
         f.output = output_for(f.number);
+        f.numbered |= output_is_pattern();  // a numbered file carries its number
+        if (output_is_pattern() && !outputs.insert(f.output).second)
+            fail(f.label, Strutil::fmt::format("frame number {} again: {} is written already "
+                                               "(number the frames, or write a stream with -o -)",
+                                               f.number, f.output));
         f.wopt = opt;
         if (f.output == "-" && f.wopt.format.empty())
             f.wopt.format = m_format;

@@ -316,4 +316,30 @@ bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::
     return true;
 }
 
+bool expand_names(const std::vector<std::string>& names, const std::vector<int>& frames,
+                  std::vector<SequenceFile>& files, std::string& bad, std::string& err)
+{
+    files.clear();
+    for (const auto& name : names) {
+        if (!has_frame_pattern(name)) {
+            files.push_back({name, 0});
+            continue;
+        }
+        std::vector<int> numbers = frames;
+        bad = name;
+        if (numbers.empty()) {
+            if (!existing_frames(name, numbers, err))
+                return false;
+            if (numbers.empty()) {
+                err = "no file matches the frame pattern";
+                return false;
+            }
+        }
+        for (int n : numbers)
+            files.push_back({frame_name(name, n), n});
+    }
+    bad.clear();
+    return true;
+}
+
 }  // namespace hdrfilm

@@ -2,6 +2,7 @@
 
 #include "hdrfilm/sequence.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
@@ -95,9 +96,17 @@ void Tool::parse(int argc, const char** argv)
             args.push_back(argv[i]);
             continue;
         }
+        // The values: the next word, and those after it that end as the
+        // first does (".json"), so that an INPUT may follow.
         const size_t before = list->second->size();
-        while (i + 1 < argc && argv[i + 1][0] != '-')
-            list->second->emplace_back(argv[++i]);
+        if (i + 1 < argc && argv[i + 1][0] != '-') {
+            const std::string first = argv[++i];
+            list->second->push_back(first);
+            const std::string ext = Filesystem::extension(first);
+            while (!ext.empty() && i + 1 < argc && argv[i + 1][0] != '-'
+                   && Strutil::iends_with(argv[i + 1], ext))
+                list->second->emplace_back(argv[++i]);
+        }
         if (list->second->size() == before)
             usage_error(list->first + " needs at least one FILE");
     }
@@ -118,11 +127,11 @@ void Tool::parse(int argc, const char** argv)
     m_input = m_inputs[0];
     if (m_inputs.size() > 1 && std::count(m_inputs.begin(), m_inputs.end(), "-"))
         usage_error("standard input (-) is a stream of its own: give it alone");
-    if (!m_frames_text.empty()) {
+    if (given("--frames")) {
         std::string err;
         if (!parse_frames(m_frames_text, m_frames, err))
             usage_error("--frames: '" + m_frames_text + "': " + err);
-        if (std::none_of(m_inputs.begin(), m_inputs.end(), has_frame_pattern))
+        if (!m_positional.empty() && std::none_of(m_inputs.begin(), m_inputs.end(), has_frame_pattern))
             usage_error("--frames selects frames of a pattern INPUT (f.#.exr); none given");
     }
     if (m_progress && m_no_progress)

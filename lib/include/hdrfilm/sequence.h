@@ -91,6 +91,20 @@ bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string
 /// be read.
 bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err);
 
+/// A named file of a sequence: its path and frame number (0: the name has
+/// no pattern, so the number is not known from it).
+struct SequenceFile {
+    std::string path;
+    int number = 0;
+};
+
+/// `names` as files: a name without a pattern as itself, one with a pattern
+/// as its frames `frames` (or, if empty, the existing files that match).
+/// False with `bad` the name and `err` the reason when a pattern matches
+/// no file or cannot be read.
+bool expand_names(const std::vector<std::string>& names, const std::vector<int>& frames,
+                  std::vector<SequenceFile>& files, std::string& bad, std::string& err);
+
 /// The frame number `path` holds for `pattern`: true when `path` is exactly
 /// frame_name(pattern, frame) for some frame (both compared whole, folders
 /// included).

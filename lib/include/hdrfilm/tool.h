@@ -43,6 +43,11 @@ struct Frame {
     OIIO::ImageBuf image;  ///< the input; the tool leaves its result here
     int index = 1;         ///< 1-based position in the run
     int number = 1;        ///< frame number: the file name's, else hdrfilm:Frame, else index
+    /// Whether the number is known (from a name, the header, or a place
+    /// after the first in a stream): then it is written to the output's
+    /// header as hdrfilm:Frame, else the output carries none and a stream
+    /// of such frames is numbered by position.
+    bool numbered = false;
     std::string label;     ///< for messages: the file, "-", or "- (frame N)"
     std::string output;    ///< where the result goes: a file, or "-"
     bool write = true;     ///< false: nothing is written for this frame
@@ -87,8 +92,9 @@ public:
     }
 
     /// An option that takes one or more values (`--stats-in A.json B.json`):
-    /// the words after it up to the next one starting with '-'.  A usage
-    /// error if none follows.  Add before parse().
+    /// the word after it, and the words after that which end in the same
+    /// extension (so an INPUT may follow).  It may be repeated.  A usage
+    /// error if no value follows.  Add before parse().
     void list_option(const std::string& option, const std::string& help,
                      std::vector<std::string>* values);
     /// Whether the command line named `option` (after parse()).
@@ -170,6 +176,8 @@ public:
     int threads() const { return m_threads; }
     const std::string& input() const { return m_input; }
     const std::vector<std::string>& inputs() const { return m_inputs; }
+    /// --frames (empty when not given).
+    const std::vector<int>& frames() const { return m_frames; }
     /// Whether INPUT was named (else it is standard input by default).
     bool input_given() const { return !m_positional.empty(); }
     const std::string& output() const { return m_output; }

@@ -1,0 +1,201 @@
+#!/usr/bin/env bash
+# Shots as a user runs them (docs/sequences.md): streams of several frames,
+# frame sequences, --frames, bad frames in the middle, bounded memory,
+# temporal adaptation, progress, and docs/examples/shot.mk.
+#   tests/cli/test_shots.sh BINDIR SOURCEDIR
+set -u
+BIN=$(cd "$1" && pwd)
+SRC=$(cd "$2" && pwd)
+IMG=$SRC/data/courtyard.exr
+T=$(mktemp -d /tmp/hdrfilm-shots-XXXXXX)
+trap 'rm -rf "$T"' EXIT
+export PATH="$BIN:$PATH"
+unset OCIO
+cd "$T"
+
+pass=0 fail=0
+ok()  { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+check() { local what=$1; shift; if "$@"; then ok; else bad "$what"; fi; }
+# expect_error CODE PATTERN -- COMMAND...: exit CODE, one stderr line matching PATTERN
+expect_error() {
+    local code=$1 pattern=$2; shift 3
+    local err rc
+    err=$("$@" 2>&1 >/dev/null); rc=$?
+    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
+    if [ "$(printf '%s\n' "$err" | grep -c .)" -ne 1 ]; then bad "not one stderr line: $* -> $err"; return; fi
+    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
+    ok
+}
+same() { cmp -s "$1" "$2"; }
+
+# A small shot: six frames of different exposure, one of another size and
+# one with alpha, as EXR files numbered 1001..1006 (each carries its number).
+mkdir -p shot
+for i in 1 2 3 4 5 6; do
+    case $i in
+        3) extra="--resize 96x40" ;;
+        5) extra="--ch R,G,B,A=0.5" ;;
+        *) extra="" ;;
+    esac
+    oiiotool --nosoftwareattrib "$IMG" --resize 128x64 $extra --mulc "$(echo "0.25 * $i" | bc -l)" \
+        -d float --compression zip -o "src.$i.exr"
+done
+cat src.{1,2,3,4,5,6}.exr | hdrgamma --to lin_rec709 -o 'shot/f.%04d.exr'
+check "a stream written as a sequence numbers its frames 1..6" \
+    bash -c "[ \$(ls shot | wc -l) = 6 ] && [ -f shot/f.0001.exr ] && [ -f shot/f.0006.exr ]"
+check "frame number travels in the header" \
+    bash -c "iinfo -v shot/f.0004.exr | grep -q 'hdrfilm:Frame: 4'"
+
+# --- a stream gives, frame for frame, the bytes of one run per frame -------
+for tool in "hdrgamma --display sRGB" "hdrtonemap --op reinhard02" "hdrtonemap --op durand02" \
+            "hdrbloom --radius 0.1" "hdrfilter --filter mitchell --resolution 64x32" \
+            "hdrdither --bits 8 --format exr"; do
+    name=${tool%% *}
+    # Each variant writes the same names (hdrdither's seed is the name).
+    rm -rf s p q o.*.exr; mkdir s p q
+    cat shot/f.000{1,2,3,4,5,6}.exr | $tool -o 'o.#.exr' 2>/dev/null; mv o.*.exr s/
+    $tool 'shot/f.#.exr' -o 'o.#.exr' 2>/dev/null; mv o.*.exr q/
+    for i in 1 2 3 4 5 6; do
+        $tool "shot/f.000$i.exr" -o "o.000$i.exr" 2>/dev/null
+    done
+    mv o.*.exr p/
+    good=1
+    for i in 1 2 3 4 5 6; do
+        same "s/o.000$i.exr" "p/o.000$i.exr" && same "q/o.000$i.exr" "p/o.000$i.exr" || good=0
+    done
+    check "$tool: stream, sequence and one run per frame give the same bytes" [ $good = 1 ]
+done
+# The stream itself: frames out one after another, each a complete EXR.
+cat shot/f.000{1,2,3}.exr | hdrgamma > stream.exr
+hdrgamma shot/f.0001.exr > first.exr
+check "tool > x.exr of a stream: a valid EXR, its first frame" \
+    bash -c "cmp -s -n \$(stat -c %s first.exr) stream.exr first.exr && iinfo stream.exr | grep -q '128 x   64'"
+check "a stream through a pipe to a sequence" bash -c "hdrgamma < stream.exr -o 'r.#.exr' && [ -f r.0003.exr ] && ! [ -e r.0004.exr ]"
+
+# The whole chain, per shot through streams and per frame, to PNG sequences.
+rm -rf chain-a chain-b; mkdir chain-a chain-b
+hdrbloom --radius 0.1 'shot/f.#.exr' | hdrtonemap --op reinhard02 | hdrgamma \
+    | hdrdither --bits 8 -o 'chain-a/o.#.png'
+for i in 1 2 3 4 5 6; do
+    hdrbloom --radius 0.1 shot/f.000$i.exr | hdrtonemap --op reinhard02 | hdrgamma \
+        | hdrdither --bits 8 -o chain-b/o.000$i.png
+done
+good=1
+for i in 1 2 3 4 5 6; do same chain-a/o.000$i.png chain-b/o.000$i.png || good=0; done
+check "chain to PNG: stream and per-frame runs give the same bytes" [ $good = 1 ]
+check "dither noise differs from frame to frame" \
+    bash -c "hdrgamma src.2.exr | hdrdither --format exr > d1.exr && (hdrgamma src.2.exr; hdrgamma src.2.exr) | hdrdither --format exr > dd.exr \
+             && hdrgamma --to lin_rec709 < dd.exr -o 'dd.#.exr' && hdrgamma --to lin_rec709 d1.exr -o d1l.exr \
+             && ! idiff -q -a dd.0001.exr dd.0002.exr > /dev/null && idiff -q -a -fail 0 dd.0001.exr d1l.exr > /dev/null"
+
+# --- every layout a stream may hold -----------------------------------------
+for c in zip piz dwab none; do oiiotool --nosoftwareattrib src.1.exr --compression $c -o c_$c.exr; done
+oiiotool --nosoftwareattrib src.2.exr --tile 32 32 -o c_tiled.exr
+hdrgamma --to lin_rec709 --format pfm src.4.exr > c_pfm.pfm
+cat c_zip.exr c_piz.exr c_dwab.exr c_tiled.exr c_pfm.pfm c_none.exr | hdrgamma --to lin_rec709 -o 'lay.#.exr'
+good=1
+i=1
+for f in c_zip.exr c_piz.exr c_dwab.exr c_tiled.exr c_pfm.pfm c_none.exr; do
+    hdrgamma --to lin_rec709 "$f" -o single.exr
+    idiff -q -a -fail 0 "lay.000$i.exr" single.exr > /dev/null || { good=0; echo "layout $f differs" >&2; }
+    i=$((i + 1))
+done
+check "cat of zip, piz, dwab, tiled, PFM and plain EXR is read frame by frame" [ $good = 1 ]
+cat c_pfm.pfm c_pfm.pfm | hdrgamma --to lin_rec709 -o 'pf.#.exr'
+check "cat of PFM files" bash -c "[ -f pf.0002.exr ] && ! [ -e pf.0003.exr ]"
+
+# --- patterns and --frames ---------------------------------------------------
+mkdir -p pat
+for i in 7 8 9; do cp shot/f.000$((i - 6)).exr pat/h.000$i.exr; cp shot/f.000$((i - 6)).exr pat/a.$i.exr; done
+hdrgamma 'pat/h.#.exr' -o 'pat/o1.%04d.exr'
+check "# in, %04d out" bash -c "[ -f pat/o1.0007.exr ] && [ -f pat/o1.0009.exr ]"
+hdrgamma 'pat/a.@.exr' -o 'pat/o2.@@@.exr'
+check "@ in, @@@ out" bash -c "[ -f pat/o2.007.exr ] && [ -f pat/o2.009.exr ]"
+hdrgamma 'pat/h.%04d.exr' --frames 7-9x2 -o 'pat/o3.#.exr'
+check "--frames with a step" bash -c "[ -f pat/o3.0007.exr ] && [ -f pat/o3.0009.exr ] && ! [ -e pat/o3.0008.exr ]"
+hdrgamma 'pat/h.#.exr' --frames 9,7 -o 'pat/o4.#.exr'
+check "--frames as a list" bash -c "[ -f pat/o4.0007.exr ] && [ -f pat/o4.0009.exr ] && ! [ -e pat/o4.0008.exr ]"
+hdrgamma pat/h.0007.exr pat/h.0008.exr -o 'pat/o5.#.exr'
+check "several names are a sequence, numbered by their frames" bash -c "[ -f pat/o5.0001.exr ] && [ -f pat/o5.0002.exr ]"
+hdrtonemap --stats-in 'st-none.#.json' "$IMG" > /dev/null 2> nomatch.txt
+check "--stats-in pattern matching nothing is an error" grep -q "no file matches" nomatch.txt
+for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x"; do
+    expect_error 2 "^hdrgamma: --frames: '$spec'" -- hdrgamma 'pat/h.#.exr' --frames "$spec"
+done
+expect_error 2 "^hdrgamma: --frames selects frames of a pattern" -- hdrgamma "$IMG" --frames 1-3
+expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
+check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
+expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" -- hdrgamma 'pat/z.#.exr' -o 'x.#.exr'
+expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" -- hdrgamma 'pat/h.#.exr' -o one1.exr
+expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
+check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"
+
+# --- bad input in the middle of a stream -------------------------------------
+head -c 5000 shot/f.0002.exr > trunc.exr
+rm -rf bad; mkdir bad
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): truncated" -- bash -c "cat shot/f.0001.exr trunc.exr | hdrgamma -o 'bad/o.#.exr'"
+check "truncated frame 2: frame 1 written whole, nothing else" \
+    bash -c "hdrgamma shot/f.0001.exr -o want.exr && cmp -s bad/o.0001.exr want.exr && [ \$(ls -A bad | wc -l) = 1 ]"
+rm -rf bad; mkdir bad
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): " -- bash -c "cat shot/f.0001.exr trunc.exr shot/f.0003.exr | hdrgamma -o 'bad/o.#.exr'"
+check "truncated frame 2: frame 1 written whole, nothing else" \
+    bash -c "hdrgamma shot/f.0001.exr -o want.exr && cmp -s bad/o.0001.exr want.exr && [ \$(ls -A bad | wc -l) = 1 ]"
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): not an OpenEXR or PFM frame" -- bash -c "(cat shot/f.0001.exr; echo garbage; cat shot/f.0002.exr) | hdrgamma > bad/s.exr"
+hdrgamma shot/f.0001.exr > want1.exr
+check "garbage after frame 1: the stream ends after frame 1, complete" same bad/s.exr want1.exr
+
+# --- bounded memory: 200 frames hold no more than 20 ---------------------------
+oiiotool --nosoftwareattrib "$IMG" --resize 64x32 -d float --compression none -o tiny.exr
+for i in $(seq 20); do cat tiny.exr; done > s20.exr
+for i in $(seq 10); do cat s20.exr; done > s200.exr
+peak() { /usr/bin/time -f %M -o mem.txt bash -c "exec hdrgamma < $1 > /dev/null"; tail -1 mem.txt; }
+m20=$(peak s20.exr); m200=$(peak s200.exr)
+check "peak memory for 200 frames ($m200 KiB) within 5% of 20 frames' ($m20 KiB)" \
+    [ "$m200" -le $((m20 + m20 / 20)) ]
+
+# --- hdrtonemap over a shot -----------------------------------------------------
+# --stats-out of a run equals merging its per-frame files.
+hdrtonemap 'shot/f.#.exr' --stats-out st.#.json
+hdrtonemap 'shot/f.#.exr' --stats-out run.json
+hdrtonemap --stats-in st.0001.json st.0002.json st.0003.json st.0004.json st.0005.json st.0006.json --stats-out merged.json
+check "--stats-out of a run = its per-frame files merged" same run.json merged.json
+hdrtonemap --stats-in run.json 'shot/f.#.exr' -o 'm1.#.exr'
+hdrtonemap --stats-in st.0001.json st.0002.json st.0003.json st.0004.json st.0005.json st.0006.json shot/f.0004.exr -o m2.exr
+check "--stats-in maps every frame with the shot's statistics" same m1.0004.exr m2.exr
+# --adapt-frames: a constant shot gives constant output.
+for i in 1 2 3 4; do cat src.2.exr; done | hdrtonemap --adapt-frames 3 -o 'const.#.exr'
+expect_error 1 "^hdrgamma: - \\(frame 2\\): frame number 2 again: rep.0002.exr is written already" -- \
+    bash -c "cat shot/f.0002.exr shot/f.0002.exr | hdrgamma -o 'rep.#.exr'"
+
+check "--adapt-frames on a constant shot: every frame as the first" \
+    bash -c "for i in 2 3 4; do idiff -q -a -fail 0 const.0001.exr const.000\$i.exr > /dev/null || exit 1; done"
+expect_error 2 "^hdrtonemap: --stats-in and --adapt-frames are alternatives" -- hdrtonemap --adapt-frames 3 --stats-in run.json "$IMG"
+
+# --- progress ----------------------------------------------------------------
+if command -v script > /dev/null; then
+    script -qec "hdrgamma 'shot/f.#.exr' -o 'pg.#.exr'" /dev/null > tty.txt 2>&1
+    check "progress on a terminal" grep -q "frame 6 of 6" tty.txt
+    hdrgamma 'shot/f.#.exr' -o 'pg.#.exr' 2> pipe.txt
+    check "no progress on a pipe" bash -c "! grep -q 'frames/s' pipe.txt"
+    hdrgamma 'shot/f.#.exr' -o 'pg.#.exr' --progress 2> forced.txt
+    check "--progress forces it" grep -q "frame 6 of 6" forced.txt
+    script -qec "hdrgamma 'shot/f.#.exr' -o 'pg.#.exr' --no-progress" /dev/null > tty2.txt 2>&1
+    check "--no-progress on a terminal" bash -c "! grep -q 'frames/s' tty2.txt"
+else
+    bad "script(1) is missing: the progress tests need it (bsdutils)"
+fi
+
+# --- docs/examples/shot.mk: per frame (make -j) and per shot, the same PNGs ---
+mkdir -p mk
+cp shot/f.0001.exr shot/f.0002.exr shot/f.0004.exr mk/
+cp shot/f.0006.exr mk/f.0003.exr; cp shot/f.0001.exr mk/f.0005.exr; cp shot/f.0002.exr mk/f.0006.exr
+make -s -f "$SRC/docs/examples/shot.mk" -j2 per-frame IN=mk OUT=mk-a > /dev/null 2>&1
+make -s -f "$SRC/docs/examples/shot.mk" per-shot IN=mk OUT=mk-b > /dev/null 2>&1
+good=1
+for i in 1 2 3 4 5 6; do same mk-a/o.000$i.png mk-b/o.000$i.png || good=0; done
+check "shot.mk: per-frame and per-shot styles write identical PNGs" \
+    bash -c "[ $good = 1 ] && [ -f mk-a/o.0006.png ] && cmp -s mk-a/shot.json mk-b/shot.json"
+
+echo "shots: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

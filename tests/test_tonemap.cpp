@@ -487,3 +487,64 @@ TEST(ToneIBA, RefusesWhatItCannotMap)
     EXPECT_FALSE(tonemap(out, two, ToneParams{}, kW709));
     EXPECT_TRUE(out.has_error());
 }
+
+// ---- temporal adaptation (--adapt-frames) ------------------------------
+
+namespace {
+
+// The statistics of a frame of two grey levels, a and 4a, in equal parts.
+ToneStats two_levels(double a, int w = 64, int h = 32)
+{
+    OIIO::ImageBuf img = make_image(w, h, 3, [a](int x, int, int) { return float(x % 2 ? 4 * a : a); });
+    Luminance L = luminance(img, kW709);
+    return compute_stats(L, 683);
+}
+
+}  // namespace
+
+TEST(ToneAdaptation, AConstantShotKeepsItsStatistics)
+{
+    const ToneStats own = two_levels(0.05);
+    ToneAdaptation adapt(5);
+    for (int i = 0; i < 6; ++i) {
+        ToneStats s = adapt.next(own);
+        EXPECT_NEAR(s.log_average(), own.log_average(), 1e-9 * own.log_average());
+        EXPECT_NEAR(s.ymax, own.ymax, 1e-9 * own.ymax);
+        EXPECT_NEAR(s.ymin, own.ymin, 1e-9 * own.ymin);
+        EXPECT_EQ(s.count, own.count);
+        for (double p : {10.0, 50.0, 90.0})
+            EXPECT_NEAR(s.percentile(p), own.percentile(p), 0.012 * own.percentile(p)) << p;
+    }
+}
+
+TEST(ToneAdaptation, AStepIsFollowedExponentiallyInTheLogDomain)
+{
+    // Frames 1-3 at level a, then 8a: frame j after the step is adapted by
+    // ln La = ln L1 + (1 - e^(-j/N)) (ln L2 - ln L1)  (Krawczyk et al. 2005,
+    // in the log domain, one frame per step).
+    const double N = 4;
+    const ToneStats lo = two_levels(0.02), hi = two_levels(0.16);
+    ToneAdaptation adapt(N);
+    for (int i = 0; i < 3; ++i)
+        adapt.next(lo);
+    for (int j = 1; j <= 12; ++j) {
+        const ToneStats s = adapt.next(hi);
+        const double t = 1 - std::exp(-j / N);
+        auto expect = [t](double a, double b) { return std::exp(std::log(a) + t * (std::log(b) - std::log(a))); };
+        EXPECT_NEAR(s.log_average(), expect(lo.log_average(), hi.log_average()),
+                    1e-9 * hi.log_average()) << j;
+        EXPECT_NEAR(s.ymax, expect(lo.ymax, hi.ymax), 1e-9 * hi.ymax) << j;
+        // Percentiles alike, within the histogram's bins (0.005 decades).
+        for (double p : {25.0, 50.0, 75.0})
+            EXPECT_NEAR(s.percentile(p), expect(lo.percentile(p), hi.percentile(p)),
+                        0.025 * hi.percentile(p)) << j << " " << p;
+    }
+    // After about N frames most of the step is taken; after 3N nearly all.
+    ToneAdaptation again(N);
+    again.next(lo);
+    ToneStats s;
+    for (int j = 1; j <= 12; ++j)
+        s = again.next(hi);
+    EXPECT_NEAR(std::log(s.log_average() / lo.log_average()) / std::log(hi.log_average() / lo.log_average()),
+                1 - std::exp(-3.0), 1e-9);
+}

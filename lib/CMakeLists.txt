@@ -10,7 +10,11 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
 add_library(hdrfilm SHARED
   ${CMAKE_CURRENT_BINARY_DIR}/blue_noise_table.inc
   algo.cpp
-  bloom.cpp
+  bloom/auto.cpp
+  bloom/bloom.cpp
+  bloom/direct.cpp
+  bloom/fast.cpp
+  bloom/fft.cpp
   blue_noise.cpp
   color.cpp
   display.cpp

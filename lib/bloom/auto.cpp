@@ -10,16 +10,30 @@ namespace {
 
 using Points = std::vector<std::pair<int, int>>;
 
-// The angle between the eight rays of check_points' rings, 0.785 rad: the
-// sample points were chosen (and measured, bench_bloom --auto-check) with
-// this figure, a little under pi/4, and are kept as they were.
+// The angle between the eight rays of check_points' rings: 0.785 rad, a
+// little under pi/4 (kPi / 4 would move a quarter of the ring samples by a
+// pixel).  The check was measured with these samples (bench_bloom
+// --auto-check), so they stay as they are.
 constexpr double kRingStep = 0.785;
 
+// The centre of check_points' rings: the pixel of largest green, first in
+// scan order.  A cheap stand-in for the brightest pixel, not magnitude():
+// taking that instead moves the rings, and the checked error, on some
+// scenes (night.exr, studio.exr, forest.exr).
+size_t largest_green(const Source& s)
+{
+    size_t bi = 0;
+    for (size_t i = 0; i < s.c[1].size(); ++i)
+        if (s.c[1][i] > s.c[1][bi])
+            bi = i;
+    return bi;
+}
+
 // Where auto checks: a stratified 12x8 grid, the corners, rings around the
-// brightest pixel, and in each of 8x4 blocks the pixel of brightest glow
-// (where an error relative to the glow weighs most against the mean) and
-// the brightest pixel with its neighbours k and 2k away (where fast's near
-// field errs most).
+// brightest pixel (largest_green), and in each of 8x4 blocks the pixel of
+// brightest glow (where an error relative to the glow weighs most against
+// the mean) and the brightest pixel with its neighbours k and 2k away
+// (where fast's near field errs most), both by magnitude().
 Points check_points(const Source& s, double d, int k, const std::vector<float> g[3])
 {
     Points pts;
@@ -28,10 +42,7 @@ Points check_points(const Source& s, double d, int k, const std::vector<float> g
             pts.emplace_back(int((i + 0.5) * s.w / 12), int((j + 0.5) * s.h / 8));
     pts.emplace_back(0, 0), pts.emplace_back(s.w - 1, s.h - 1);
     pts.emplace_back(s.w - 1, 0), pts.emplace_back(0, s.h - 1);
-    size_t bi = 0;  // the brightest pixel
-    for (size_t i = 0; i < s.c[0].size(); ++i)
-        if (s.c[1][i] > s.c[1][bi])
-            bi = i;
+    const size_t bi = largest_green(s);
     const int bx = int(bi % s.w), by = int(bi / s.w);
     for (int a = 0; a < 8; ++a)
         for (double rr : {1.0, 0.25 * d, 0.75 * d, 1.1 * d}) {

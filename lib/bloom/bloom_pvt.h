@@ -115,7 +115,8 @@ struct Source {
 
 /// A pixel's magnitude, its largest |channel|: what "bright" means when
 /// choosing the pixels summed exactly, fast's near-field sources and the
-/// pixels auto checks.  For float (S, the glow) and double (fast's cells).
+/// blocks' brightest pixels auto checks.  For float (S, the glow) and
+/// double (fast's cells).
 template <class T> inline T magnitude(T r, T g, T b)
 {
     return std::max(std::max(std::abs(r), std::abs(g)), std::abs(b));

@@ -1,5 +1,5 @@
 // hdrbloom: the glow of pbrt's imaging pipeline, (1 - r/d)^4 blended by a
-// weight.  The algorithm is lib/bloom.cpp.
+// weight.  The algorithm is lib/bloom/.
 #include "hdrfilm/bloom.h"
 #include "hdrfilm/tool.h"
 
@@ -39,8 +39,7 @@ int main(int argc, const char** argv)
     p.include_center = include_center;
     if (!threshold.empty())
         p.threshold = tool.number("--threshold", threshold, 0, 1e30);
-    if (!parse_bloom_method(method, p.method))
-        tool.usage_error("--method: '" + method + "' is not direct, fft, fast or auto");
+    p.method = tool.choice("--method", method, kBloomMethods);
     p.tolerance = tool.number("--tolerance", tolerance, 1e-9, 1);
 
     OIIO::ImageBuf img = tool.read_input();
@@ -51,12 +50,13 @@ int main(int argc, const char** argv)
     if (!tool.colors().luminance_weights(tool.input_colorspace(img), p.luma, err))
         tool.fail(tool.input(), err);
     BloomReport rep;
-    if (!bloom(img, img, p, tool.threads(), &rep))
+    if (!bloom(img, img, p, &rep, {}, tool.threads()))
         tool.fail(tool.input(), img.geterror());
     if (tool.verbose()) {
         std::fprintf(stderr, "hdrbloom: d = %.4g px, method %s%s",
                      bloom_radius_px(p, img.spec().width, img.spec().height),
-                     bloom_method_name(rep.used), p.method == BloomMethod::Auto ? " (auto)" : "");
+                     name_of(kBloomMethods, rep.used),
+                     p.method == BloomMethod::Auto ? " (auto)" : "");
         if (rep.used == BloomMethod::Fast)
             std::fprintf(stderr, ", factor %d, %d bright pixels summed exactly, %d near fields "
                                  "corrected", rep.factor, rep.splatted, rep.near);

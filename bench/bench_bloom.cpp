@@ -82,7 +82,7 @@ int auto_check(int argc, char** argv)
         BloomParams p;
         BloomReport rep;
         OIIO::ImageBuf out, ref;
-        bloom(out, img, p, 0, &rep);
+        bloom(out, img, p, &rep);
         p.method = BloomMethod::FFT;
         bloom(ref, img, p);
         const int w = img.spec().width, h = img.spec().height;
@@ -98,7 +98,7 @@ int auto_check(int argc, char** argv)
             }
         std::string name = argv[a];
         name = name.substr(name.find_last_of('/') + 1);
-        std::printf("%-16s %-6s %14.3g %14.3g %8.2f\n", name.c_str(), bloom_method_name(rep.used),
+        std::printf("%-16s %-6s %14.3g %14.3g %8.2f\n", name.c_str(), name_of(kBloomMethods, rep.used),
                     rep.checked_error, worst / meanY,
                     rep.checked_error > 0 ? worst / meanY / rep.checked_error : 0.0);
     }
@@ -196,7 +196,7 @@ int main(int argc, char** argv)
                     if (m == BloomMethod::Auto) {
                         // Auto as the tool runs it, the blend included; its
                         // error is measured on that output, below.
-                        bloom(g, img, p, 0, &rep);
+                        bloom(g, img, p, &rep);
                         tm = std::min(tm, t());
                     } else {
                         bloom_glow(g, img, p, m, 0, &rep);
@@ -225,12 +225,12 @@ int main(int argc, char** argv)
                 note[0] = '\0';
                 if (m == BloomMethod::Auto)
                     std::snprintf(note, sizeof note, "output: chose %s (checked %.2g)",
-                                  bloom_method_name(rep.used), rep.checked_error);
+                                  name_of(kBloomMethods, rep.used), rep.checked_error);
                 if (rep.factor > 1)
                     std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
                                   " factor %d, %d bright, %d near", rep.factor, rep.splatted, rep.near);
                 std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %12.3g %12.3g %12.3g %s\n", w, h,
-                            radius, d, bloom_method_name(m), 1000 * tm, worst,
+                            radius, d, name_of(kBloomMethods, m), 1000 * tm, worst,
                             sum / (3 * pts.size()), worst_abs, note);
             }
         }

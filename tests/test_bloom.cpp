@@ -154,8 +154,8 @@ TEST(Bloom, DarkPixelsFarFromASunStayExact)
                     (far ? worst : near) = std::max(far ? worst : near, e);
                 }
             }
-        EXPECT_LT(worst, 1e-5) << bloom_method_name(m);  // dark, far from the sun
-        EXPECT_LT(near, 1e-5) << bloom_method_name(m);   // in the sun's glow
+        EXPECT_LT(worst, 1e-5) << name_of(kBloomMethods, m);  // dark, far from the sun
+        EXPECT_LT(near, 1e-5) << name_of(kBloomMethods, m);   // in the sun's glow
     }
 }
 
@@ -189,7 +189,7 @@ TEST(Bloom, SmallRadiusGivesTheInputBack)
         for (int y = 0; y < 5; ++y)
             for (int x = 0; x < 7; ++x)
                 for (int c = 0; c < 3; ++c)
-                    ASSERT_FLOAT_EQ(px(out, x, y, c), px(img, x, y, c)) << bloom_method_name(m);
+                    ASSERT_FLOAT_EQ(px(out, x, y, c), px(img, x, y, c)) << name_of(kBloomMethods, m);
     }
 }
 
@@ -208,7 +208,7 @@ TEST(Bloom, HardShapesMatchTheDefinition)
                     for (int c = 0; c < 3; ++c) {
                         ASSERT_TRUE(std::isfinite(px(g, x, y, c)));
                         ASSERT_NEAR(px(g, x, y, c), px(ref, x, y, c), 1e-5)
-                            << k.w << "x" << k.h << " " << bloom_method_name(m);
+                            << k.w << "x" << k.h << " " << name_of(kBloomMethods, m);
                     }
         }
     }
@@ -243,7 +243,7 @@ TEST(Bloom, EnergyIsKeptWithTheCentreAndNoBorders)
             for (int y = 0; y < h; ++y)
                 for (int x = 0; x < w; ++x)
                     in += px(img, x, y, c), out += px(g, x, y, c);
-            EXPECT_NEAR(out, in, 1e-5 * in) << bloom_method_name(m);
+            EXPECT_NEAR(out, in, 1e-5 * in) << name_of(kBloomMethods, m);
         }
     }
 }
@@ -283,7 +283,7 @@ TEST(Bloom, AutoStaysWithinItsTolerance)
     p.method = BloomMethod::Auto;
     BloomReport rep;
     OIIO::ImageBuf out;
-    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    ASSERT_TRUE(bloom(out, img, p, &rep));
     p.method = BloomMethod::Direct;
     OIIO::ImageBuf ref;
     ASSERT_TRUE(bloom(ref, img, p));
@@ -295,7 +295,7 @@ TEST(Bloom, AutoStaysWithinItsTolerance)
                 worst = std::max(worst, double(std::abs(px(out, x, y, c) - px(ref, x, y, c))));
         }
     mean /= 200 * 120;
-    EXPECT_LT(worst / mean, p.tolerance) << bloom_method_name(rep.used);
+    EXPECT_LT(worst / mean, p.tolerance) << name_of(kBloomMethods, rep.used);
 }
 
 TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
@@ -314,7 +314,7 @@ TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
     p.radius_px = 80;
     OIIO::ImageBuf out, ref;
     BloomReport rep;
-    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    ASSERT_TRUE(bloom(out, img, p, &rep));
     EXPECT_EQ(rep.used, BloomMethod::Fast);
     EXPECT_GT(rep.checked_error, 0.0);
     p.method = BloomMethod::Direct;
@@ -331,7 +331,7 @@ TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
     // A tolerance below fast's error sends auto to fft.
     p.method = BloomMethod::Auto;
     p.tolerance = rep.checked_error;
-    ASSERT_TRUE(bloom(out, img, p, 0, &rep));
+    ASSERT_TRUE(bloom(out, img, p, &rep));
     EXPECT_EQ(rep.used, BloomMethod::FFT);
 }
 
@@ -350,4 +350,68 @@ TEST(Bloom, RepeatedRunsAgreeBitForBit)
             ASSERT_EQ(max_rel(again, first), 0.0) << w << "x" << h << ", run " << run;
         }
     }
+}
+
+TEST(Bloom, RoiIsTheFullResultInsideAndTheSourceOutside)
+{
+    // The glow is that of the whole image; only the ROI's pixels change.
+    // Alpha stays, whatever the ROI.  With the origin off (0, 0), the
+    // pixels are those at (0, 0), moved.
+    const int w = 160, h = 100;
+    OIIO::ImageBuf img = make_image(w, h, 4, [](int x, int y, int c) {
+        return c == 3 ? 0.5f : 0.1f + hash01(x, y, c) + (x == 30 && y == 20 ? 100.0f : 0.0f);
+    });
+    const OIIO::ImageBuf at0 = img.copy(OIIO::TypeFloat);
+    img.set_origin(-7, 5);
+    const OIIO::ROI roi(20, 90, 10, 60);  // in image coordinates: x -7..152, y 5..104
+    BloomParams p;
+    p.radius_px = 70;  // fast at factor 2
+    for (const auto& m : kBloomMethods) {
+        p.method = m.value;
+        OIIO::ImageBuf full, part, inplace = img.copy(OIIO::TypeFloat), gfull, gpart, full0;
+        BloomReport rfull, rpart;
+        ASSERT_TRUE(bloom(full, img, p, &rfull));
+        ASSERT_TRUE(bloom(full0, at0, p));
+        ASSERT_TRUE(bloom(part, img, p, &rpart, roi));
+        ASSERT_TRUE(bloom(inplace, inplace, p, nullptr, roi));
+        ASSERT_TRUE(bloom_glow(gfull, img, p, m.value));
+        ASSERT_TRUE(bloom_glow(gpart, img, p, m.value, 0, nullptr, roi));
+        EXPECT_EQ(rpart.used, rfull.used) << m.name;
+        EXPECT_EQ(part.roi(), img.roi());
+        int changed = 0;
+        for (int y = img.ybegin(); y < img.yend(); ++y)
+            for (int x = img.xbegin(); x < img.xend(); ++x) {
+                const bool in = x >= roi.xbegin && x < roi.xend && y >= roi.ybegin && y < roi.yend;
+                for (int c = 0; c < 4; ++c) {
+                    const float want = in ? px(full, x, y, c) : px(img, x, y, c);
+                    const float gwant = in ? px(gfull, x, y, c) : px(img, x, y, c);
+                    ASSERT_EQ(px(part, x, y, c), want) << m.name << " " << x << "," << y << "," << c;
+                    ASSERT_EQ(px(inplace, x, y, c), want) << m.name << " " << x << "," << y;
+                    ASSERT_EQ(px(gpart, x, y, c), gwant) << m.name << " " << x << "," << y;
+                    changed += px(part, x, y, c) != px(img, x, y, c);
+                    ASSERT_EQ(px(full, x, y, c), px(full0, x + 7, y - 5, c)) << m.name;
+                }
+            }
+        EXPECT_GT(changed, 3 * 60 * 40) << m.name;  // the ROI did glow
+    }
+    // A ROI partly outside the image is clipped to it.
+    OIIO::ImageBuf a, b;
+    p.method = BloomMethod::FFT;
+    ASSERT_TRUE(bloom(a, img, p, nullptr, OIIO::ROI(100, 400, -50, 30)));
+    ASSERT_TRUE(bloom(b, img, p));
+    for (int x = img.xbegin(); x < img.xend(); ++x)
+        EXPECT_EQ(px(a, x, 20, 0), x >= 100 ? px(b, x, 20, 0) : px(img, x, 20, 0)) << x;
+}
+
+TEST(Bloom, ErrorsNameTheFunction)
+{
+    BloomParams p;
+    OIIO::ImageBuf out;
+    EXPECT_FALSE(bloom(out, make_image(8, 8, 1, [](int, int, int) { return 1.0f; }), p));
+    EXPECT_EQ(out.geterror(), "bloom: needs 3 colour channels, has 1");
+    OIIO::ImageBuf half(OIIO::ImageSpec(8, 8, 3, OIIO::TypeHalf));
+    EXPECT_FALSE(bloom(out, half, p));
+    EXPECT_EQ(out.geterror().rfind("bloom: needs float pixels in memory", 0), 0u);
+    EXPECT_FALSE(bloom_glow(out, OIIO::ImageBuf(), p, BloomMethod::Direct));
+    EXPECT_EQ(out.geterror(), "bloom_glow: no source image");
 }

@@ -1,37 +1,13 @@
 // hdrbloom's public functions (bloom.h): the source S from the input, the
 // glow by the method asked for (direct.cpp, fft.cpp, fast.cpp, auto.cpp),
-// and the blend.
+// and the blend into the region of interest.
 #include "bloom_pvt.h"
+
+#include "hdrfilm/algo.h"
 
 namespace hdrfilm {
 
 using namespace OIIO;
-
-bool parse_bloom_method(const std::string& s, BloomMethod& m)
-{
-    if (s == "direct")
-        m = BloomMethod::Direct;
-    else if (s == "fft")
-        m = BloomMethod::FFT;
-    else if (s == "fast")
-        m = BloomMethod::Fast;
-    else if (s == "auto")
-        m = BloomMethod::Auto;
-    else
-        return false;
-    return true;
-}
-
-const char* bloom_method_name(BloomMethod m)
-{
-    switch (m) {
-    case BloomMethod::Direct: return "direct";
-    case BloomMethod::FFT: return "fft";
-    case BloomMethod::Fast: return "fast";
-    case BloomMethod::Auto: return "auto";
-    }
-    return "?";
-}
 
 double bloom_radius_px(const BloomParams& p, int w, int h)
 {
@@ -88,75 +64,62 @@ void compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int
     }
 }
 
-// `dst` = the blend out = (1 - w) in + w bloom, or with a threshold
-// out = in + w bloom, or the glow alone; channels past the third copied.
-void write_result(ImageBuf& dst, const ImageBuf& src, const Source& s, const std::vector<float> g[3],
+// roi's pixels of `dst` (src's pixels, or src itself): the blend
+// out = (1 - w) in + w bloom, or with a threshold out = in + w bloom, or
+// the glow alone.  Channels past the third are left as they are.
+void write_result(ImageBuf& dst, const ROI& roi, const Source& s, const std::vector<float> g[3],
                   const BloomParams& p, bool blend, int nthreads)
 {
-    ImageSpec spec = src.spec();
-    spec.set_format(TypeFloat);
-    ImageBuf out(spec);
-    const ROI roi = src.roi();
-    const int nch = src.nchannels();
+    const ROI all = dst.roi();  // S's pixel (0, 0) is dst's (xbegin, ybegin)
+    const int nch = dst.nchannels();
     const double w = p.weight;
-    parallel_rows(0, s.h, nthreads, [&](int64_t y) {
-        const float* in = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
-        float* o = static_cast<float*>(out.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
-        for (int x = 0; x < s.w; ++x, in += nch, o += nch) {
-            const size_t i = size_t(y) * s.w + x;
-            for (int c = 0; c < nch; ++c) {
-                if (c >= 3) {
-                    o[c] = in[c];  // alpha and others, as they were
-                } else if (!blend) {
+    parallel_rows(roi.ybegin, roi.yend, nthreads, [&](int64_t y) {
+        float* o = static_cast<float*>(dst.pixeladdr(roi.xbegin, int(y)));
+        for (int x = roi.xbegin; x < roi.xend; ++x, o += nch) {
+            const size_t i = size_t(y - all.ybegin) * s.w + (x - all.xbegin);
+            for (int c = 0; c < 3; ++c) {
+                if (!blend) {
                     o[c] = g[c][i];
                 } else {
-                    double v = p.threshold >= 0 ? in[c] + w * g[c][i]
-                                                : (1 - w) * in[c] + w * g[c][i];
+                    double v = p.threshold >= 0 ? o[c] + w * g[c][i]
+                                                : (1 - w) * o[c] + w * g[c][i];
                     o[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
                 }
             }
         }
     });
-    dst = std::move(out);
+}
+
+// bloom() and bloom_glow(): the glow from all of src, into roi of dst.
+bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod method, int factor,
+         bool blend, BloomReport* report, ROI roi, int nthreads, const char* name)
+{
+    if (!prep(dst, src, roi, 3, name))
+        return false;
+    const Source s = make_source(src, p, nthreads);  // before dst is written: it may be src
+    BloomReport rep;
+    std::vector<float> g[3];
+    compute_glow(s, p, method, factor, nthreads, g, rep);
+    write_result(dst, roi, s, g, p, blend, nthreads);
+    if (report)
+        *report = rep;
+    return true;
 }
 
 }  // namespace
 }  // namespace bloom_pvt
 
-using namespace bloom_pvt;
-
-bool bloom_glow(ImageBuf& glow, const ImageBuf& src, const BloomParams& p, BloomMethod method,
-                int nthreads, BloomReport* report, int fast_factor)
+bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomReport* report,
+           ROI roi, int nthreads)
 {
-    if (src.nchannels() < 3 || src.spec().format != TypeFloat) {
-        glow.errorfmt("bloom needs a float image with 3 colour channels");
-        return false;
-    }
-    Source s = make_source(src, p, nthreads);
-    std::vector<float> g[3];
-    BloomReport rep;
-    compute_glow(s, p, method, fast_factor, nthreads, g, rep);
-    if (report)
-        *report = rep;
-    write_result(glow, src, s, g, p, false, nthreads);
-    return true;
+    return bloom_pvt::run(dst, src, p, p.method, 0, true, report, roi, nthreads, "bloom");
 }
 
-bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, int nthreads,
-           BloomReport* report)
+bool bloom_glow(ImageBuf& glow, const ImageBuf& src, const BloomParams& p, BloomMethod method,
+                int fast_factor, BloomReport* report, ROI roi, int nthreads)
 {
-    if (src.nchannels() < 3 || src.spec().format != TypeFloat) {
-        dst.errorfmt("bloom needs a float image with 3 colour channels");
-        return false;
-    }
-    Source s = make_source(src, p, nthreads);
-    std::vector<float> g[3];
-    BloomReport rep;
-    compute_glow(s, p, p.method, 0, nthreads, g, rep);
-    if (report)
-        *report = rep;
-    write_result(dst, src, s, g, p, true, nthreads);
-    return true;
+    return bloom_pvt::run(glow, src, p, method, fast_factor, false, report, roi, nthreads,
+                          "bloom_glow");
 }
 
 }  // namespace hdrfilm

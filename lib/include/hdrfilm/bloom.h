@@ -1,4 +1,4 @@
-// The glow filter of pbrt's imaging pipeline (hdrbloom).
+// The glow filter of pbrt's imaging pipeline (hdrbloom; lib/bloom/).
 //
 // Kernel f(r) = (1 - r/d)^4 for r < d, 0 beyond, r in pixels.  Each output
 // pixel is the f-weighted mean of the other pixels (the centre is left out
@@ -8,17 +8,25 @@
 //   out = (1 - w) in + w bloom,
 // S the input (or, with a threshold T, each pixel's excess above T in
 // relative luminance, S = in max(0, Y - T) / Y, added: out = in + w bloom).
+//
+// The functions follow the rules of algo.h (float pixels in memory, ROI,
+// in place, nthreads, "name: what" errors), with one more: the glow is
+// always that of all of `src`, whatever the ROI.
 #pragma once
 
-#include <OpenImageIO/imagebuf.h>
+#include "hdrfilm/names.h"
 
-#include <string>
+#include <OpenImageIO/imagebuf.h>
 
 namespace hdrfilm {
 
 enum class BloomMethod { Direct, FFT, Fast, Auto };
-bool parse_bloom_method(const std::string& s, BloomMethod& m);
-const char* bloom_method_name(BloomMethod m);
+
+/// --method's names.
+inline constexpr Name<BloomMethod> kBloomMethods[] = {{BloomMethod::Direct, "direct"},
+                                                      {BloomMethod::FFT, "fft"},
+                                                      {BloomMethod::Fast, "fast"},
+                                                      {BloomMethod::Auto, "auto"}};
 
 struct BloomParams {
     double radius = 0.2;     ///< d as a fraction of max(width, height) / 2 (pbrt's)
@@ -37,20 +45,24 @@ double bloom_radius_px(const BloomParams& p, int w, int h);
 struct BloomReport {
     BloomMethod used = BloomMethod::Direct;
     int factor = 1;          ///< fast: the reduction factor
-    int splatted = 0;        ///< fast: bright pixels summed directly over the disc
+    int splatted = 0;        ///< fft, fast: bright pixels summed directly over the disc
     int near = 0;            ///< fast: pixels whose near field is corrected exactly
     double checked_error = 0;  ///< auto: largest sampled error / mean luminance
 };
 
-/// ImageBufAlgo-shaped: `dst` = the bloomed `src` (float, first three
-/// channels glow; others, such as alpha, are copied).  False on error.
+/// `dst` = the bloomed `src`, by p.method, in `roi` (the first three
+/// channels glow; others, such as alpha, are copied).  False, with
+/// "bloom: what" on `dst`, unless `src` has float pixels in memory and at
+/// least 3 channels.
 bool bloom(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const BloomParams& p,
-           int nthreads = 0, BloomReport* report = nullptr);
+           BloomReport* report = nullptr, OIIO::ROI roi = {}, int nthreads = 0);
 
-/// The glow image alone (before blending), by one method; auto is not
-/// accepted here.  For tests and benchmarks.
+/// The glow image alone (before blending), by `method`, auto included (it
+/// chooses as in bloom()); fast at `fast_factor` when > 0, else its own.
+/// Otherwise as bloom(), errors "bloom_glow: what".  For tests and
+/// benchmarks.
 bool bloom_glow(OIIO::ImageBuf& glow, const OIIO::ImageBuf& src, const BloomParams& p,
-                BloomMethod method, int nthreads = 0, BloomReport* report = nullptr,
-                int fast_factor = 0);
+                BloomMethod method, int fast_factor = 0, BloomReport* report = nullptr,
+                OIIO::ROI roi = {}, int nthreads = 0);
 
 }  // namespace hdrfilm

@@ -3,8 +3,6 @@
 #include "hdrfilm/bloom.h"
 #include "hdrfilm/tool.h"
 
-#include <OpenImageIO/strutil.h>
-
 #include <cstdio>
 
 using namespace hdrfilm;
@@ -43,9 +41,6 @@ int main(int argc, const char** argv)
     p.tolerance = tool.number("--tolerance", tolerance, 1e-9, 1);
 
     OIIO::ImageBuf img = tool.read_input();
-    if (img.nchannels() < 3)
-        tool.fail(tool.input(), OIIO::Strutil::fmt::format("needs 3 colour channels, has {}",
-                                                           img.nchannels()));
     std::string err;
     if (!tool.colors().luminance_weights(tool.input_colorspace(img), p.luma, err))
         tool.fail(tool.input(), err);

@@ -63,7 +63,7 @@ int main(int argc, const char** argv)
     // A film for each frame, and its image, in --to's colour space.
     Film film;
     std::vector<std::string> names;
-    std::string colorspace, label;
+    std::string colorspace, label, vlabel;  // vlabel: "frame 2: " in -v lines
     auto start = [&](int xres, int yres, const std::vector<std::string>& ch, int alpha,
                      const std::string& cs, const std::string& frame_label) {
         film_p.xres = xres, film_p.yres = yres;
@@ -98,10 +98,10 @@ int main(int argc, const char** argv)
             tool.warn(format("{}: {} samples outside the film and {} with NaN/Inf skipped", label,
                              film.outside(), film.nonfinite()));
         if (report && tool.verbose())
-            std::fprintf(stderr, "hdrfilter: %lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
+            std::fprintf(stderr, "hdrfilter: %s%lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
                                  "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
-                         (long long)film.samples(), (long long)film.outside(), (long long)film.nonfinite(),
-                         f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table, (long long)zero_weight);
+                         vlabel.c_str(), (long long)film.samples(), (long long)film.outside(),
+                         (long long)film.nonfinite(), f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table, (long long)zero_weight);
         return img;
     };
     // An image (or a sequence): each pixel a sample at its centre, mapped
@@ -150,6 +150,7 @@ int main(int argc, const char** argv)
         const SampleHeader& h = reader.header();
         const std::string fl = reader.frame_index() > 1 ? format("{} (frame {})", in, reader.frame_index()) : in;
         start(h.width, h.height, h.channels, h.alpha_channel(), h.colorspace, fl);
+        vlabel = reader.frame_label();
         Frame fr;
         fr.index = reader.frame_index();
         fr.number = h.frame;
@@ -159,12 +160,15 @@ int main(int argc, const char** argv)
             tool.fail(in, err);
         tool.mark(format("{}{} samples", reader.frame_label(), film.samples()));
         fr.image = result(true);
+        if (!one_file)  // written now, while the renderer may still be rendering the next
+            tool.emit(std::move(fr));
         if (!reader.next_frame(more, err))
             tool.fail(in, err);
         if (more && one_file)  // refused before anything is written
             tool.usage_error(format("several frames to one file '{}': give -o a frame pattern "
                                     "(out.#.exr) or - (several frames, one stream)", tool.output()));
-        tool.emit(std::move(fr));
+        if (one_file)
+            tool.emit(std::move(fr));
     }
     tool.finish();
     return kExitOk;

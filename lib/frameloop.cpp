@@ -281,7 +281,9 @@ private:
             }
             const std::string label = index == 1 ? "-" : format("- (frame {})", index);
             if (r < 0) {
-                give_error("-", err);
+                // The first frame of a stream is the input: its place goes without saying.
+                const std::string first = "frame 1 (byte 0): ";
+                give_error("-", err.compare(0, first.size(), first) == 0 ? err.substr(first.size()) : err);
                 break;
             }
             ReadItem it;

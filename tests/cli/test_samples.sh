@@ -85,7 +85,7 @@ check "the tiny renderer's two frames" bash -c "python3 '$SRC/docs/examples/tiny
     && split2 '$T/tiny.exr' '$T/t1.exr' '$T/t2.exr' && iinfo '$T/t1.exr' | grep -q '320 x  200' \
     && iinfo '$T/t2.exr' | grep -q '320 x  200' && ! same '$T/t1.exr' '$T/t2.exr'"
 
-expect_error 2 "^hdrfilter: 2 frames or more need a frame pattern in -o, or -o -" "$T/o.exr" -- hdrfilter "$T/two.txt" -o "$T/o.exr"
+expect_error 2 "^hdrfilter: several frames to one file '.*o.exr': give -o a frame pattern" "$T/o.exr" -- hdrfilter "$T/two.txt" -o "$T/o.exr"
 { header text 8000; cat "$T/a.rec"; header text 7000; cat "$T/b.rec"; } > "$T/short.txt"
 expect_error 1 "^hdrfilter: $T/short.txt: frame 2: the stream ends after 6000 of 7000 records" "" -- hdrfilter "$T/short.txt"
 { header binary 8000; tobin < "$T/a.rec"; printf 'oops'; } > "$T/junk.bin"

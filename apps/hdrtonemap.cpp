@@ -1,6 +1,5 @@
 // hdrtonemap: tone reproduction, pbrt's four operators and their peers.
 // The algorithms are lib/tonemap/*.cpp; the common model is docs/tonemap.md.
-#include "hdrfilm/sequence.h"
 #include "hdrfilm/tonemap.h"
 #include "hdrfilm/tool.h"
 
@@ -60,55 +59,27 @@ int main(int argc, const char** argv)
     p.nonlinear.white = p.reinhard02.white;  // one option, two operators' parameters
     p.reinhard02_local.key = p.reinhard02.key;
 
-    ToneStats shot;  // --stats-in's
+    ShotStats shot;
     std::string bad, err;
-    if (!stats_in.empty()) {
-        std::vector<SequenceFile> files;  // patterns: st.#.json
-        if (!expand_names(stats_in, tool.frames(), files, bad, err))
-            tool.fail(bad, err);
-        stats_in.clear();
-        for (const auto& f : files)
-            stats_in.push_back(f.path);
-        if (!read_stats(stats_in, shot, bad, err))
-            tool.fail(bad, err);
-        if (tone_needs_fovea(p.op) && shot.fovea_hist.empty())
-            tool.fail(stats_in[0], "has no ward97 histogram (written by an older --stats-out?)");
-    }
-
+    if (!shot.open(p, stats_in, tool.frames(), adapt, stats_out, bad, err))
+        bad.empty() ? tool.usage_error(err) : tool.fail(bad, err);
     // Statistics files merged into one, without an image (a shot's merge step).
     if (!stats_in.empty() && !stats_out.empty() && !tool.input_given() && !tool.given("-o")) {
-        if (!write_stats(stats_out, shot, err))
+        if (!write_stats(stats_out, shot.shot(), err))
             tool.fail(stats_out, err);
         return kExitOk;
     }
-    if (!stats_in.empty() && adapt > 0)
-        tool.usage_error("--stats-in and --adapt-frames are alternatives; give one");
-    // The frame's own statistics: for --stats-out, for the adaptation, or
-    // for the operator when no shot statistics replace them (linear and
-    // durand02 use none).
-    const bool uses_stats = !(p.op == ToneOp::Linear || p.op == ToneOp::Durand02);
-    const bool per_frame_stats = has_frame_pattern(stats_out);
     const bool map = stats_out.empty() || tool.given("-o");
-    ToneAdaptation adaptation(std::max(adapt, 1.0));
-    ToneStats run_stats;  // --stats-out of the whole run
-    int frames = tool.run([&](Frame& f) {
+    tool.run([&](Frame& f) {
         float w[3];
+        ToneStats stats;
+        Luminance L;
         if (!tool.colors().luminance_weights(tool.input_colorspace(f.image, f.label), w, err))
             tool.fail(f.label, err);
-        ToneStats stats = shot;
-        if (!stats_out.empty() || adapt > 0 || (stats_in.empty() && (uses_stats || tool.verbose())))
-            stats = frame_stats(f.image, w, p, !stats_out.empty(), tool.threads());
-        if (per_frame_stats && !write_stats(frame_name(stats_out, f.number), stats, err))
-            tool.fail(frame_name(stats_out, f.number), err);
-        if (!stats_out.empty())
-            run_stats.merge(stats);
-        if (adapt > 0)
-            stats = adaptation.next(stats);
-        else if (!stats_in.empty())
-            stats = shot;
+        if (!shot.frame(f.image, w, f.number, tool.verbose(), stats, L, bad, err, tool.threads()))
+            tool.fail(bad, err);
         tool.mark("statistics");
-        f.write = map;
-        if (!map)
+        if (!(f.write = map))
             return;
         if (tool.verbose())
             std::fprintf(stderr,
@@ -117,12 +88,11 @@ int main(int argc, const char** argv)
                          tone_op_name(p.op), (long long)stats.count, stats.log_average(),
                          stats.log_average() / p.common.scene_nits, stats.ymin, stats.ymax,
                          p.reinhard02.key, w[0], w[1], w[2]);
-        if (!tonemap(f.image, f.image, p, w, &stats, {}, tool.threads()))
+        if (!tonemap(f.image, f.image, p, w, &stats, {}, tool.threads(), L.Yr.empty() ? nullptr : &L))
             tool.fail(f.label, f.image.geterror());
         tool.mark(std::string("operator ") + tone_op_name(p.op));
     });
-    if (!stats_out.empty() && !per_frame_stats && !write_stats(stats_out, run_stats, err))
-        tool.fail(stats_out, err);
-    (void)frames;
+    if (!shot.finish(bad, err))
+        tool.fail(bad, err);
     return kExitOk;
 }

@@ -39,6 +39,7 @@ add_library(hdrfilm SHARED
   tonemap/nonlinear.cpp
   tonemap/reinhard02.cpp
   tonemap/reinhard02_local.cpp
+  tonemap/shot.cpp
   tonemap/contrast.cpp
   tonemap/ward97.cpp
 )

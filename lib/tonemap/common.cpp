@@ -375,12 +375,14 @@ std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const Tone
 }
 
 ToneStats frame_stats(const ImageBuf& img, const float w[3], const ToneParams& p, bool fovea,
-                      int nthreads)
+                      int nthreads, Luminance* L_out)
 {
     Luminance L = luminance(img, w, nthreads);
     ToneStats s = compute_stats(L, p.common.scene_nits, nthreads);
     if (fovea || tone_needs_fovea(p.op))
         add_fovea_stats(s, L, p.common.scene_nits, p.ward97.fov);
+    if (L_out)
+        *L_out = std::move(L);
     return s;
 }
 
@@ -416,7 +418,7 @@ bool write_stats(const std::string& path, const ToneStats& s, std::string& err)
 }
 
 bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const float w[3],
-             const ToneStats* stats, ROI roi, int nthreads)
+             const ToneStats* stats, ROI roi, int nthreads, const Luminance* given)
 {
     if (!prep(dst, src, roi, 3, "tonemap"))
         return false;
@@ -427,7 +429,11 @@ bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const floa
     if (!whole)
         cut = ImageBufAlgo::cut(dst, roi, nthreads);
     ImageBuf& region = whole ? dst : cut;
-    Luminance L = luminance(region, w, nthreads);
+    Luminance computed;
+    const bool reuse = whole && given && given->width == roi.width() && given->height == roi.height();
+    if (!reuse)
+        computed = luminance(region, w, nthreads);
+    const Luminance& L = reuse ? *given : computed;
     ToneStats own;
     if (!stats) {
         own = compute_stats(L, p.common.scene_nits, nthreads);

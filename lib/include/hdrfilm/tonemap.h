@@ -162,6 +162,36 @@ struct ToneParams {
 /// Whether the operator needs the foveal histogram.
 inline bool tone_needs_fovea(ToneOp op) { return op == ToneOp::Ward97; }
 
+/// The statistics of a shot's frames (lib/tonemap/shot.cpp), as hdrtonemap's
+/// options ask: the shot's merged files (--stats-in, patterns allowed), each
+/// frame's own, or adapted over the stream (--adapt-frames); and what
+/// --stats-out writes: one file per frame for a pattern, else the run's
+/// statistics merged, at finish().
+class ShotStats {
+public:
+    /// False with `bad` (a file, or "" for a usage error) and `err`.
+    bool open(const ToneParams& p, const std::vector<std::string>& stats_in,
+              const std::vector<int>& frames, double adapt_frames, const std::string& stats_out,
+              std::string& bad, std::string& err);
+    /// The statistics to map frame `number` (`img`, weights `w`) with.
+    /// `L` receives the frame's luminance when it was computed (else it is
+    /// left empty), for tonemap() to reuse.
+    bool frame(const OIIO::ImageBuf& img, const float w[3], int number, bool verbose,
+               ToneStats& out, Luminance& L, std::string& bad, std::string& err,
+               int nthreads = 0);
+    bool finish(std::string& bad, std::string& err);
+    /// --stats-in's merged statistics.
+    const ToneStats& shot() const { return m_shot; }
+
+private:
+    ToneParams m_p;
+    ToneStats m_shot, m_run;
+    bool m_have_shot = false;
+    double m_adapt = 0;
+    std::string m_out;
+    ToneAdaptation m_adaptation{1};
+};
+
 /// The per-pixel scale (out = rgb * scale) of the operator, for luminance
 /// `L` with statistics `s` (the frame's own, or a shot's).  Finite and
 /// >= 0 for finite input.
@@ -176,8 +206,9 @@ void apply_tone_scale(OIIO::ImageBuf& img, const Luminance& L, const std::vector
 /// The statistics mapping `img` by `p.op` uses: its luminance (weights
 /// `w`) through compute_stats, plus the foveal histogram when `fovea` (ward97,
 /// or a statistics file that must serve every operator).
+/// `L`, if given, receives the luminance (for tonemap() to reuse).
 ToneStats frame_stats(const OIIO::ImageBuf& img, const float w[3], const ToneParams& p,
-                      bool fovea, int nthreads = 0);
+                      bool fovea, int nthreads = 0, Luminance* L = nullptr);
 
 /// Statistics files (JSON, ToneStats::to_json): `paths` read and merged
 /// into `s` (a shot); false with `bad` the file and `err` the reason.
@@ -189,10 +220,11 @@ bool write_stats(const std::string& path, const ToneStats& s, std::string& err);
 /// ImageBufAlgo-shaped (algo.h): `dst` = `src` tone mapped by `p.op` within
 /// `roi` (statistics from that region unless `stats` is given).  `w`: the
 /// luminance weights of `src`'s colour space (ColorConfig::luminance_weights).
-/// Errors: "tonemap: ..." on `dst`.
+/// Errors: "tonemap: ..." on `dst`.  `L`, if given, is `src`'s luminance
+/// over the whole image (luminance(src, w)), saving a pass.
 bool tonemap(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ToneParams& p,
              const float w[3], const ToneStats* stats = nullptr, OIIO::ROI roi = {},
-             int nthreads = 0);
+             int nthreads = 0, const Luminance* L = nullptr);
 
 // One ImageBufAlgo-shaped function per operator (lib/tonemap/<name>.cpp).
 bool tonemap_linear(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const LinearParams& p,

@@ -1,6 +1,7 @@
 // hdrfilter: the film against a plain evaluation of its definition, and
 // pbrt's rules (footprint, table, crop, extent, alpha).
 #include "hdrfilm/film.h"
+#include "film_util.h"
 #include "util.h"
 
 #include <limits>
@@ -13,32 +14,7 @@ namespace {
 
 const char* kFilters[] = {"box", "triangle", "gaussian", "mitchell", "sinc", "lanczos"};
 
-std::unique_ptr<Filter> make(const std::string& name, double width = -1)
-{
-    FilterParams p;
-    p.name = name;
-    p.xwidth = p.ywidth = width;
-    std::string err;
-    auto f = Filter::create(p, err);
-    EXPECT_TRUE(f) << err;
-    return f;
-}
 
-// Random records (x, y, value...) over a w x h raster.
-std::vector<float> random_samples(int n, int w, int h, int nch, unsigned seed,
-                                  const std::function<float(float, float, int)>& L)
-{
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> ux(0, float(w)), uy(0, float(h));
-    std::vector<float> r;
-    for (int i = 0; i < n; ++i) {
-        float x = ux(rng), y = uy(rng);
-        r.push_back(x), r.push_back(y);
-        for (int c = 0; c < nch; ++c)
-            r.push_back(L(x, y, c));
-    }
-    return r;
-}
 
 // The definition, plainly in double: I = sum f L / sum f over the samples
 // whose footprint holds the pixel, |i - (x - 0.5)| <= xw; with pbrt's table

@@ -1,23 +1,10 @@
 // hdrfilter's reconstruction filters: pbrt's defaults and shapes.
 #include "hdrfilm/filters.h"
+#include "film_util.h"
 #include "util.h"
 
 using namespace hdrfilm;
-
-namespace {
-
-std::unique_ptr<Filter> make(const std::string& name, double width = -1)
-{
-    FilterParams p;
-    p.name = name;
-    p.xwidth = p.ywidth = width;
-    std::string err;
-    auto f = Filter::create(p, err);
-    EXPECT_TRUE(f) << err;
-    return f;
-}
-
-}  // namespace
+using namespace hdrfilm_test;
 
 TEST(Filters, DefaultsAndShapes)
 {

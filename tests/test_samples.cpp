@@ -2,6 +2,7 @@
 // and telling a stream from an image.
 #include "hdrfilm/film.h"
 #include "hdrfilm/samples.h"
+#include "film_util.h"
 #include "util.h"
 
 #include <atomic>
@@ -17,21 +18,6 @@ using namespace hdrfilm_test;
 
 namespace {
 
-// Random records (x, y, value...) over a w x h raster.
-std::vector<float> random_samples(int n, int w, int h, int nch, unsigned seed,
-                                  const std::function<float(float, float, int)>& L)
-{
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> ux(0, float(w)), uy(0, float(h));
-    std::vector<float> r;
-    for (int i = 0; i < n; ++i) {
-        float x = ux(rng), y = uy(rng);
-        r.push_back(x), r.push_back(y);
-        for (int c = 0; c < nch; ++c)
-            r.push_back(L(x, y, c));
-    }
-    return r;
-}
 
 std::string temp_file(const std::string& content)
 {

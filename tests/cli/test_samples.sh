@@ -9,26 +9,7 @@ trap 'rm -rf "$T"' EXIT
 export PATH="$BIN:$PATH"
 unset OCIO
 
-pass=0 fail=0
-ok()  { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
-check() {  # check DESCRIPTION COMMAND...: passes when the command succeeds
-    local what=$1; shift
-    if "$@"; then ok; else bad "$what"; fi
-}
-# expect_error CODE PATTERN OUTPUT -- COMMAND...: the command exits CODE, prints
-# exactly one line on stderr matching PATTERN, and leaves no OUTPUT file.
-expect_error() {
-    local code=$1 pattern=$2 out=$3; shift 4
-    local err rc
-    err=$("$@" 2>&1 >/dev/null); rc=$?
-    local lines; lines=$(printf '%s\n' "$err" | grep -c .)
-    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
-    if [ "$lines" -ne 1 ]; then bad "$lines stderr lines, wanted 1: $* -> $err"; return; fi
-    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
-    if [ -n "$out" ] && [ -e "$out" ]; then bad "output $out was written: $*"; return; fi
-    ok
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 # split2 FILE A B: FILE, two EXRs of equal size one after the other, into A and B.
 split2() {
     local n; n=$(( $(stat -c %s "$1") / 2 ))
@@ -91,5 +72,4 @@ expect_error 1 "^hdrfilter: $T/short.txt: frame 2: the stream ends after 6000 of
 { header binary 8000; tobin < "$T/a.rec"; printf 'oops'; } > "$T/junk.bin"
 expect_error 1 "^hdrfilter: -: frame 1: 4 bytes after its 8000 records are not a new header" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/junk.bin'"
 
-echo "cli_samples: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish cli_samples

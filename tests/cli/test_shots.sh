@@ -13,20 +13,7 @@ export PATH="$BIN:$PATH"
 unset OCIO
 cd "$T"
 
-pass=0 fail=0
-ok()  { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
-check() { local what=$1; shift; if "$@"; then ok; else bad "$what"; fi; }
-# expect_error CODE PATTERN -- COMMAND...: exit CODE, one stderr line matching PATTERN
-expect_error() {
-    local code=$1 pattern=$2; shift 3
-    local err rc
-    err=$("$@" 2>&1 >/dev/null); rc=$?
-    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
-    if [ "$(printf '%s\n' "$err" | grep -c .)" -ne 1 ]; then bad "not one stderr line: $* -> $err"; return; fi
-    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
-    ok
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 same() { cmp -s "$1" "$2"; }
 
 # A small shot: six frames of different exposure, one of another size and
@@ -121,27 +108,27 @@ check "several names are a sequence, numbered by their frames" bash -c "[ -f pat
 hdrtonemap --stats-in 'st-none.#.json' "$IMG" > /dev/null 2> nomatch.txt
 check "--stats-in pattern matching nothing is an error" grep -q "no file matches" nomatch.txt
 for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x"; do
-    expect_error 2 "^hdrgamma: --frames: '$spec'" -- hdrgamma 'pat/h.#.exr' --frames "$spec"
+    expect_error 2 "^hdrgamma: --frames: '$spec'" "" -- hdrgamma 'pat/h.#.exr' --frames "$spec"
 done
-expect_error 2 "^hdrgamma: --frames selects frames of a pattern" -- hdrgamma "$IMG" --frames 1-3
-expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
+expect_error 2 "^hdrgamma: --frames selects frames of a pattern" "" -- hdrgamma "$IMG" --frames 1-3
+expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" "" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
 check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
-expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" -- hdrgamma 'pat/z.#.exr' -o 'x.#.exr'
-expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" -- hdrgamma 'pat/h.#.exr' -o one1.exr
-expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
+expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" "" -- hdrgamma 'pat/z.#.exr' -o 'x.#.exr'
+expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" "" -- hdrgamma 'pat/h.#.exr' -o one1.exr
+expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" "" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
 check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"
 
 # --- bad input in the middle of a stream -------------------------------------
 head -c 5000 shot/f.0002.exr > trunc.exr
 rm -rf bad; mkdir bad
-expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): truncated" -- bash -c "cat shot/f.0001.exr trunc.exr | hdrgamma -o 'bad/o.#.exr'"
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): truncated" "" -- bash -c "cat shot/f.0001.exr trunc.exr | hdrgamma -o 'bad/o.#.exr'"
 check "truncated frame 2: frame 1 written whole, nothing else" \
     bash -c "hdrgamma shot/f.0001.exr -o want.exr && cmp -s bad/o.0001.exr want.exr && [ \$(ls -A bad | wc -l) = 1 ]"
 rm -rf bad; mkdir bad
-expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): " -- bash -c "cat shot/f.0001.exr trunc.exr shot/f.0003.exr | hdrgamma -o 'bad/o.#.exr'"
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): " "" -- bash -c "cat shot/f.0001.exr trunc.exr shot/f.0003.exr | hdrgamma -o 'bad/o.#.exr'"
 check "truncated frame 2: frame 1 written whole, nothing else" \
     bash -c "hdrgamma shot/f.0001.exr -o want.exr && cmp -s bad/o.0001.exr want.exr && [ \$(ls -A bad | wc -l) = 1 ]"
-expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): not an OpenEXR or PFM frame" -- bash -c "(cat shot/f.0001.exr; echo garbage; cat shot/f.0002.exr) | hdrgamma > bad/s.exr"
+expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): not an OpenEXR or PFM frame" "" -- bash -c "(cat shot/f.0001.exr; echo garbage; cat shot/f.0002.exr) | hdrgamma > bad/s.exr"
 hdrgamma shot/f.0001.exr > want1.exr
 check "garbage after frame 1: the stream ends after frame 1, complete" same bad/s.exr want1.exr
 
@@ -165,12 +152,12 @@ hdrtonemap --stats-in st.0001.json st.0002.json st.0003.json st.0004.json st.000
 check "--stats-in maps every frame with the shot's statistics" same m1.0004.exr m2.exr
 # --adapt-frames: a constant shot gives constant output.
 for i in 1 2 3 4; do cat src.2.exr; done | hdrtonemap --adapt-frames 3 -o 'const.#.exr'
-expect_error 1 "^hdrgamma: - \\(frame 2\\): frame number 2 again: rep.0002.exr is written already" -- \
+expect_error 1 "^hdrgamma: - \\(frame 2\\): frame number 2 again: rep.0002.exr is written already" "" -- \
     bash -c "cat shot/f.0002.exr shot/f.0002.exr | hdrgamma -o 'rep.#.exr'"
 
 check "--adapt-frames on a constant shot: every frame as the first" \
     bash -c "for i in 2 3 4; do idiff -q -a -fail 0 const.0001.exr const.000\$i.exr > /dev/null || exit 1; done"
-expect_error 2 "^hdrtonemap: --stats-in and --adapt-frames are alternatives" -- hdrtonemap --adapt-frames 3 --stats-in run.json "$IMG"
+expect_error 2 "^hdrtonemap: --stats-in and --adapt-frames are alternatives" "" -- hdrtonemap --adapt-frames 3 --stats-in run.json "$IMG"
 
 # --- progress ----------------------------------------------------------------
 if command -v script > /dev/null; then
@@ -197,5 +184,4 @@ for i in 1 2 3 4 5 6; do same mk-a/o.000$i.png mk-b/o.000$i.png || good=0; done
 check "shot.mk: per-frame and per-shot styles write identical PNGs" \
     bash -c "[ $good = 1 ] && [ -f mk-a/o.0006.png ] && cmp -s mk-a/shot.json mk-b/shot.json"
 
-echo "shots: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish shots

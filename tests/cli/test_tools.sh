@@ -10,27 +10,7 @@ trap 'rm -rf "$T"' EXIT
 export PATH="$BIN:$PATH"
 unset OCIO
 
-pass=0 fail=0
-ok()  { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
-check() {  # check DESCRIPTION COMMAND...: passes when the command succeeds
-    local what=$1; shift
-    if "$@"; then ok; else bad "$what"; fi
-}
-
-# expect_error CODE PATTERN OUTPUT -- COMMAND...: the command exits CODE, prints
-# exactly one line on stderr matching PATTERN, and leaves no OUTPUT file.
-expect_error() {
-    local code=$1 pattern=$2 out=$3; shift 4
-    local err rc
-    err=$("$@" 2>&1 >/dev/null); rc=$?
-    local lines; lines=$(printf '%s\n' "$err" | grep -c .)
-    if [ "$rc" -ne "$code" ]; then bad "exit $rc, wanted $code: $* -> $err"; return; fi
-    if [ "$lines" -ne 1 ]; then bad "$lines stderr lines, wanted 1: $* -> $err"; return; fi
-    if ! printf '%s' "$err" | grep -qE -- "$pattern"; then bad "stderr '$err' lacks /$pattern/: $*"; return; fi
-    if [ -n "$out" ] && [ -e "$out" ]; then bad "output $out was written: $*"; return; fi
-    ok
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 no_temporaries() { ! ls -A "$1" | grep -q '^\.'; }
 
@@ -221,5 +201,4 @@ if command -v python3 >/dev/null 2>&1; then
     check "no input from a terminal" on_tty "standard input is a terminal" "$BIN/hdrgamma" -o "$T/tty.exr"
 fi
 
-echo "cli: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish cli

@@ -60,83 +60,53 @@ int main(int argc, const char** argv)
     if (every && tool.output() == "-")
         tool.usage_error("--write-every rewrites a file: give -o FILE");
 
-    // A film for each frame, and its image, in --to's colour space.
-    Film film;
-    std::vector<std::string> names;
-    std::string colorspace, label, vlabel;  // vlabel: "frame 2: " in -v lines
+    // A film for each frame; its image in --to's colour space.
+    FrameFilm ff(film_p, *f);
+    std::string label, vlabel;  // vlabel: "frame 2: " in -v lines
     auto start = [&](int xres, int yres, const std::vector<std::string>& ch, int alpha,
-                     const std::string& cs, const std::string& frame_label) {
-        film_p.xres = xres, film_p.yres = yres;
-        names = ch, colorspace = cs, label = frame_label;
-        if (double(xres) * yres > double(tool.max_pixels()))
-            tool.fail(label, format("resolution {}x{} is more than --max-pixels {}", xres, yres,
-                                    tool.max_pixels()));
-        if (!film.init(film_p, *f, int(ch.size()), alpha, err))
+                     const std::string& cs) {
+        if (!ff.start(xres, yres, ch, alpha, cs, tool.max_pixels(), err))
             tool.fail(label, err);
         if (extent) {
-            SampleExtent e = film.sample_extent();
+            SampleExtent e = ff.film().sample_extent();
             std::printf("%d %d %d %d\n", e.x0, e.x1, e.y0, e.y1);
             std::fflush(stdout);
             std::_Exit(kExitOk);  // perhaps within the frame loop, its reader waiting
         }
     };
-    auto result = [&](bool report) {
+    auto result = [&](const OIIO::ImageSpec* source, bool report) {
+        OIIO::ImageBuf img;
         int64_t zero_weight = 0;
-        OIIO::ImageBuf img = film.image(names, &zero_weight);
-        img.specmod().attribute("oiio:ColorSpace", colorspace);
-        if (!to.empty()) {
-            if (img.nchannels() < 3)
-                tool.fail(label, "--to needs 3 colour channels");
-            auto proc = tool.colors().processor(colorspace, to, err);
-            if (!proc)
-                tool.fail(label, err);
-            apply_processor(img, proc, tool.threads());
-            img.specmod().attribute("oiio:ColorSpace", tool.colors().find(to));
-        }
-        // Samples outside a crop window are normal; all of them outside is not.
-        if (report && (film.nonfinite() || (film.samples() > 0 && film.outside() == film.samples())))
-            tool.warn(format("{}: {} samples outside the film and {} with NaN/Inf skipped", label,
-                             film.outside(), film.nonfinite()));
+        if (!ff.image(img, tool.colors(), to, source, tool.threads(), err, &zero_weight))
+            tool.fail(label, err);
+        if (report && !ff.warning().empty())
+            tool.warn(label + ": " + ff.warning());
         if (report && tool.verbose())
-            std::fprintf(stderr, "hdrfilter: %s%lld samples (%lld outside the film, %lld NaN/Inf, skipped), "
-                                 "%s filter %gx%g, table %d, %lld pixels with no weight (set to 0)\n",
-                         vlabel.c_str(), (long long)film.samples(), (long long)film.outside(),
-                         (long long)film.nonfinite(), f->name().c_str(), f->xwidth(), f->ywidth(), film_p.table, (long long)zero_weight);
+            std::fprintf(stderr, "hdrfilter: %s%s\n", vlabel.c_str(), ff.summary(zero_weight).c_str());
         return img;
     };
     // An image (or a sequence): each pixel a sample at its centre, mapped
     // into the output raster.
     auto filter_image = [&](Frame& fr) {
         const OIIO::ImageSpec& s = fr.image.spec();
+        label = fr.label;
         start(rw ? rw : s.width, rh ? rh : s.height, s.channelnames, s.alpha_channel,
-              s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace), fr.label);
-        film.add_image(fr.image, tool.threads());
-        tool.mark(format("{} samples", film.samples()));
-        OIIO::ImageBuf out = result(true);
-        // The input's metadata travels, as through the other tools.
-        OIIO::ParamValueList meta = fr.image.spec().extra_attribs;
-        for (const auto& a : out.spec().extra_attribs)
-            meta.add_or_replace(a);
-        out.specmod().extra_attribs = meta;
-        fr.image = std::move(out);
+              s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace));
+        ff.film().add_image(fr.image, tool.threads());
+        tool.mark(format("{} samples", ff.film().samples()));
+        fr.image = result(&fr.image.spec(), true);
     };
 
     const std::string& in = tool.input();
     SniffedInput input;
-    if (tool.inputs().size() > 1 || has_frame_pattern(in)) {
-        tool.run(filter_image);
-        return kExitOk;
-    }
+    if (tool.inputs().size() > 1 || has_frame_pattern(in))
+        return tool.run(filter_image), kExitOk;
     if (!sniff_input(in, input, err))
         tool.fail(in, err);
     if (!input.samples) {
-        if (in == "-")
-            tool.run(filter_image, {}, input.fd, input.head);
-        else {
+        if (in != "-")
             input.close();
-            tool.run(filter_image);
-        }
-        return kExitOk;
+        return tool.run(filter_image, {}, in == "-" ? input.fd : 0, in == "-" ? input.head : ""), kExitOk;
     }
 
     // A sample stream: each frame's film written when its records end.
@@ -148,18 +118,18 @@ int main(int argc, const char** argv)
     const bool one_file = tool.output() != "-" && !tool.output_is_pattern();
     for (bool more = true; more;) {
         const SampleHeader& h = reader.header();
-        const std::string fl = reader.frame_index() > 1 ? format("{} (frame {})", in, reader.frame_index()) : in;
-        start(h.width, h.height, h.channels, h.alpha_channel(), h.colorspace, fl);
-        vlabel = reader.frame_label();
         Frame fr;
         fr.index = reader.frame_index();
         fr.number = h.frame;
         fr.numbered = fr.index > 1 || h.samples >= 0;
-        fr.label = fl;
-        if (!add_frame(reader, film, tool.threads(), err, every, [&] { tool.write_output(result(false)); }))
+        fr.label = label = fr.index > 1 ? format("{} (frame {})", in, fr.index) : in;
+        vlabel = reader.frame_label();
+        start(h.width, h.height, h.channels, h.alpha_channel(), h.colorspace);
+        if (!add_frame(reader, ff.film(), tool.threads(), err, every,
+                       [&] { tool.write_output(result(nullptr, false)); }))
             tool.fail(in, err);
-        tool.mark(format("{}{} samples", reader.frame_label(), film.samples()));
-        fr.image = result(true);
+        tool.mark(format("{}{} samples", vlabel, ff.film().samples()));
+        fr.image = result(nullptr, true);
         if (!one_file)  // written now, while the renderer may still be rendering the next
             tool.emit(std::move(fr));
         if (!reader.next_frame(more, err))

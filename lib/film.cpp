@@ -313,4 +313,64 @@ bool parse_crop(const std::string& text, double crop[4], std::string& err)
     return true;
 }
 
+// ---- FrameFilm
+
+bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
+                      const std::string& colorspace, int64_t max_pixels, std::string& err)
+{
+    m_p.xres = xres, m_p.yres = yres;
+    m_channels = channels;
+    m_colorspace = colorspace;
+    if (double(xres) * yres > double(max_pixels)) {
+        err = Strutil::fmt::format("resolution {}x{} is more than --max-pixels {}", xres, yres,
+                                   max_pixels);
+        return false;
+    }
+    return m_film.init(m_p, *m_f, int(channels.size()), alpha, err);
+}
+
+bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+                      const ImageSpec* source, int nthreads, std::string& err,
+                      int64_t* zero_weight) const
+{
+    out = m_film.image(m_channels, zero_weight);
+    out.specmod().attribute("oiio:ColorSpace", m_colorspace);
+    if (!to.empty()) {
+        if (out.nchannels() < 3) {
+            err = "--to needs 3 colour channels";
+            return false;
+        }
+        auto proc = cfg.processor(m_colorspace, to, err);
+        if (!proc)
+            return false;
+        apply_processor(out, proc, nthreads);
+        out.specmod().attribute("oiio:ColorSpace", cfg.find(to));
+    }
+    if (source) {  // the input's metadata travels, as through the other tools
+        ParamValueList meta = source->extra_attribs;
+        for (const auto& a : out.spec().extra_attribs)
+            meta.add_or_replace(a);
+        out.specmod().extra_attribs = meta;
+    }
+    return true;
+}
+
+std::string FrameFilm::warning() const
+{
+    // Samples outside a crop window are normal; all of them outside is not.
+    const Film& f = m_film;
+    if (f.nonfinite() || (f.samples() > 0 && f.outside() == f.samples()))
+        return Strutil::fmt::format("{} samples outside the film and {} with NaN/Inf skipped",
+                                    f.outside(), f.nonfinite());
+    return "";
+}
+
+std::string FrameFilm::summary(int64_t zero_weight) const
+{
+    return Strutil::fmt::format("{} samples ({} outside the film, {} NaN/Inf, skipped), {} filter "
+                                "{:g}x{:g}, table {}, {} pixels with no weight (set to 0)",
+                                m_film.samples(), m_film.outside(), m_film.nonfinite(),
+                                m_f->name(), m_f->xwidth(), m_f->ywidth(), m_p.table, zero_weight);
+}
+
 }  // namespace hdrfilm

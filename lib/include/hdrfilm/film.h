@@ -3,6 +3,7 @@
 // with pbrt's filter table, footprint, crop window and sample extent.
 #pragma once
 
+#include "hdrfilm/color.h"
 #include "hdrfilm/filters.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -86,5 +87,39 @@ private:
 /// Parses --crop's "X0,X1,Y0,Y1" (NDC, 0 <= X0 < X1 <= 1, likewise Y)
 /// into `crop`; false and a one-line `err` otherwise.
 bool parse_crop(const std::string& text, double crop[4], std::string& err);
+
+/// hdrfilter's frame: a Film set up for one frame of the run (its size,
+/// channels and colour space), and the image it makes, in the colour space
+/// asked for.  One object serves every frame of a stream.
+class FrameFilm {
+public:
+    FrameFilm(const FilmParams& p, const Filter& f) : m_p(p), m_f(&f) {}
+
+    /// A new, empty film of `xres` x `yres` for these channels (`alpha`
+    /// the alpha channel's index or -1) in `colorspace`.  False and `err`
+    /// when the frame has more than `max_pixels` pixels or the film refuses it.
+    bool start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
+               const std::string& colorspace, int64_t max_pixels, std::string& err);
+    Film& film() { return m_film; }
+
+    /// The film's image tagged with its colour space, converted to `to` (a
+    /// colour space of `cfg`) unless `to` is empty; the metadata of `source`,
+    /// if given (image input), travels.  `zero_weight`: see Film::image.
+    bool image(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+               const OIIO::ImageSpec* source, int nthreads, std::string& err,
+               int64_t* zero_weight = nullptr) const;
+    /// The warning a frame's samples deserve ("" for none): NaN/Inf
+    /// samples, or every sample outside the film.
+    std::string warning() const;
+    /// The -v line: samples, skipped ones, the filter and table, empty pixels.
+    std::string summary(int64_t zero_weight) const;
+
+private:
+    FilmParams m_p;
+    const Filter* m_f;
+    Film m_film;
+    std::vector<std::string> m_channels;
+    std::string m_colorspace;
+};
 
 }  // namespace hdrfilm

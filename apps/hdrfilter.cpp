@@ -99,14 +99,20 @@ int main(int argc, const char** argv)
 
     const std::string& in = tool.input();
     SniffedInput input;
-    if (tool.inputs().size() > 1 || has_frame_pattern(in))
-        return tool.run(filter_image), kExitOk;
+    if (tool.inputs().size() > 1 || has_frame_pattern(in)) {
+        tool.run(filter_image);
+        return kExitOk;
+    }
     if (!sniff_input(in, input, err))
         tool.fail(in, err);
     if (!input.samples) {
-        if (in != "-")
+        if (in != "-") {
             input.close();
-        return tool.run(filter_image, {}, in == "-" ? input.fd : 0, in == "-" ? input.head : ""), kExitOk;
+            tool.run(filter_image);
+        } else {
+            tool.run(filter_image, {}, input.fd, input.head);
+        }
+        return kExitOk;
     }
 
     // A sample stream: each frame's film written when its records end.

@@ -66,12 +66,13 @@ public:
         m_cv.notify_all();
         return true;
     }
-    /// Waits until an item is waiting (true) or the slot is closed (false).
-    bool peek()
+    /// Waits until an item is waiting or the slot is closed; true if an
+    /// item waits and `pred` holds for it (the item stays in the slot).
+    template <class P> bool peek(P pred)
     {
         std::unique_lock<std::mutex> lk(m_m);
         m_cv.wait(lk, [&] { return m_full || m_closed; });
-        return m_full;
+        return m_full && pred(m_item);
     }
     void close()
     {
@@ -207,7 +208,11 @@ public:
         m_reader = std::thread([this, fd, head = std::move(head)] { read_stream(fd, head); });
     }
     bool take(ReadItem& it) { return m_rslot.take(it); }
-    bool more() { return m_rslot.peek(); }
+    /// Whether another frame follows (not an error, nor the end).
+    bool frame_follows()
+    {
+        return m_rslot.peek([](const ReadItem& it) { return it.error.empty(); });
+    }
     void join_reader()
     {
         if (m_reader.joinable())
@@ -390,6 +395,15 @@ std::string Tool::output_for(int number) const
     return output_is_pattern() ? frame_name(m_output, number) : m_output;
 }
 
+void Tool::set_output(Frame& f, const WriteOptions& opt) const
+{
+    f.output = output_for(f.number);
+    f.numbered |= output_is_pattern();  // a numbered file carries its number
+    f.wopt = opt;
+    if (f.output == "-" && f.wopt.format.empty())
+        f.wopt.format = m_format;  // --format is for standard output
+}
+
 
 void Tool::emit(Frame f, const WriteOptions& opt)
 {
@@ -400,13 +414,9 @@ void Tool::emit(Frame f, const WriteOptions& opt)
     }
     if (f.index > 1 && m_output != "-" && !output_is_pattern())
         usage_error(several_frames(m_output));
-    f.output = output_for(f.number);
-    f.numbered |= output_is_pattern();
+    set_output(f, opt);
     if (f.label.empty())
         f.label = m_input;
-    f.wopt = opt;
-    if (f.output == "-" && f.wopt.format.empty())
-        f.wopt.format = m_format;
     m_loop->emit(std::move(f));
 }
 
@@ -474,30 +484,15 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         Frame f = std::move(it.frame);
         m_last_mark = m_timer();
         f.image = finish_input(std::move(f.image), f.label);
-        f.output = output_for(f.number);
-        f.numbered |= output_is_pattern();  // a numbered file carries its number
+        set_output(f, opt);
         if (output_is_pattern() && !outputs.insert(f.output).second)
             fail(f.label, Strutil::fmt::format("frame number {} again: {} is written already "
                                                "(number the frames, or write a stream with -o -)",
                                                f.number, f.output));
-        f.wopt = opt;
-        if (f.output == "-" && f.wopt.format.empty())
-            f.wopt.format = m_format;
         // Several frames of a stream to one file: refused before the first
         // is written.
-        if (stream && single_file_out && f.index == 1 && loop.more()) {
-            ReadItem next;
-            if (loop.take(next) && next.error.empty())
-                usage_error(several_frames(m_output));
-            it = std::move(next);
-            fn(f);
-            if (f.write)
-                loop.emit(std::move(f));
-            ++n;
-            if (!it.error.empty())
-                fail(it.error_label, it.error);
-            continue;
-        }
+        if (stream && single_file_out && f.index == 1 && loop.frame_follows())
+            usage_error(several_frames(m_output));
         fn(f);
         if (f.write)
             loop.emit(std::move(f));

@@ -247,11 +247,11 @@ const ColorConfig& Tool::colors()
 
 std::string Tool::input_colorspace(const ImageBuf& img, const std::string& label)
 {
-    const std::string& m_input = label.empty() ? this->m_input : label;
+    const std::string& name = label.empty() ? m_input : label;
     std::string tag = img.spec().get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
     std::string cs = colors().find(tag);
     if (cs.empty())
-        fail(m_input, "unknown colour space '" + tag + "' (not in " + colors().path() + ")");
+        fail(name, "unknown colour space '" + tag + "' (not in " + colors().path() + ")");
     return cs;
 }
 
@@ -267,29 +267,29 @@ ImageBuf Tool::read_input()
     return finish_input(std::move(img));
 }
 
-ImageBuf Tool::finish_input(ImageBuf img, const std::string& label_)
+ImageBuf Tool::finish_input(ImageBuf img, const std::string& label)
 {
-    const std::string& m_input = label_.empty() ? this->m_input : label_;
+    const std::string& name = label.empty() ? m_input : label;
     if (!m_colorspace.empty())
         img.specmod().attribute("oiio:ColorSpace", m_colorspace);
     int64_t bad = repair_nonfinite(img, m_nonfinite, m_threads);
     if (bad > 0) {
         switch (m_nonfinite) {
         case Nonfinite::Error:
-            fail(m_input, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error)", bad));
+            fail(name, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error)", bad));
         case Nonfinite::Keep:
-            warn(Strutil::fmt::format("{}: {} pixels are NaN or Inf, kept (--nonfinite keep)", m_input, bad));
+            warn(Strutil::fmt::format("{}: {} pixels are NaN or Inf, kept (--nonfinite keep)", name, bad));
             break;
         case Nonfinite::Fix:
-            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels replaced by their finite 3x3 mean", m_input, bad));
+            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels replaced by their finite 3x3 mean", name, bad));
             break;
         case Nonfinite::Black:
-            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels set to black", m_input, bad));
+            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels set to black", name, bad));
             break;
         }
     }
     mark("check non-finite");
-    describe("input " + m_input, img);
+    describe("input " + name, img);
     return img;
 }
 

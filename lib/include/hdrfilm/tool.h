@@ -200,6 +200,9 @@ private:
     std::string m_frames_text;
     std::vector<int> m_frames;          // --frames
     bool m_progress = false, m_no_progress = false;
+    // A frame's output: its file (or "-"), whether it carries its number,
+    // how it is written (`opt`, and --format on standard output).
+    void set_output(Frame& f, const WriteOptions& opt) const;
     FrameLoop* m_loop = nullptr;        // the loop under way, for fail()
     FrameLoop* m_own_loop = nullptr;    // emit()'s (owned; deleted in ~Tool or finish())
     friend class FrameLoop;

@@ -384,17 +384,16 @@ void expect_frames(const Result& r, const std::vector<const Bytes*>& files,
     }
 }
 
-void expect_same_pixels(const ImageBuf& a, const ImageBuf& b)
+// The files one after another (a stream), and pointers to them, as
+// expect_frames takes them.
+Bytes concat(const std::vector<Bytes>& files, std::vector<const Bytes*>& ptrs)
 {
-    ASSERT_EQ(a.spec().width, b.spec().width);
-    ASSERT_EQ(a.spec().height, b.spec().height);
-    ASSERT_EQ(a.nchannels(), b.nchannels());
-    for (int y = 0; y < a.spec().height; ++y)
-        for (int x = 0; x < a.spec().width; ++x)
-            for (int c = 0; c < a.nchannels(); ++c)
-                ASSERT_EQ(px(a, a.spec().x + x, a.spec().y + y, c),
-                          px(b, b.spec().x + x, b.spec().y + y, c))
-                    << x << "," << y << "," << c;
+    Bytes stream;
+    for (const Bytes& f : files) {
+        stream.insert(stream.end(), f.begin(), f.end());
+        ptrs.push_back(&f);
+    }
+    return stream;
 }
 
 ImageBuf decode(const Bytes& bytes)
@@ -444,12 +443,8 @@ TEST(FrameStream, EveryCompressionScanline)
         o.y = 11;
         files.push_back(write_exr(images.back(), o));
     }
-    Bytes stream;
     std::vector<const Bytes*> ptrs;
-    for (const Bytes& f : files) {
-        stream.insert(stream.end(), f.begin(), f.end());
-        ptrs.push_back(&f);
-    }
+    Bytes stream = concat(files, ptrs);
     Result r = read_piped(stream);
     expect_frames(r, ptrs);
     ASSERT_EQ(r.frames.size(), files.size());
@@ -475,12 +470,8 @@ TEST(FrameStream, EveryCompressionTiled)
         o.tile_h = 8;
         files.push_back(write_exr(images.back(), o));
     }
-    Bytes stream;
     std::vector<const Bytes*> ptrs;
-    for (const Bytes& f : files) {
-        stream.insert(stream.end(), f.begin(), f.end());
-        ptrs.push_back(&f);
-    }
+    Bytes stream = concat(files, ptrs);
     Result r = read_piped(stream);
     expect_frames(r, ptrs);
     for (size_t i = 0; i < r.frames.size(); ++i) {
@@ -517,12 +508,8 @@ TEST(FrameStream, MipMappedTiled)
             ++levels;
         EXPECT_GE(levels, 6);
     }
-    Bytes stream;
     std::vector<const Bytes*> ptrs;
-    for (const Bytes& f : files) {
-        stream.insert(stream.end(), f.begin(), f.end());
-        ptrs.push_back(&f);
-    }
+    Bytes stream = concat(files, ptrs);
     Result r = read_piped(stream);
     expect_frames(r, ptrs);
     for (size_t i = 0; i < r.frames.size(); ++i) {
@@ -549,12 +536,8 @@ TEST(FrameStream, RipMappedTiled)
             EXPECT_EQ(openexr_chunk_count(files.back()), chunks)
                 << w << "x" << h << " up=" << up << " (-1: OpenEXR's core library not found)";
         }
-    Bytes stream;
     std::vector<const Bytes*> ptrs;
-    for (const Bytes& f : files) {
-        stream.insert(stream.end(), f.begin(), f.end());
-        ptrs.push_back(&f);
-    }
+    Bytes stream = concat(files, ptrs);
     Result r = read_piped(stream);
     expect_frames(r, ptrs);
     for (size_t i = 0; i < r.frames.size(); ++i)

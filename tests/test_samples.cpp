@@ -111,16 +111,6 @@ OIIO::ImageBuf image_of(const SampleHeader& h, const std::vector<float>& rec)
     return film.image(h.channels);
 }
 
-void expect_same_image(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b)
-{
-    ASSERT_EQ(a.spec().width, b.spec().width);
-    ASSERT_EQ(a.spec().height, b.spec().height);
-    ASSERT_EQ(a.nchannels(), b.nchannels());
-    for (int y = 0; y < a.spec().height; ++y)
-        for (int x = 0; x < a.spec().width; ++x)
-            for (int c = 0; c < a.nchannels(); ++c)
-                ASSERT_EQ(px(a, x, y, c), px(b, x, y, c)) << x << "," << y << "," << c;
-}
 
 }  // namespace
 
@@ -285,8 +275,8 @@ TEST(Samples, TwoFramesTextAndBinaryEachAsAOneFrameStream)
         EXPECT_EQ(two[1].h.samples, 3000);
         EXPECT_EQ(two[0].rec, one_a[0].rec);
         EXPECT_EQ(two[1].rec, one_b[0].rec);
-        expect_same_image(image_of(two[0].h, two[0].rec), image_of(one_a[0].h, one_a[0].rec));
-        expect_same_image(image_of(two[1].h, two[1].rec), image_of(one_b[0].h, one_b[0].rec));
+        expect_same_pixels(image_of(two[0].h, two[0].rec), image_of(one_a[0].h, one_a[0].rec));
+        expect_same_pixels(image_of(two[1].h, two[1].rec), image_of(one_b[0].h, one_b[0].rec));
     }
 }
 

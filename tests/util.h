@@ -53,6 +53,21 @@ inline float& px(OIIO::ImageBuf& img, int x, int y, int c)
     return static_cast<float*>(img.pixeladdr(x, y))[c];
 }
 
+/// The same size, channels and pixel values (bit for bit), each image read
+/// from its own data window's origin.
+inline void expect_same_pixels(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b)
+{
+    ASSERT_EQ(a.spec().width, b.spec().width);
+    ASSERT_EQ(a.spec().height, b.spec().height);
+    ASSERT_EQ(a.nchannels(), b.nchannels());
+    for (int y = 0; y < a.spec().height; ++y)
+        for (int x = 0; x < a.spec().width; ++x)
+            for (int c = 0; c < a.nchannels(); ++c)
+                ASSERT_EQ(px(a, a.spec().x + x, a.spec().y + y, c),
+                          px(b, b.spec().x + x, b.spec().y + y, c))
+                    << x << "," << y << "," << c;
+}
+
 /// Sine-based hash in [0,1): varied, reproducible test values.
 inline float hash01(int x, int y, int c)
 {

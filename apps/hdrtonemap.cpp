@@ -82,12 +82,7 @@ int main(int argc, const char** argv)
         if (!(f.write = map))
             return;
         if (tool.verbose())
-            std::fprintf(stderr,
-                         "hdrtonemap: %s: %lld pixels, log-average %.6g cd/m^2 (Yr %.6g), "
-                         "min %.6g, max %.6g cd/m^2, key %.3g, luminance %.6f R + %.6f G + %.6f B\n",
-                         tone_op_name(p.op), (long long)stats.count, stats.log_average(),
-                         stats.log_average() / p.common.scene_nits, stats.ymin, stats.ymax,
-                         p.reinhard02.key, w[0], w[1], w[2]);
+            std::fprintf(stderr, "hdrtonemap: %s\n", describe_stats(p, stats, w).c_str());
         if (!tonemap(f.image, f.image, p, w, &stats, {}, tool.threads(), L.Yr.empty() ? nullptr : &L))
             tool.fail(f.label, f.image.geterror());
         tool.mark(std::string("operator ") + tone_op_name(p.op));

@@ -20,6 +20,7 @@ add_library(hdrfilm SHARED
   display.cpp
   dither.cpp
   film.cpp
+  film_frames.cpp
   frameloop.cpp
   filters.cpp
   framestream.cpp

@@ -12,6 +12,7 @@
 // pfstools streams frames through its pipes the same way, one process per
 // stage; here each process's stages also overlap.
 #include "hdrfilm/framestream.h"
+#include "hdrfilm/samples.h"
 #include "hdrfilm/sequence.h"
 #include "hdrfilm/tool.h"
 
@@ -412,8 +413,6 @@ void Tool::emit(Frame f, const WriteOptions& opt)
         m_loop = m_own_loop;
         m_loop->progress.init(m_name, m_progress, !m_no_progress && !m_verbose, 0);
     }
-    if (f.index > 1 && m_output != "-" && !output_is_pattern())
-        usage_error(several_frames(m_output));
     set_output(f, opt);
     if (f.label.empty())
         f.label = m_input;
@@ -433,9 +432,45 @@ void Tool::finish()
     m_own_loop = nullptr;
 }
 
+int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
+                   const WriteOptions& opt)
+{
+    const bool one_file = m_output != "-" && !output_is_pattern();
+    int n = 0;
+    for (bool more = true; more; ++n) {
+        Frame f;
+        f.index = n + 1;
+        make(f);
+        if (!one_file)  // written now, while the source may still be making the next
+            emit(std::move(f), opt);
+        more = next();
+        if (more && one_file)  // refused before anything is written
+            usage_error(several_frames(m_output));
+        if (one_file)
+            emit(std::move(f), opt);
+    }
+    finish();
+    return n;
+}
+
+bool Tool::sample_input(SniffedInput& in)
+{
+    if (m_inputs.size() > 1 || has_frame_pattern(m_input))
+        return false;
+    std::string err;
+    if (!sniff_input(m_input, in, err))
+        fail(m_input, err);
+    if (in.samples)
+        return true;
+    if (m_input == "-")
+        m_head = std::move(in.head);  // run() reads the stream on from there
+    in.close();
+    return false;
+}
+
 int Tool::run(const FrameFn& fn, const WriteOptions& opt)
 {
-    return run(fn, opt, 0, std::string());
+    return run(fn, opt, 0, std::move(m_head));
 }
 
 int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head)

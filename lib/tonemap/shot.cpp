@@ -2,6 +2,8 @@
 #include "hdrfilm/sequence.h"
 #include "hdrfilm/tonemap.h"
 
+#include <OpenImageIO/strutil.h>
+
 #include <algorithm>
 
 namespace hdrfilm {
@@ -68,6 +70,16 @@ bool ShotStats::finish(std::string& bad, std::string& err)
 {
     bad = m_out;
     return m_out.empty() || has_frame_pattern(m_out) || write_stats(m_out, m_run, err);
+}
+
+std::string describe_stats(const ToneParams& p, const ToneStats& s, const float w[3])
+{
+    return OIIO::Strutil::sprintf(
+        "%s: %lld pixels, log-average %.6g cd/m^2 (Yr %.6g), min %.6g, max %.6g cd/m^2, "
+        "key %.3g, luminance %.6f R + %.6f G + %.6f B",
+        tone_op_name(p.op), (long long)s.count, s.log_average(),
+        s.log_average() / p.common.scene_nits, s.ymin, s.ymax, p.reinhard02.key, w[0], w[1],
+        w[2]);
 }
 
 }  // namespace hdrfilm

@@ -216,6 +216,9 @@ bool read_stats(const std::vector<std::string>& paths, ToneStats& s, std::string
                 std::string& err);
 /// Writes `s` to `path` atomically (imageio's write_file_atomic).
 bool write_stats(const std::string& path, const ToneStats& s, std::string& err);
+/// The -v line of a frame mapped by `p.op` with `s` (weights `w`): the
+/// operator, pixels, log-average, range, key and luminance weights.
+std::string describe_stats(const ToneParams& p, const ToneStats& s, const float w[3]);
 
 /// ImageBufAlgo-shaped (algo.h): `dst` = `src` tone mapped by `p.op` within
 /// `roi` (statistics from that region unless `stats` is given).  `w`: the

@@ -56,6 +56,7 @@ struct Frame {
 using FrameFn = std::function<void(Frame&)>;
 
 class FrameLoop;
+struct SniffedInput;  // samples.h
 /// Within run(): the frames before the current one written, `message`
 /// printed, exit with `code` (tool.cpp's fail and usage_error call it).
 [[noreturn]] void loop_exit(FrameLoop* loop, const std::string& message, int code);
@@ -126,14 +127,19 @@ public:
     /// at frame k every frame before it is written whole, then the tool
     /// exits 1 naming frame k.  Returns the number of frames.
     int run(const FrameFn& fn, const WriteOptions& opt = {});
-    /// The same, for standard input whose first bytes `head` the tool read
-    /// already from `fd` (hdrfilter, which sniffs for a sample stream).
-    int run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head);
-    /// For frames a tool makes itself (hdrfilter's sample streams): `f`
-    /// (its index, number and image set) queued for the writer, in order;
-    /// its output and label are filled in.  finish() waits for the writer.
-    void emit(Frame f, const WriteOptions& opt = {});
-    void finish();
+    /// The frame loop for frames a tool makes itself (hdrfilter's sample
+    /// streams), one after another on this thread: `make` sets a frame's
+    /// index, number, label and image; `next` says whether another follows.
+    /// A frame goes to the writer as soon as it is made (before `next` waits
+    /// for the source), in order; several frames to one file are refused
+    /// before the first is written.  Returns the number of frames.
+    int run_made(const FrameFn& make, const std::function<bool()>& next,
+                 const WriteOptions& opt = {});
+    /// For a tool that also reads sample streams (hdrfilter): whether INPUT
+    /// is one, sniffed by its first bytes (a single file, or standard
+    /// input); `in` then holds it open.  If not, run() reads the images,
+    /// beginning with the bytes sniffed.  Exits 1 if INPUT cannot be read.
+    bool sample_input(SniffedInput& in);
     /// Where frame `number` goes: OUTPUT's pattern filled in, or OUTPUT.
     std::string output_for(int number) const;
     /// Whether OUTPUT is a frame pattern.
@@ -203,6 +209,12 @@ private:
     // A frame's output: its file (or "-"), whether it carries its number,
     // how it is written (`opt`, and --format on standard output).
     void set_output(Frame& f, const WriteOptions& opt) const;
+    // run() on standard input whose first bytes `head` were read from `fd`
+    // already (sample_input()'s), and the queue of run_made().
+    int run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head);
+    std::string m_head;
+    void emit(Frame f, const WriteOptions& opt);
+    void finish();
     FrameLoop* m_loop = nullptr;        // the loop under way, for fail()
     FrameLoop* m_own_loop = nullptr;    // emit()'s (owned; deleted in ~Tool or finish())
     friend class FrameLoop;

@@ -1,0 +1,101 @@
+// hdrfilter's frames (film_frames.h).
+#include "hdrfilm/film_frames.h"
+
+#include "hdrfilm/color.h"
+
+#include <OpenImageIO/strutil.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+namespace hdrfilm {
+
+using OIIO::Strutil::fmt::format;
+
+void FilmFrames::start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
+                       const std::string& colorspace)
+{
+    std::string err;
+    if (!m_ff.start(xres, yres, channels, alpha, colorspace, m_tool.max_pixels(), err))
+        m_tool.fail(m_label, err);
+    if (m_p.extent) {
+        SampleExtent e = m_ff.film().sample_extent();
+        std::printf("%d %d %d %d\n", e.x0, e.x1, e.y0, e.y1);
+        std::fflush(stdout);
+        std::_Exit(kExitOk);  // perhaps within the frame loop, its reader waiting
+    }
+}
+
+// The film's image in --to's colour space; with `report`, its warning and
+// its -v line (not for the images --write-every writes on the way).
+OIIO::ImageBuf FilmFrames::result(const OIIO::ImageSpec* source, bool report)
+{
+    OIIO::ImageBuf img;
+    int64_t zero_weight = 0;
+    std::string err;
+    if (!m_ff.image(img, m_tool.colors(), m_p.to, source, m_tool.threads(), err, &zero_weight))
+        m_tool.fail(m_label, err);
+    if (report && !m_ff.warning().empty())
+        m_tool.warn(m_label + ": " + m_ff.warning());
+    if (report && m_tool.verbose())
+        std::fprintf(stderr, "%s: %s%s\n", m_tool.name().c_str(), m_vlabel.c_str(),
+                     m_ff.summary(zero_weight).c_str());
+    return img;
+}
+
+// An image (or a frame of a sequence): each pixel a sample at its centre,
+// mapped into the output raster.
+void FilmFrames::image_frame(Frame& fr)
+{
+    const OIIO::ImageSpec& s = fr.image.spec();
+    m_label = fr.label;
+    start(m_p.xres ? m_p.xres : s.width, m_p.yres ? m_p.yres : s.height, s.channelnames,
+          s.alpha_channel, s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace));
+    m_ff.film().add_image(fr.image, m_tool.threads());
+    m_tool.mark(format("{} samples", m_ff.film().samples()));
+    fr.image = result(&fr.image.spec(), true);
+}
+
+// A sample stream's frame: its records added as they arrive, the film
+// written when they end.
+void FilmFrames::sample_frame(Frame& fr, SampleReader& reader)
+{
+    const SampleHeader& h = reader.header();
+    const std::string& in = m_tool.input();
+    fr.index = reader.frame_index();
+    fr.number = h.frame;
+    fr.numbered = fr.index > 1 || h.samples >= 0;
+    fr.label = m_label = fr.index > 1 ? format("{} (frame {})", in, fr.index) : in;
+    m_vlabel = reader.frame_label();
+    start(h.width, h.height, h.channels, h.alpha_channel(), h.colorspace);
+    std::string err;
+    if (!add_frame(reader, m_ff.film(), m_tool.threads(), err, m_p.every,
+                   [&] { m_tool.write_output(result(nullptr, false)); }))
+        m_tool.fail(in, err);
+    m_tool.mark(format("{}{} samples", m_vlabel, m_ff.film().samples()));
+    fr.image = result(nullptr, true);
+}
+
+void FilmFrames::run()
+{
+    SniffedInput input;
+    if (!m_tool.sample_input(input)) {
+        m_tool.run([&](Frame& fr) { image_frame(fr); });
+        return;
+    }
+    if (m_p.xres)
+        m_tool.usage_error("--resolution is for image input: a sample stream gives its own");
+    SampleReader reader;
+    std::string err;
+    if (!reader.open(input.fd, input.head, err))
+        m_tool.fail(m_tool.input(), err);
+    m_tool.run_made([&](Frame& fr) { sample_frame(fr, reader); },
+                    [&] {
+                        bool more = false;
+                        if (!reader.next_frame(more, err))
+                            m_tool.fail(m_tool.input(), err);
+                        return more;
+                    });
+}
+
+}  // namespace hdrfilm

@@ -1,0 +1,47 @@
+// hdrfilter's frames: each frame of a run filmed by a FrameFilm (film.h),
+// whether it comes as an image (each pixel a sample at its centre, pbrt's
+// rule for resampling) or as a renderer's sample stream (samples.h), and
+// handed to the tool's frame loop (tool.h).  The app chooses the options;
+// this is the one place that turns them into frames.
+#pragma once
+
+#include "hdrfilm/film.h"
+#include "hdrfilm/samples.h"
+#include "hdrfilm/tool.h"
+
+#include <cstdint>
+#include <string>
+
+namespace hdrfilm {
+
+struct FilmFramesParams {
+    int xres = 0, yres = 0;  ///< image input: the output size (0: the input's)
+    std::string to;          ///< the result converted to this colour space ("" none)
+    bool extent = false;     ///< print the first frame's sample extent and exit
+    int64_t every = 0;       ///< sample streams: rewrite OUTPUT every N samples
+};
+
+class FilmFrames {
+public:
+    FilmFrames(Tool& tool, const FilmParams& fp, const Filter& f, FilmFramesParams p)
+        : m_tool(tool), m_ff(fp, f), m_p(std::move(p)) {}
+
+    /// Every frame of the tool's INPUT filmed and written: images through
+    /// Tool::run, a sample stream through Tool::run_made.  Exits as the
+    /// frame loop does on bad input.
+    void run();
+
+private:
+    void image_frame(Frame& fr);
+    void sample_frame(Frame& fr, SampleReader& reader);
+    void start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
+               const std::string& colorspace);
+    OIIO::ImageBuf result(const OIIO::ImageSpec* source, bool report);
+
+    Tool& m_tool;
+    FrameFilm m_ff;
+    FilmFramesParams m_p;
+    std::string m_label, m_vlabel;  // the frame's, for messages; "frame 2: " in -v lines
+};
+
+}  // namespace hdrfilm

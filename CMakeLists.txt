@@ -53,3 +53,34 @@ install(FILES ${PROJECT_BINARY_DIR}/hdrfilmConfig.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hdrfilm)
 install(EXPORT hdrfilmTargets NAMESPACE hdrfilm::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hdrfilm)
+
+# Manual pages, generated from each tool's --help by help2man
+# (scripts/make-man, docs/man/*.h2m), and bash completion.
+find_program(HELP2MAN help2man)
+set(HDRFILM_TOOLS hdrfilter hdrbloom hdrtonemap hdrgamma hdrdither)
+set(HDRFILM_MANDIR ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_MANDIR})
+if(HELP2MAN)
+  set(pages)
+  foreach(tool ${HDRFILM_TOOLS})
+    set(page ${HDRFILM_MANDIR}/man1/${tool}.1)
+    add_custom_command(OUTPUT ${page}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${HDRFILM_MANDIR}/man1
+      COMMAND ${PROJECT_SOURCE_DIR}/scripts/make-man $<TARGET_FILE:${tool}>
+              ${PROJECT_SOURCE_DIR}/docs/man ${page}
+      DEPENDS ${tool} scripts/make-man docs/man/${tool}.h2m docs/man/common.h2m
+      COMMENT "Manual page ${tool}(1)" VERBATIM)
+    list(APPEND pages ${page})
+  endforeach()
+  add_custom_command(OUTPUT ${HDRFILM_MANDIR}/man7/hdrfilm.7
+    COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/docs/man/hdrfilm.7
+            ${HDRFILM_MANDIR}/man7/hdrfilm.7
+    DEPENDS docs/man/hdrfilm.7 VERBATIM)
+  add_custom_target(man ALL DEPENDS ${pages} ${HDRFILM_MANDIR}/man7/hdrfilm.7)
+  install(DIRECTORY ${HDRFILM_MANDIR}/man1 ${HDRFILM_MANDIR}/man7 DESTINATION ${CMAKE_INSTALL_MANDIR})
+else()
+  message(WARNING "help2man not found (scripts/install-deps installs it): no manual pages")
+endif()
+foreach(tool ${HDRFILM_TOOLS})
+  install(FILES scripts/bash-completion/hdrfilm RENAME ${tool}
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions)
+endforeach()

@@ -12,7 +12,6 @@ int main(int argc, const char** argv)
     Tool tool("hdrbloom", "make bright areas glow: pbrt's (1 - r/d)^4 filter, blended",
               "hdrbloom --radius 0.2 --weight 0.1 render.exr | hdrtonemap | hdrgamma | hdrdither -o frame.png");
     BloomParams p;
-    std::string method = "auto";
     auto& ap = tool.args();
     ap.separator("hdrbloom options:");
     tool.num_arg("--radius", "R", &p.radius, 0, 100).help("d = R * max(width, height) / 2 (default 0.2, pbrt's)");
@@ -21,13 +20,12 @@ int main(int argc, const char** argv)
     ap.arg("--include-center", &p.include_center).help("Let each pixel feed its own glow (pbrt leaves it out)");
     tool.num_arg("--threshold", "T", &p.threshold, 0, 1e30)
         .help("Only luminance above T glows, added: out = in + W bloom (default off)");
-    ap.arg("--method %s:M", &method)
+    tool.choice_arg("--method", "M", &p.method, kBloomMethods)
         .help("direct (the definition), fft (the same by FFT), fast (reduced resolution), "
               "auto (direct if cheap, else fast if its check passes, else fft; the default)");
     tool.num_arg("--tolerance", "E", &p.tolerance, 1e-9, 1)
         .help("auto: per-pixel error allowed, relative to the mean luminance (default 1e-3)");
     tool.parse(argc, argv);
-    p.method = tool.choice("--method", method, kBloomMethods);
 
     tool.run([&](Frame& f) {
         BloomParams fp = p;

@@ -13,14 +13,14 @@ int main(int argc, const char** argv)
     Tool tool("hdrdither", "map display values to code values and dither before quantizing",
               "hdrgamma render.exr | hdrdither --bits 8 -o frame.png");
     DitherParams p;
-    std::string method = "bluenoise", seed;
+    std::string seed;
     int bits = 0, maxval = 0;
     auto& ap = tool.args();
     ap.separator("hdrdither options (1.0 in = the maximum code value):");
     tool.num_arg("--bits", "B", &bits, 1, 16).help("Bits per sample: 8 (default), 10, 12 or 16");
     tool.num_arg("--max-value", "V", &maxval, 1, 65535)
         .help("Maximum code value instead of --bits (pbrt's maxDisplayValue, e.g. 255)");
-    ap.arg("--method %s:M", &method)
+    tool.choice_arg("--method", "M", &p.method, kDitherMethods)
         .help("none, uniform, tpdf, ordered, bluenoise (default), floyd-steinberg");
     tool.num_arg("--amplitude", "A", &p.amplitude, 0, 16)
         .help("Noise amplitude in code values: adds 2*A*(U-0.5) (default 0.5)");
@@ -32,7 +32,6 @@ int main(int argc, const char** argv)
         tool.usage_error("--bits: " + std::to_string(bits) + " is not 8, 10, 12 or 16");
     if (maxval || bits)
         p.max_value = maxval ? maxval : (1 << bits) - 1;
-    p.method = tool.choice("--method", method, kDitherMethods);
     // Each frame's seed: its output file's name (without the folder, so a
     // shot written elsewhere is the same), or on a stream the name "-" and
     // its frame number, so the noise differs from frame to frame

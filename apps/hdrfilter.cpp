@@ -38,6 +38,7 @@ int main(int argc, const char** argv)
     ap.arg("--straight-alpha", &film_p.straight_alpha).help("Do not premultiply by alpha (pbrt does)");
     tool.num_arg("--write-every", "N", &every, 1, 9.2e18).help("Stream: rewrite OUTPUT every N samples (a file)");
     ap.arg("--to %s:COLORSPACE", &to).help("Convert the result, e.g. to CIE-XYZ-D65 (pbrt's XYZ output)");
+    tool.list_values("--filter", Filter::names());
     tool.parse(argc, argv);
     if (width > 0 && !tool.given("--xwidth"))
         fp.xwidth = width;

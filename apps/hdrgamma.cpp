@@ -26,6 +26,7 @@ int main(int argc, const char** argv)
     ap.arg("--display-linear %s:COLORSPACE", &p.display_linear)
         .help("Linear space with the display's primaries (for displays of other configs)");
     tool.num_arg("--peak-nits", "N", &p.peak_nits, 1, 10000).help("PQ/HLG displays: nits of 1.0 (default 100)");
+    tool.list_values("--gamut", kGamuts);
     tool.parse(argc, argv);
     if (!p.to.empty() && tool.given("--gamma"))
         tool.usage_error("--to and --gamma are alternatives; give one");

@@ -12,11 +12,11 @@ int main(int argc, const char** argv)
     Tool tool("hdrtonemap", "tone reproduction: scene luminance to display-relative values",
               "hdrtonemap --op reinhard02 render.exr | hdrgamma | hdrdither -o frame.png");
     ToneParams p;
-    std::string op = "reinhard02", acc = "fast", stats_out;
+    std::string stats_out;
     std::vector<std::string> stats_in;
     auto& ap = tool.args();
     ap.separator("hdrtonemap options (output: 1.0 = display white):");
-    ap.arg("--op %s:NAME", &op)
+    tool.choice_arg("--op", "NAME", &p.op, kToneOps)
         .help("linear, maxwhite, contrast, highcontrast, nonlinear, reinhard02 (default), "
               "reinhard02-local, drago03, durand02, ward97");
     tool.num_arg("--scene-nits", "K", &p.common.scene_nits, 1e-6, 1e12)
@@ -25,7 +25,7 @@ int main(int argc, const char** argv)
         .help("Display maximum, cd/m^2 (default 100)");
     tool.num_arg("--saturation", "S", &p.common.saturation, 0, 4)
         .help("Colour: C_out = (C_in/Y_in)^S Y_out (default 1)");
-    ap.arg("--accuracy %s:A", &acc)
+    tool.choice_arg("--accuracy", "A", &p.common.accuracy, kAccuracies)
         .help("Filters of highcontrast, reinhard02-local, durand02: exact, fast (default), draft");
     tool.num_arg("--exposure", "STOPS", &p.linear.exposure, -100, 100)
         .help("linear: out = rgb 2^STOPS (default 0)");
@@ -54,8 +54,6 @@ int main(int argc, const char** argv)
     tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot; "
                      "FILE may be a pattern, st.#.json)", &stats_in);
     tool.parse(argc, argv);
-    p.op = tool.choice("--op", op, kToneOps);
-    p.common.accuracy = tool.choice("--accuracy", acc, kAccuracies);
     p.nonlinear.white = p.reinhard02.white;  // one option, two operators' parameters
     p.reinhard02_local.key = p.reinhard02.key;
 

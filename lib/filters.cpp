@@ -121,6 +121,14 @@ private:
 
 }  // namespace
 
+std::vector<std::string> Filter::names()
+{
+    std::vector<std::string> n = {"box", "triangle", "gaussian", "mitchell", "sinc", "lanczos"};
+    for (int i = 0; i < OIIO::Filter2D::num_filters(); ++i)
+        n.push_back(std::string("oiio:") + OIIO::Filter2D::get_filterdesc(i).name);
+    return n;
+}
+
 std::unique_ptr<Filter> Filter::create(const FilterParams& p, std::string& err)
 {
     std::unique_ptr<Filter> f;

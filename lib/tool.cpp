@@ -68,6 +68,52 @@ Tool::Tool(std::string name, std::string summary, std::string example)
                                              "on a terminal, for several frames or a long run)");
     m_ap.arg("--no-progress", &m_no_progress).help("Never show progress");
     m_ap.arg("--version", &m_version).help("Print the version and exit");
+    m_ap.arg("--list %s:OPTION", &m_list)
+        .help("Print the values OPTION takes, one per line, and exit: colorspace, display, view "
+              "(of --display), and this tool's named values (for shell completion)");
+    list_values("--nonfinite", {"fix", "black", "error", "keep"});
+    list_values("--format", {"exr", "pfm", "hdr", "tiff", "png", "jpeg", "pnm", "dpx"});
+}
+
+void Tool::list_values(const std::string& option, std::vector<std::string> names)
+{
+    m_values.emplace_back(option, std::move(names));
+}
+
+void Tool::print_list()
+{
+    std::string opt = Strutil::starts_with(m_list, "-") ? m_list : "--" + m_list;
+    std::vector<std::string> out;
+    auto known = std::find_if(m_values.begin(), m_values.end(),
+                              [&](const auto& v) { return v.first == opt; });
+    if (known != m_values.end()) {
+        out = known->second;
+    } else if (opt == "--colorspace" || opt == "--display" || opt == "--view") {
+        OCIO::ConstConfigRcPtr c = colors().config();
+        if (opt == "--colorspace") {
+            for (int i = 0; i < c->getNumColorSpaces(); ++i)
+                out.emplace_back(c->getColorSpaceNameByIndex(i));
+        } else if (opt == "--display") {
+            for (int i = 0; i < c->getNumDisplays(); ++i)
+                out.emplace_back(c->getDisplay(i));
+        } else {
+            // The views of the display on the command line, else the default's.
+            auto d = std::find(m_args.begin(), m_args.end(), "--display");
+            const std::string display = d != m_args.end() && d + 1 != m_args.end()
+                                            ? *(d + 1) : c->getDefaultDisplay();
+            for (int i = 0; i < c->getNumViews(display.c_str()); ++i)
+                out.emplace_back(c->getView(display.c_str(), i));
+        }
+    } else {
+        std::vector<std::string> have = {"colorspace", "display", "view"};
+        for (const auto& v : m_values)
+            have.push_back(v.first.substr(2));
+        usage_error("--list: " + m_name + " lists no values of '" + m_list + "' (it lists: " +
+                    Strutil::join(have, ", ") + ")");
+    }
+    for (const auto& name : out)
+        std::printf("%s\n", name.c_str());
+    std::exit(kExitOk);
 }
 
 void Tool::list_option(const std::string& option, const std::string& help,
@@ -120,6 +166,8 @@ void Tool::parse(int argc, const char** argv)
         std::printf("%s (hdrfilm) %s\n", m_name.c_str(), version());
         std::exit(kExitOk);
     }
+    if (!m_list.empty())
+        print_list();
     for (auto& n : m_nums)
         if (given(n.option))
             n.set(n.text);

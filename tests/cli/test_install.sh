@@ -15,6 +15,19 @@ cd /   # nothing relative to the source or build tree
 grep -q "colour config $T/prefix/bin/../share/hdrfilm/ocio/config.ocio" "$T/log"
 test -s "$T/x.png"
 test -f "$T/prefix/include/hdrfilm/display.h"
+# The manual pages, found by man on the prefix's MANPATH, and the completion.
+for page in hdrfilter.1 hdrbloom.1 hdrtonemap.1 hdrgamma.1 hdrdither.1 hdrfilm.7; do
+    man -l "$T/prefix/share/man/man${page##*.}/$page" > /dev/null
+done
+[ "$(MANPATH="$T/prefix/share/man" man -w hdrtonemap)" = "$T/prefix/share/man/man1/hdrtonemap.1" ]
+MANPATH="$T/prefix/share/man" man 7 hdrfilm 2>/dev/null | grep -q "THE SAMPLE STREAM"
+reply=$(PATH="$T/prefix/bin:$PATH" bash -c '
+    . "$0"
+    fn=$(complete -p hdrtonemap | sed "s/.*-F \([^ ]*\).*/\1/")
+    COMP_WORDS=(hdrtonemap --op rein); COMP_CWORD=2; "$fn"; echo "${COMPREPLY[*]}"' \
+    "$T/prefix/share/bash-completion/completions/hdrtonemap")
+echo "completion: hdrtonemap --op rein -> $reply"
+[ "$reply" = "reinhard02 reinhard02-local" ]
 
 mkdir "$T/consumer"
 cat > "$T/consumer/CMakeLists.txt" <<'CM'

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hdrfilm {
 
@@ -29,6 +30,8 @@ public:
 
     /// The filter of `p`; nullptr and `err` for an unknown name or a bad width.
     static std::unique_ptr<Filter> create(const FilterParams& p, std::string& err);
+    /// The names create() takes: pbrt's filters, then "oiio:NAME" for each of OIIO's.
+    static std::vector<std::string> names();
 
 protected:
     double m_xw = 0.5, m_yw = 0.5;

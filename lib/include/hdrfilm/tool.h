@@ -98,6 +98,33 @@ public:
     /// error if no value follows.  Add before parse().
     void list_option(const std::string& option, const std::string& help,
                      std::vector<std::string>* values);
+    /// An option that names one of `table`'s values (names.h), bound to
+    /// `target`, whose value is the default: after parse() it holds the
+    /// value named (a usage error listing the names otherwise).  `--list`
+    /// prints the names.  Returns the parser's entry, for .help().
+    template <class E, size_t N>
+    OIIO::ArgParse::Arg& choice_arg(const std::string& option, const std::string& meta,
+                                    E* target, const Name<E> (&table)[N])
+    {
+        list_values(option, table);
+        NumArg& n = m_nums.emplace_back();
+        n.option = option;
+        n.set = [this, option, target, &table](const std::string& text) {
+            *target = choice(option.c_str(), text, table);
+        };
+        return m_ap.arg((option + " %s:" + meta).c_str(), &n.text);
+    }
+    /// The values `--list` prints for `option` (for shell completion):
+    /// built in are colorspace, display and view (of the colour config, the
+    /// views of --display or of the default display), nonfinite and format.
+    void list_values(const std::string& option, std::vector<std::string> names);
+    template <class E, size_t N> void list_values(const std::string& option, const Name<E> (&table)[N])
+    {
+        std::vector<std::string> names;
+        for (const auto& n : table)
+            names.emplace_back(n.name);
+        list_values(option, std::move(names));
+    }
     /// Whether the command line named `option` (after parse()).
     bool given(const std::string& option) const;
 
@@ -195,6 +222,9 @@ private:
     OIIO::ArgParse m_ap;
     std::vector<std::string> m_positional;
     std::vector<std::pair<std::string, std::vector<std::string>*>> m_lists;
+    std::vector<std::pair<std::string, std::vector<std::string>>> m_values;  // list_values()
+    std::string m_list;                                                     // --list
+    [[noreturn]] void print_list();
     std::vector<std::string> m_args;
     struct NumArg {
         std::string option, text;

@@ -22,8 +22,10 @@ find_package(Threads REQUIRED)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 set(HDRFILM_DATADIR ${CMAKE_INSTALL_DATADIR}/hdrfilm)
-file(COPY ocio DESTINATION ${PROJECT_BINARY_DIR}/${HDRFILM_DATADIR})
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ocio/config.ocio)
+# ocio/aces/: the ACES configs behind the ocio:// names (lib/color.cpp).
+file(COPY ocio DESTINATION ${PROJECT_BINARY_DIR}/${HDRFILM_DATADIR} PATTERN generate EXCLUDE)
+file(GLOB HDRFILM_OCIO_FILES ocio/*.ocio ocio/aces/*.ocio ocio/aces/LICENSE)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HDRFILM_OCIO_FILES})
 
 add_compile_options(-Wall -Wextra)
 # Installed tools find libhdrfilm beside them, wherever PREFIX is.
@@ -38,7 +40,7 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 
-install(DIRECTORY ocio DESTINATION ${HDRFILM_DATADIR})
+install(DIRECTORY ocio DESTINATION ${HDRFILM_DATADIR} PATTERN generate EXCLUDE)
 
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/hdrfilmConfig.cmake.in

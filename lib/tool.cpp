@@ -54,9 +54,14 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("-v", &m_verbose).help("Verbose: per-stage timings and image statistics on stderr");
     m_ap.arg("--threads %s:N", &m_threads_text).help("Threads to use (default 0 = all cores)");
     m_ap.arg("--colorconfig %s:FILE", &m_colorconfig)
-        .help("OCIO config (default $OCIO, else hdrfilm's ocio/config.ocio)");
+        .help("OCIO config: a file, or ocio://default, ocio://cg-config-v1.0.0_aces-v1.3_ocio-v2.1, "
+              "ocio://studio-config-v1.0.0_aces-v1.3_ocio-v2.1 (default $OCIO, else hdrfilm's "
+              "ocio/config.ocio)");
+    m_ap.arg("--colorconfig-info", &m_colorconfig_info)
+        .help("Print the config's path, profile, colour spaces (aliases, roles), displays and views, and exit");
     m_ap.arg("--colorspace %s:NAME", &m_colorspace)
-        .help("Colour space of the input, overriding its tag (untagged: lin_rec709)");
+        .help("Colour space of the input (name, alias or role), overriding its tag (untagged: the "
+              "config's scene_linear role)");
     m_ap.arg("--nonfinite %s:MODE", &m_nonfinite_text)
         .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
     m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
@@ -118,6 +123,11 @@ void Tool::parse(int argc, const char** argv)
     }
     if (m_version) {
         std::printf("%s (hdrfilm) %s\n", m_name.c_str(), version());
+        std::exit(kExitOk);
+    }
+    route_ocio_log(m_name, m_verbose);
+    if (m_colorconfig_info) {
+        colors().print_info(stdout);
         std::exit(kExitOk);
     }
     for (auto& n : m_nums)
@@ -240,18 +250,20 @@ const ColorConfig& Tool::colors()
             fail(path, err);
         m_colors_loaded = true;
         if (m_verbose)
-            std::fprintf(stderr, "%s: colour config %s\n", m_name.c_str(), path.c_str());
+            std::fprintf(stderr, "%s: colour config %s (%s) loaded in %.1f ms\n", m_name.c_str(),
+                         path.c_str(), m_colors.path().c_str(), m_colors.load_ms());
     }
     return m_colors;
 }
 
-std::string Tool::input_colorspace(const ImageBuf& img, const std::string& label)
+std::string Tool::input_colorspace(ImageBuf& img, const std::string& label)
 {
     const std::string& name = label.empty() ? m_input : label;
     std::string tag = img.spec().get_string_attribute("oiio:ColorSpace", kDefaultColorSpace);
     std::string cs = colors().find(tag);
     if (cs.empty())
         fail(name, "unknown colour space '" + tag + "' (not in " + colors().path() + ")");
+    img.specmod().attribute("oiio:ColorSpace", cs);
     return cs;
 }
 

@@ -15,8 +15,10 @@
 
 namespace hdrfilm {
 
-/// The colour-space tag given to images that carry none.
-inline constexpr const char* kDefaultColorSpace = "lin_rec709";
+/// The colour-space tag given to images that carry none: the config's
+/// scene_linear role (lin_rec709 in hdrfilm's config; ACEScg in the ACES
+/// configs).  Tool::input_colorspace() replaces it by the config's name.
+inline constexpr const char* kDefaultColorSpace = "scene_linear";
 
 /// The EXR header attribute that carries the colour-space tag between tools
 /// (OIIO 2.4's EXR writer does not store `oiio:ColorSpace`).

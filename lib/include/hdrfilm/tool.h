@@ -153,12 +153,14 @@ public:
     /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
     void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
 
-    /// The colour config (--colorconfig, else default_config_path()),
-    /// loaded on first use.  Exits 1 if it cannot be loaded.
+    /// The colour config (--colorconfig, else default_config_path(); a
+    /// path or an ocio:// name), loaded once, on first use.  Exits 1 if it
+    /// cannot be loaded.
     const ColorConfig& colors();
 
-    /// The input's colour space, resolved in the config (exits 1 if unknown).
-    std::string input_colorspace(const OIIO::ImageBuf& img, const std::string& label = "");
+    /// The input's colour space, resolved in the config by name, alias or
+    /// role (exits 1 if unknown); `img`'s tag is set to the config's name.
+    std::string input_colorspace(OIIO::ImageBuf& img, const std::string& label = "");
 
     /// Prints "tool: file: what" and exits 1 (within run(), after the
     /// frames before the current one are written).
@@ -209,7 +211,7 @@ private:
     std::string m_threads_text = "0", m_colorconfig, m_colorspace;
     std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";
     std::string m_format;
-    bool m_verbose = false, m_version = false, m_help = false;
+    bool m_verbose = false, m_version = false, m_help = false, m_colorconfig_info = false;
     int m_threads = 0;
     Nonfinite m_nonfinite = Nonfinite::Fix;
     int64_t m_max_pixels = int64_t(1) << 30;

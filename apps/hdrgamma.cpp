@@ -3,6 +3,8 @@
 #include "hdrfilm/display.h"
 #include "hdrfilm/tool.h"
 
+#include <utility>
+
 using namespace hdrfilm;
 
 int main(int argc, const char** argv)
@@ -14,9 +16,10 @@ int main(int argc, const char** argv)
     auto& ap = tool.args();
     ap.separator("hdrgamma options (1.0 in = display white):");
     ap.arg("--display %s:NAME", &p.display)
-        .help("OCIO display (default sRGB; also Rec.1886, G2.2-Rec.709, Display-P3, P3-D65, "
-              "Rec.2100-PQ, Rec.2100-HLG)");
-    ap.arg("--view %s:NAME", &p.view).help("View of the display (default Standard; Raw: no encoding)");
+        .help("OCIO display (default: the config's, sRGB in hdrfilm's; also Rec.1886, G2.2-Rec.709, "
+              "Display-P3, P3-D65, Rec.2100-PQ, Rec.2100-HLG; --colorconfig-info lists a config's)");
+    ap.arg("--view %s:NAME", &p.view)
+        .help("View of the display (default: the display's, Standard in hdrfilm's config; Raw: no encoding)");
     ap.arg("--to %s:COLORSPACE", &p.to).help("Convert to this colour space instead of a display");
     tool.num_arg("--gamma", "G", &p.gamma, 0.1, 10)
         .help("Plain power law instead: Rec.709 primaries, out = in^(1/G)");
@@ -24,7 +27,8 @@ int main(int argc, const char** argv)
         .help("Out of gamut: scale (pbrt: divide by max(r,g,b) if > 1, then negatives to 0; "
               "the default), clip (each channel to [0,1]), none (default with --to)");
     ap.arg("--display-linear %s:COLORSPACE", &p.display_linear)
-        .help("Linear space with the display's primaries (for displays of other configs)");
+        .help("Linear space with the display's primaries, where the gamut rule acts (default: "
+              "found from the display's colour space)");
     tool.num_arg("--peak-nits", "N", &p.peak_nits, 1, 10000).help("PQ/HLG displays: nits of 1.0 (default 100)");
     tool.parse(argc, argv);
     if (!p.to.empty() && tool.given("--gamma"))
@@ -36,10 +40,14 @@ int main(int argc, const char** argv)
     const ColorConfig& cfg = tool.colors();
     if (!p.to.empty() && cfg.find(p.to).empty())
         tool.fail(cfg.path(), "unknown colour space '" + p.to + "'");
+    bool warned = false;
     tool.run([&](Frame& f) {
         const std::string cs = tool.input_colorspace(f.image, f.label);
-        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads()))
+        std::string warning;
+        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning))
             tool.fail(f.label, f.image.geterror());
+        if (!warning.empty() && !std::exchange(warned, true))
+            tool.warn(warning);
         tool.mark("display transform");
     });
     return kExitOk;

@@ -25,6 +25,9 @@ add_test(NAME ocio_config_valid
 add_test(NAME install_and_find_package
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_install.sh ${PROJECT_BINARY_DIR}
                       ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_ocio
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ocio.sh ${PROJECT_BINARY_DIR}/bin
+                 ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_shots
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_shots.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})

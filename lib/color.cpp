@@ -233,7 +233,10 @@ void ColorConfig::print_info(std::FILE* out) const
             std::string line = std::string("    ") + view + "  (";
             if (vt && *vt)
                 line += std::string("view transform ") + vt + ", ";
-            line += std::string("colour space ") + (cs ? cs : "") + ")";
+            std::string space = cs ? cs : "";
+            if (space == OCIO::OCIO_VIEW_USE_DISPLAY_NAME)
+                space = display;
+            line += "colour space " + space + ")";
             std::fprintf(out, "%s\n", line.c_str());
         }
     }

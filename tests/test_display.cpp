@@ -2,7 +2,12 @@
 #include "hdrfilm/display.h"
 #include "util.h"
 
+#include <OpenImageIO/filesystem.h>
+
 #include <cfloat>
+#include <cstdio>
+#include <fstream>
+#include <map>
 
 using namespace hdrfilm;
 using namespace hdrfilm_test;
@@ -229,4 +234,174 @@ TEST(Display, UnknownNamesAreErrors)
     OIIO::ImageBuf grey(OIIO::ImageSpec(2, 2, 1, OIIO::TypeFloat));
     EXPECT_FALSE(display_encode(out, grey, test_config(), "lin_rec709", {}));
     EXPECT_NE(out.geterror().find("3 colour channels, has 1"), std::string::npos) << out.geterror();
+}
+
+namespace {
+
+const ColorConfig& shipped(const std::string& name)
+{
+    static std::map<std::string, ColorConfig> loaded;
+    auto [it, fresh] = loaded.try_emplace(name);
+    if (fresh) {
+        std::string err;
+        const std::string path = name == "config" ? std::string(HDRFILM_TEST_CONFIG)
+            : OIIO::Filesystem::parent_path(HDRFILM_TEST_CONFIG) + "/aces/" + name + ".ocio";
+        EXPECT_TRUE(it->second.load(path, err)) << err;
+    }
+    return it->second;
+}
+
+const char* const kShipped[] = {"config", "cg-config-v1.0.0_aces-v1.3_ocio-v2.1",
+                                "studio-config-v1.0.0_aces-v1.3_ocio-v2.1"};
+
+}  // namespace
+
+TEST(Display, EveryDisplayOfTheShippedConfigsFactors)
+{
+    int n = 0;
+    for (const char* name : kShipped) {
+        auto cfg = shipped(name).config();
+        for (int d = 0; d < cfg->getNumDisplays(); ++d) {
+            const char* display = cfg->getDisplay(d);
+            for (int v = 0; v < cfg->getNumViews(display); ++v) {
+                std::string cs = cfg->getDisplayViewColorSpaceName(display, cfg->getView(display, v));
+                if (cs == OCIO::OCIO_VIEW_USE_DISPLAY_NAME)
+                    cs = display;
+                if (cfg->getColorSpace(cs.c_str())->isData())
+                    continue;
+                DisplayFactors f;
+                std::string err;
+                ASSERT_TRUE(factor_display(shipped(name), cs, f, err)) << name << ": " << err;
+                EXPECT_LE(f.error, kFactorTolerance) << name << " " << cs;
+                // The factors hold: decode = M^-1 * linear, and M M^-1 = I.
+                for (int i = 0; i < 3; ++i)
+                    for (int j = 0; j < 3; ++j) {
+                        double s = 0;
+                        for (int k = 0; k < 3; ++k)
+                            s += f.to_linear[3 * i + k] * f.from_linear[3 * k + j];
+                        EXPECT_NEAR(s, i == j, 1e-9);
+                    }
+                std::printf("%-42s %-28s error %.2g  separable %.2g  code 1 = %g\n", name,
+                            cs.c_str(), f.error, f.separable_error, f.code_one);
+                ++n;
+            }
+        }
+    }
+    EXPECT_EQ(n, 7 + 10 + 30);  // the views whose colour space is not data
+}
+
+TEST(Display, FactoredPrimariesAndWhiteAgainstTheStandards)
+{
+    // Rec.709 RGB -> XYZ from its primaries and D65 (ITU-R BT.709).
+    const double rec709[9] = {0.4123908, 0.3575843, 0.1804808, 0.2126390, 0.7151687,
+                              0.0721923, 0.0193308, 0.1191948, 0.9505322};
+    // Rec.2020 (ITU-R BT.2020).
+    const double rec2020[9] = {0.6369580, 0.1446169, 0.1688810, 0.2627002, 0.6779981,
+                               0.0593017, 0.0000000, 0.0280727, 1.0609851};
+    struct Case { const char* config; const char* cs; const double* m; double code_one; };
+    const Case cases[] = {
+        {kShipped[1], "sRGB - Display", rec709, 1},
+        {kShipped[1], "Rec.1886 Rec.709 - Display", rec709, 1},
+        {kShipped[1], "Rec.2100-PQ - Display", rec2020, 100},  // 10000 nits / 100
+        {kShipped[2], "Rec.2100-HLG - Display", rec2020, 10},  // 1000 nits / 100
+        {kShipped[0], "sRGB - Display", rec709, 1},
+        {kShipped[0], "Rec.2100-PQ - Display", rec2020, 100},
+    };
+    for (const Case& c : cases) {
+        DisplayFactors f;
+        std::string err;
+        ASSERT_TRUE(factor_display(shipped(c.config), c.cs, f, err)) << err;
+        for (int i = 0; i < 9; ++i)
+            EXPECT_NEAR(f.from_linear[i], c.m[i], 2e-4) << c.config << " " << c.cs << " " << i;
+        EXPECT_NEAR(f.code_one, c.code_one, 1e-3 * c.code_one) << c.cs;
+    }
+    // PQ is a curve per channel; HLG's OOTF is a common gain, so it is not.
+    DisplayFactors pq, hlg;
+    std::string err;
+    ASSERT_TRUE(factor_display(shipped(kShipped[1]), "Rec.2100-PQ - Display", pq, err));
+    ASSERT_TRUE(factor_display(shipped(kShipped[2]), "Rec.2100-HLG - Display", hlg, err));
+    EXPECT_LT(pq.separable_error, 1e-3);
+    EXPECT_GT(hlg.separable_error, 0.1);
+}
+
+TEST(Display, NotAMatrixAndCurvesIsRefused)
+{
+    // A display colour space whose channels mix after the curve: decoded
+    // red ramps leave their axis.
+    const std::string path = OIIO::Filesystem::temp_directory_path() + "/hdrfilm-mixed.ocio";
+    {
+        std::ifstream in(HDRFILM_TEST_CONFIG);
+        std::ofstream out(path);
+        out << in.rdbuf() << R"(
+  - !<ColorSpace>
+    name: mixed
+    family: Display
+    encoding: sdr-video
+    from_scene_reference: !<GroupTransform>
+      children:
+        - !<ExponentTransform> {value: [2.2, 1.8, 1, 1], direction: inverse}
+        - !<MatrixTransform> {matrix: [1, 0.2, 0, 0, 0, 1, 0, 0, 0, 0.3, 1, 0, 0, 0, 0, 1]}
+)";
+    }
+    ColorConfig cfg;
+    std::string err;
+    ASSERT_TRUE(cfg.load(path, err)) << err;
+    DisplayFactors f;
+    EXPECT_FALSE(factor_display(cfg, "mixed", f, err));
+    EXPECT_NE(err.find("'mixed' is not a 3x3 matrix of CIE-XYZ-D65 and a curve per channel"),
+              std::string::npos)
+        << err;
+    EXPECT_GT(f.error, kFactorTolerance);
+    OIIO::Filesystem::remove(path);
+}
+
+TEST(Display, AcesDefaultsAndViewsAsOCIODefinesThem)
+{
+    const ColorConfig& cg = shipped(kShipped[1]);
+    DisplayPipeline pipe;
+    std::string err;
+    ASSERT_TRUE(pipe.build(cg, "ACEScg", {}, err)) << err;
+    EXPECT_EQ(pipe.display(), "sRGB - Display");
+    EXPECT_EQ(pipe.view(), "ACES 1.0 - SDR Video");
+    EXPECT_EQ(pipe.output_colorspace(), "sRGB - Display");
+    EXPECT_EQ(pipe.warning(), "");
+    // --gamut none: the single OCIO display/view transform, to the bit.
+    auto dvt = OCIO::DisplayViewTransform::Create();
+    dvt->setSrc("ACEScg");
+    dvt->setDisplay("sRGB - Display");
+    dvt->setView("ACES 1.0 - SDR Video");
+    auto single = cg.config()->getProcessor(dvt)->getDefaultCPUProcessor();
+    OIIO::ImageBuf img = make_image(32, 8, 3, [](int x, int y, int c) {
+        return 8.0f * hash01(x, y, c) * hash01(y, x, c);  // HDR, partly saturated
+    });
+    DisplayParams none;
+    none.gamut = Gamut::None;
+    OIIO::ImageBuf a, b;
+    ASSERT_TRUE(display_encode(a, img, cg, "ACEScg", none));
+    ASSERT_TRUE(display_encode(b, img, cg, "ACEScg", {}));
+    int outside = 0;
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 32; ++x) {
+            float rgb[3] = {px(img, x, y, 0), px(img, x, y, 1), px(img, x, y, 2)};
+            single->applyRGB(rgb);
+            bool inside = true;
+            for (int c = 0; c < 3; ++c) {
+                ASSERT_EQ(px(a, x, y, c), rgb[c]);
+                inside &= rgb[c] >= 0 && rgb[c] <= 1;
+                // The default: in [0,1], and OCIO's where OCIO's is.
+                ASSERT_GE(px(b, x, y, c), 0.0f);
+                ASSERT_LE(px(b, x, y, c), 1.0f);
+            }
+            outside += !inside;
+            for (int c = 0; c < 3 && inside; ++c)
+                ASSERT_NEAR(px(b, x, y, c), rgb[c], 1e-4);
+        }
+    EXPECT_GT(outside, 0);  // the test reaches pbrt's rule
+    // A tone-mapping view sets the luminance: --peak-nits is ignored, with
+    // a warning.
+    DisplayParams hdr;
+    hdr.display = "Rec.2100-PQ - Display";
+    hdr.peak_nits = 1000;
+    ASSERT_TRUE(pipe.build(cg, "ACEScg", hdr, err)) << err;
+    EXPECT_NE(pipe.warning().find("--peak-nits is ignored"), std::string::npos) << pipe.warning();
 }

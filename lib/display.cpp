@@ -197,9 +197,13 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
         return false;
     }
     if (p.gamma > 0) {  // pbrt's plain power law on Rec.709 primaries
-        std::string lin = cfg.find("lin_rec709");
-        if (lin.empty())
-            lin = cfg.find("scene_linear");
+        // hdrfilm's name, which the ACES configs alias too.
+        const std::string lin = cfg.find("lin_rec709");
+        if (lin.empty()) {
+            err = "--gamma needs a colour space lin_rec709 (linear Rec.709), which "
+                  + cfg.path() + " lacks";
+            return false;
+        }
         m_to_linear = cfg.processor(src, lin, err, p.optimization);
         m_inv_gamma = 1.0f / p.gamma;
         m_out_cs = Strutil::fmt::format("Gamma{:g}", p.gamma);

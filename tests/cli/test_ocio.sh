@@ -72,8 +72,10 @@ for cfg in "$CG" "$STUDIO" "$OURS"; do
         esac
         tol=1e-4
         case "$d" in *HLG*) tol=5e-4 ;; esac  # the HLG curve's float round trip
-        hdrgamma --colorconfig "$cfg" --colorspace $src --display "$d" --view "$v" --gamut none "$IMG" -o "$T/none.exr"
-        hdrgamma --colorconfig "$cfg" --colorspace $src --display "$d" --view "$v" "$in" -o "$T/scale.exr" 2>/dev/null
+        rm -f "$T/none.exr" "$T/scale.exr"
+        check "$name '$d' '$v': hdrgamma runs" bash -c \
+            "hdrgamma --colorconfig '$cfg' --colorspace $src --display '$d' --view '$v' --gamut none '$IMG' -o '$T/none.exr' \
+             && hdrgamma --colorconfig '$cfg' --colorspace $src --display '$d' --view '$v' '$in' -o '$T/scale.exr' 2>/dev/null"
         read -r none inrange masked < <(pair_check "$cfg" $src "$d" "$v" "$in")
         echo "$name|$d|$v|none $none|default in [0,1] $inrange|default vs oiiotool inside $masked" >> "$T/pairs.txt"
         check "$name '$d' '$v': --gamut none equals oiiotool within 1e-4 ($none)" le "$none" 1e-4
@@ -200,5 +202,8 @@ colorspaces:
 EOF
 expect_error 1 "^hdrtonemap: .*: the colour config .*noxyz.ocio has no CIE XYZ D65 space \(no role cie_xyz_d65_interchange, no colour space CIE-XYZ-D65, no role XYZ\)$" "$T/nx.exr" -- \
     hdrtonemap --colorconfig "$T/noxyz.ocio" "$IMG" -o "$T/nx.exr"
+expect_error 1 "^hdrgamma: .*: --gamma needs a colour space lin_rec709 \(linear Rec.709\), which .*noxyz.ocio lacks$" "$T/ng.exr" -- \
+    hdrgamma --colorconfig "$T/noxyz.ocio" --gamma 2.2 "$IMG" -o "$T/ng.exr"
+check "--gamma on the CG config: its lin_rec709 alias" hdrgamma --colorconfig "$CG" --gamma 2.2 "$IMG" -o "$T/g22.exr"
 
 finish test_ocio

@@ -62,7 +62,12 @@ bool linear_view_transform(const OCIO::ConstConfigRcPtr& config, const std::stri
     }
     if (!t)
         return true;  // none: the identity
-    auto cpu = config->getProcessor(t, dir)->getDefaultCPUProcessor();
+    OCIO::ConstCPUProcessorRcPtr cpu;
+    try {
+        cpu = config->getProcessor(t, dir)->getDefaultCPUProcessor();
+    } catch (const OCIO::Exception&) {
+        return false;  // then the display/view transform reports it
+    }
     const float probes[][3] = {{0.18f, 0.18f, 0.18f}, {0.9f, 0.2f, 0.05f},
                                {0.05f, 0.6f, 0.3f}, {4.0f, 2.0f, 1.0f}};
     for (const auto& a : probes)

@@ -250,8 +250,10 @@ const ColorConfig& Tool::colors()
             fail(path, err);
         m_colors_loaded = true;
         if (m_verbose)
-            std::fprintf(stderr, "%s: colour config %s (%s) loaded in %.1f ms\n", m_name.c_str(),
-                         path.c_str(), m_colors.path().c_str(), m_colors.load_ms());
+            std::fprintf(stderr, "%s: colour config %s%s loaded in %.1f ms\n", m_name.c_str(),
+                         path.c_str(),
+                         path == m_colors.path() ? "" : (" (" + m_colors.path() + ")").c_str(),
+                         m_colors.load_ms());
     }
     return m_colors;
 }

@@ -28,3 +28,9 @@ add_test(NAME install_and_find_package
 add_test(NAME cli_shots
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_shots.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
+# docs/examples/slurm against a real single-node Slurm that the test starts and
+# stops (as root; exit 77, skipped, when it cannot start one and CI is unset).
+add_test(NAME cli_slurm
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_slurm.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

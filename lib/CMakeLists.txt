@@ -24,6 +24,7 @@ add_library(hdrfilm SHARED
   filters.cpp
   framestream.cpp
   imageio.cpp
+  memory.cpp
   nonfinite.cpp
   samples.cpp
   sequence.cpp

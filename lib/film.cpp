@@ -2,6 +2,7 @@
 // filter-table lookup, GetSampleExtent, WriteImage's normalisation, clamp
 // and alpha.  See film.h.
 #include "hdrfilm/film.h"
+#include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
 
 #include <OpenImageIO/simd.h>
@@ -326,6 +327,13 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
                                    max_pixels);
         return false;
     }
+    // --max-memory (memory.h): the accumulation (each channel and the
+    // weight, in float), the image made from it, a batch of records.
+    const double px = double(xres) * yres, nch = double(channels.size());
+    if (!memory_allows(px * 4 * (nch + 1) + px * 4 * nch + 64.0 * (1 << 20),
+                       Strutil::fmt::format("a {}x{} film of {} channels", xres, yres, channels.size()),
+                       err))
+        return false;
     return m_film.init(m_p, *m_f, int(channels.size()), alpha, err);
 }
 

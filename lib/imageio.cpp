@@ -1,5 +1,6 @@
 // Image I/O through files and pipes.  See imageio.h.
 #include "hdrfilm/imageio.h"
+#include "hdrfilm/memory.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/fmath.h>
@@ -155,7 +156,11 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
             spec.width, spec.height, pixels, opt.max_pixels);
         return false;
     }
-    return true;
+    // --max-memory (memory.h): the frame itself, as float, must fit.
+    return memory_allows(pixels * spec.nchannels * 4.0,
+                         Strutil::fmt::format("a {}x{} frame of {} channels as float", spec.width,
+                                              spec.height, spec.nchannels),
+                         err);
 }
 
 // Reads the first subimage of an opened ImageInput as float pixels.

@@ -1,5 +1,6 @@
 #include "hdrfilm/tool.h"
 
+#include "hdrfilm/memory.h"
 #include "hdrfilm/sequence.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -61,6 +62,9 @@ Tool::Tool(std::string name, std::string summary, std::string example)
         .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
     m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
         .help("Refuse larger images before allocating (default 2^30)");
+    m_ap.arg("--max-memory %s:SIZE", &m_max_memory_text)
+        .help("Refuse a frame whose work would need more memory, before allocating it, in one "
+              "line giving what it needs (bytes, or with K, M, G; default half the physical memory)");
     m_ap.arg("--frames %s:SPEC", &m_frames_text)
         .help("Frames of a pattern INPUT (f.#.exr, f.@@.exr, f.%04d.exr): 1001-1100, 1-100x2, "
               "1,5,9-12 (default: every file that matches)");
@@ -141,6 +145,12 @@ void Tool::parse(int argc, const char** argv)
     m_nonfinite = choice("--nonfinite", m_nonfinite_text, kNonfinitePolicies);
     m_threads = int(integer("--threads", m_threads_text, 0, 1024));
     m_max_pixels = integer("--max-pixels", m_max_pixels_text, 1, int64_t(1) << 40);
+    if (given("--max-memory")) {
+        int64_t bytes = 0;
+        if (!parse_bytes(m_max_memory_text, bytes))
+            usage_error("--max-memory: '" + m_max_memory_text + "' is not a size (bytes, or 512M, 4G)");
+        set_memory_limit(bytes);
+    }
     if (!m_format.empty()) {
         std::string f = Strutil::lower(m_format);
         if (f == "tif")

@@ -17,6 +17,9 @@ endforeach()
 add_test(NAME cli_tools
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tools.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_scale
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_scale.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_samples
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_samples.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})

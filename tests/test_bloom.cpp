@@ -1,5 +1,6 @@
 // hdrbloom against a brute-force evaluation of its definition.
 #include "hdrfilm/bloom.h"
+#include "hdrfilm/memory.h"
 #include "util.h"
 
 using namespace hdrfilm;
@@ -414,4 +415,104 @@ TEST(Bloom, ErrorsNameTheFunction)
     EXPECT_EQ(out.geterror().rfind("bloom: needs float pixels in memory", 0), 0u);
     EXPECT_FALSE(bloom_glow(out, OIIO::ImageBuf(), p, BloomMethod::Direct));
     EXPECT_EQ(out.geterror(), "bloom_glow: no source image");
+}
+
+namespace {
+
+// The definition at one pixel, in double (as brute_glow).
+void brute_at(const OIIO::ImageBuf& src, double d, int x, int y, double out[3])
+{
+    const int w = src.spec().width, h = src.spec().height, R = int(std::ceil(d));
+    double num[3] = {0, 0, 0}, den = 0;
+    for (int qy = std::max(0, y - R); qy < std::min(h, y + R + 1); ++qy)
+        for (int qx = std::max(0, x - R); qx < std::min(w, x + R + 1); ++qx) {
+            const double r = std::hypot(double(qx - x), double(qy - y));
+            if ((qx == x && qy == y) || !(r < d))
+                continue;
+            const double f = std::pow(1 - r / d, 4);
+            den += f;
+            for (int c = 0; c < 3; ++c)
+                num[c] += f * px(src, qx, qy, c);
+        }
+    for (int c = 0; c < 3; ++c)
+        out[c] = num[c] / den;
+}
+
+}  // namespace
+
+TEST(Bloom, LongStripsMatchTheDefinition)
+{
+    // The shapes of a big frame's passes at a size a test can afford: rows
+    // of 4096 (the FFT's long rows, fast's long cell rows) and columns of
+    // 4096 (the column passes), d = 0.2 * 4096 / 2 = 410 px reaching far
+    // beyond the strip's width.  A gradient, noise and two suns (summed
+    // exactly by both methods).  Checked at sampled pixels: along the strip,
+    // across it, the ends and about the suns.
+    for (auto [w, h] : {std::pair{4096, 64}, std::pair{64, 4096}}) {
+        OIIO::ImageBuf img = make_image(w, h, 3, [w = w](int x, int y, int c) {
+            const int a = w > 64 ? x : y;
+            return 0.2f + a / 4096.0f + 0.5f * hash01(x, y, c);
+        });
+        const int sx[2] = {w > 64 ? 1000 : 10, w > 64 ? 3000 : 50};
+        const int sy[2] = {w > 64 ? 10 : 1000, w > 64 ? 50 : 3000};
+        for (int i = 0; i < 2; ++i)
+            for (int c = 0; c < 3; ++c)
+                px(img, sx[i], sy[i], c) = 3e5f * (i + 1);
+        std::vector<std::pair<int, int>> pts;
+        for (int i = 0; i < 64; ++i)
+            for (int j : {0, 31, 63}) {
+                const int a = int((i + 0.5) * 4096 / 64);
+                pts.emplace_back(w > 64 ? a : j, w > 64 ? j : a);
+            }
+        pts.emplace_back(0, 0), pts.emplace_back(w - 1, h - 1);
+        for (int i = 0; i < 2; ++i)
+            for (int o : {1, 5, 40, 300})
+                pts.emplace_back(std::min(sx[i] + (w > 64 ? o : 0), w - 1),
+                                 std::min(sy[i] + (w > 64 ? 0 : o), h - 1));
+        BloomParams p;
+        for (BloomMethod m : {BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
+            OIIO::ImageBuf g;
+            BloomReport rep;
+            ASSERT_TRUE(bloom_glow(g, img, p, m, 0, &rep));
+            EXPECT_NEAR(bloom_radius_px(p, w, h), 409.6, 1e-9);
+            double worst = 0;
+            for (auto [x, y] : pts) {
+                double want[3];
+                brute_at(img, 409.6, x, y, want);
+                for (int c = 0; c < 3; ++c)
+                    worst = std::max(worst, std::abs(px(g, x, y, c) - want[c]) / std::abs(want[c]));
+            }
+            const double bound = m == BloomMethod::FFT ? 1e-6 : 1e-3;
+            EXPECT_LT(worst, bound) << w << "x" << h << " " << name_of(kBloomMethods, m)
+                                    << " (used " << name_of(kBloomMethods, rep.used) << ")";
+            if (m == BloomMethod::Fast)
+                EXPECT_GE(rep.factor, 2);
+            if (m != BloomMethod::Auto)
+                EXPECT_EQ(rep.splatted, 2) << name_of(kBloomMethods, m);
+        }
+    }
+}
+
+TEST(Bloom, RefusedOverTheMemoryLimitBeforeAllocating)
+{
+    // --max-memory (memory.h): each method weighs what it would allocate;
+    // over the limit, false and one line saying how much it needs.
+    OIIO::ImageBuf img = noisy(256, 128);
+    BloomParams p;
+    const int64_t before = memory_limit();
+    set_memory_limit(1 << 20);  // 1 MiB: less than the frame's 384 KiB plus its glow
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
+        OIIO::ImageBuf out;
+        p.method = m;
+        EXPECT_FALSE(bloom(out, img, p)) << name_of(kBloomMethods, m);
+        const std::string e = out.geterror();
+        EXPECT_EQ(e.rfind("bloom: needs ", 0), 0u) << e;
+        EXPECT_NE(e.find("for a 256x128 frame by "), std::string::npos) << e;
+        EXPECT_NE(e.find("more than --max-memory 1 MiB"), std::string::npos) << e;
+        EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    }
+    set_memory_limit(64 << 20);
+    OIIO::ImageBuf out;
+    EXPECT_TRUE(bloom(out, img, p));
+    set_memory_limit(before);
 }

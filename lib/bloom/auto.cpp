@@ -103,8 +103,8 @@ double sampled_error(const Source& s, const BloomParams& p, double d, const std:
 
 }  // namespace
 
-void glow_auto(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-               int nthreads, BloomReport& report)
+void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3], int nthreads,
+               BloomReport& report, bool fft_allowed)
 {
     if (d < 1 || direct_cost(double(s.w) * s.h, d) < 3e7) {
         report.used = BloomMethod::Direct;
@@ -128,6 +128,10 @@ void glow_auto(const Source& s, const BloomParams& p, double d, std::vector<floa
         report.near = report.splatted = 0;
     }
     report.used = BloomMethod::FFT;
+    if (!fft_allowed)
+        return;
+    for (int c = 0; c < 3; ++c)
+        std::vector<float>().swap(g[c]);  // fft makes its own, from S
     glow_fft(s, p, d, g, nthreads, report);
 }
 

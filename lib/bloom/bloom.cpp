@@ -4,6 +4,9 @@
 #include "bloom_pvt.h"
 
 #include "hdrfilm/algo.h"
+#include "hdrfilm/memory.h"
+
+#include <OpenImageIO/strutil.h>
 
 namespace hdrfilm {
 
@@ -42,26 +45,79 @@ Source make_source(const ImageBuf& src, const BloomParams& p, int nthreads)
     return s;
 }
 
-// The glow of every pixel of S, by `method` (fast at `factor`, 0 = its own).
-void compute_glow(const Source& s, const BloomParams& p, BloomMethod method, int factor,
-                  int nthreads, std::vector<float> g[3], BloomReport& rep)
+// Whether any weight falls on a pixel: then on every pixel (d > 1 puts
+// weight on the 4-neighbours, one of which is in any image of 2 pixels or
+// more; the centre has weight 1), else on none.
+bool glows(const BloomParams& p, double d, int w, int h)
+{
+    return (p.include_center && d > 0) || (d > 1 && (w > 1 || h > 1));
+}
+
+// The bytes a method allocates for the glow of a w x h image, S included
+// (12 bytes a pixel), its frames not: what --max-memory weighs.  fast and
+// direct: S and the glow; fast also its cells and the bright pixels' mask
+// and magnitudes; fft: S, whose planes become the glow, and fft_memory.
+double glow_memory(BloomMethod method, const BloomParams& p, int w, int h)
+{
+    const double P = double(w) * h, d = bloom_radius_px(p, w, h);
+    const double S = 12 * P;
+    switch (method) {
+    case BloomMethod::Direct: return 2 * S;
+    case BloomMethod::FFT: {
+        const int R = int(std::ceil(d));
+        return S + 5 * P + fft_memory(w, h, std::min(R, w - 1), std::min(R, h - 1));
+    }
+    case BloomMethod::Fast:
+    case BloomMethod::Auto: {
+        const int k = std::max(2, fast_factor_for(d));
+        const int nx = (w + k - 1) / k + 4, ny = (h + k - 1) / k + 4;  // fast.cpp's Cells
+        const double Rc = std::ceil(d / k);
+        return 2 * S + 5 * P + 24 * double(h) * nx + 48 * double(nx) * ny
+               + fft_memory(nx, ny, int(std::min(Rc, nx - 1.0)), int(std::min(Rc, ny - 1.0)));
+    }
+    }
+    return 2 * S;
+}
+
+// The glow of every pixel of S, by `method` (fast at `factor`, 0 = its
+// own).  False, with `err`, where auto would need fft and fft exceeds
+// --max-memory.
+bool compute_glow(Source& s, const BloomParams& p, BloomMethod method, int factor, int nthreads,
+                  std::vector<float> g[3], BloomReport& rep, std::string& err)
 {
     const double d = bloom_radius_px(p, s.w, s.h);
-    for (int c = 0; c < 3; ++c)
-        g[c].assign(s.c[c].size(), 0.0f);
     rep.used = method;
+    if (method == BloomMethod::Fast)
+        rep.factor = factor > 0 ? factor : fast_factor_for(d);
+    if (!glows(p, d, s.w, s.h)) {  // no weight anywhere: the blend gives the input back
+        for (int c = 0; c < 3; ++c)
+            g[c] = p.threshold >= 0 ? std::vector<float>(s.c[c].size(), 0.0f) : std::move(s.c[c]);
+        return true;
+    }
+    if (method == BloomMethod::Fast && rep.factor <= 1)
+        method = BloomMethod::FFT;
+    if (method != BloomMethod::FFT)
+        for (int c = 0; c < 3; ++c)
+            g[c].assign(s.c[c].size(), 0.0f);
     switch (method) {
     case BloomMethod::Direct: glow_direct(s, p, d, g, nthreads); break;
     case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, rep); break;
-    case BloomMethod::Fast:
-        rep.factor = factor > 0 ? factor : fast_factor_for(d);
-        if (rep.factor > 1)
-            glow_fast(s, p, d, rep.factor, g, nthreads, rep);
-        else
-            glow_fft(s, p, d, g, nthreads, rep);
+    case BloomMethod::Fast: glow_fast(s, p, d, rep.factor, g, nthreads, rep); break;
+    case BloomMethod::Auto: {
+        const double fft = glow_memory(BloomMethod::FFT, p, s.w, s.h);
+        std::string why;
+        const bool fft_fits = memory_allows(fft, "fft", why);
+        glow_auto(s, p, d, g, nthreads, rep, fft_fits);
+        if (rep.used == BloomMethod::FFT && !fft_fits) {
+            err = OIIO::Strutil::fmt::format(
+                "fast's checked error {:.3g} is over --tolerance {:.3g}, and fft {}",
+                rep.checked_error, p.tolerance, why);
+            return false;
+        }
         break;
-    case BloomMethod::Auto: glow_auto(s, p, d, g, nthreads, rep); break;
     }
+    }
+    return true;
 }
 
 // roi's pixels of `dst` (src's pixels, or src itself): the blend
@@ -94,12 +150,30 @@ void write_result(ImageBuf& dst, const ROI& roi, const Source& s, const std::vec
 bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod method, int factor,
          bool blend, BloomReport* report, ROI roi, int nthreads, const char* name)
 {
+    if (!src.initialized() || src.spec().format != OIIO::TypeFloat)
+        return prep(dst, src, roi, 3, name);  // its error
+    // --max-memory (memory.h), before anything is allocated: the frames
+    // (dst a copy unless it is src) and the method's own (auto: fast's; fft's
+    // is weighed if the check sends it there).
+    const OIIO::ImageSpec& spec = src.spec();
+    const double frames = double(spec.image_bytes()) * (&dst == &src ? 1 : 2);
+    const double need = frames + glow_memory(method, p, spec.width, spec.height);
+    std::string err;
+    if (!memory_allows(need, OIIO::Strutil::fmt::format("a {}x{} frame by {}", spec.width,
+                                                        spec.height, name_of(kBloomMethods, method)),
+                       err)) {
+        dst.errorfmt("{}: {}", name, err);
+        return false;
+    }
     if (!prep(dst, src, roi, 3, name))
         return false;
-    const Source s = make_source(src, p, nthreads);  // before dst is written: it may be src
+    Source s = make_source(src, p, nthreads);  // before dst is written: it may be src
     BloomReport rep;
     std::vector<float> g[3];
-    compute_glow(s, p, method, factor, nthreads, g, rep);
+    if (!compute_glow(s, p, method, factor, nthreads, g, rep, err)) {
+        dst.errorfmt("{}: {}", name, err);
+        return false;
+    }
     write_result(dst, roi, s, g, p, blend, nthreads);
     if (report)
         *report = rep;

@@ -163,29 +163,45 @@ struct Bright {
 };
 Bright select_bright(const Source& s, double d, double times, int nthreads, BloomReport& report);
 
-// num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q (T = float or
-// double).
-template <typename T>
-void add_bright(const Source& s, const std::vector<size_t>& bright, double d, const KernelTable& K,
-                std::vector<T> num[3], int nthreads);
+// S at the bright pixels, three values each.
+std::vector<float> bright_values(const Source& s, const std::vector<size_t>& bright);
+
+// num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q of a w x h
+// image, `values` their S (bright_values).
+void add_bright(int w, int h, const std::vector<size_t>& bright, const std::vector<float>& values,
+                double d, const KernelTable& K, std::vector<float> num[3], int nthreads);
 
 // ---- fft.cpp -------------------------------------------------------------
 
-// Each of `planes` (w x h reals) becomes its linear convolution with the
-// even kernel k(dx, dy), |dx| <= Rx, |dy| <= Ry, restricted to the image.
+// Row y of plane a: load fills row[0, w) (row has room for the padding and
+// is zero beyond w); store takes the row's result.  Called from several
+// threads at once, for different rows; every row of a plane is loaded
+// before any is stored, so a plane may be overwritten by its result.
+using RowLoad = std::function<void(int a, int y, double* row)>;
+using RowStore = std::function<void(int a, int y, const double* row)>;
+
+// Each of `planes` planes (w x h reals) becomes its linear convolution with
+// the even kernel k(dx, dy), |dx| <= Rx, |dy| <= Ry, restricted to the image.
+void fft_convolve(int planes, int w, int h, int Rx, int Ry, const std::function<double(int, int)>& k,
+                  const RowLoad& load, const RowStore& store, int nthreads);
+// The same for planes in memory, overwritten.
 void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx, int Ry,
                   const std::function<double(int, int)>& k, int nthreads);
+// The bytes fft_convolve allocates (at most), whatever the number of planes.
+double fft_memory(int w, int h, int Rx, int Ry);
 
-// fft: the numerators by FFT in double, the weight sums exactly.
-void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-              int nthreads, BloomReport& report);
+// fft: the numerators by FFT in double, the weight sums exactly.  S's
+// planes become the glow's (moved into g); S keeps its size.
+void glow_fft(Source& s, const BloomParams& p, double d, std::vector<float> g[3], int nthreads,
+              BloomReport& report);
 
 // ---- fast.cpp ------------------------------------------------------------
 
 // The reduction factor fast uses at radius d (1: fast would be fft).
 int fast_factor_for(double d);
 
-// fast: the sums at a resolution reduced by k >= 2.
+// fast: the sums at a resolution reduced by k >= 2, into g (allocated,
+// zero).
 void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vector<float> g[3],
                int nthreads, BloomReport& report);
 
@@ -193,8 +209,11 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
 
 // auto: direct where cheap, else fast if its sampled check passes, else
 // fft; `report` says which, and fast's checked error.
-void glow_auto(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-               int nthreads, BloomReport& report);
+// g is allocated (zero); fft takes S's planes (as glow_fft).  Without
+// `fft_allowed` (over --max-memory), report.used = FFT says fft was needed
+// and g is not the glow.
+void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3], int nthreads,
+               BloomReport& report, bool fft_allowed = true);
 
 }  // namespace bloom_pvt
 }  // namespace hdrfilm

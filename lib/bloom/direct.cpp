@@ -100,40 +100,44 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
     return b;
 }
 
+std::vector<float> bright_values(const Source& s, const std::vector<size_t>& bright)
+{
+    std::vector<float> v(3 * bright.size());
+    for (size_t j = 0; j < bright.size(); ++j)
+        for (int c = 0; c < 3; ++c)
+            v[3 * j + c] = s.c[c][bright[j]];
+    return v;
+}
+
 // num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q: along each
-// row, the chord of the disc.  T = double for fft; float for fast, whose
-// own error is far above float round-off (and twice the speed).
-template <typename T>
-void add_bright(const Source& s, const std::vector<size_t>& bright, double d, const KernelTable& K,
-                std::vector<T> num[3], int nthreads)
+// row, the chord of the disc.  In float, as the glow is kept: each term's
+// round-off is relative to the sum it joins.
+void add_bright(int w, int h, const std::vector<size_t>& bright, const std::vector<float>& values,
+                double d, const KernelTable& K, std::vector<float> num[3], int nthreads)
 {
     if (bright.empty())
         return;
     const int R = int(std::ceil(d));
-    parallel_rows(0, s.h, nthreads, [&](int64_t y) {
-        T* o0 = &num[0][size_t(y) * s.w];
-        T* o1 = &num[1][size_t(y) * s.w];
-        T* o2 = &num[2][size_t(y) * s.w];
-        for (size_t q : bright) {
-            const int qx = int(q % s.w), qy = int(q / s.w);
+    parallel_rows(0, h, nthreads, [&](int64_t y) {
+        float* o0 = &num[0][size_t(y) * w];
+        float* o1 = &num[1][size_t(y) * w];
+        float* o2 = &num[2][size_t(y) * w];
+        for (size_t j = 0; j < bright.size(); ++j) {
+            const size_t q = bright[j];
+            const int qx = int(q % w), qy = int(q / w);
             const int dy = int(y) - qy;
             if (dy < -R || dy > R)
                 continue;
             const int half = K.half(dy);
             const float* krow = K.row(dy) - qx;
-            const T v0 = s.c[0][q], v1 = s.c[1][q], v2 = s.c[2][q];
-            const int x1 = std::min(s.w - 1, qx + half);
+            const float v0 = values[3 * j], v1 = values[3 * j + 1], v2 = values[3 * j + 2];
+            const int x1 = std::min(w - 1, qx + half);
             for (int x = std::max(0, qx - half); x <= x1; ++x) {
-                const T f = krow[x];
+                const float f = krow[x];
                 o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
             }
         }
     });
 }
-
-template void add_bright<float>(const Source&, const std::vector<size_t>&, double,
-                                const KernelTable&, std::vector<float>[3], int);
-template void add_bright<double>(const Source&, const std::vector<size_t>&, double,
-                                 const KernelTable&, std::vector<double>[3], int);
 
 }  // namespace hdrfilm::bloom_pvt

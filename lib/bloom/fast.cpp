@@ -291,11 +291,13 @@ void add_near_field(const Source& s, double d, const Cells& C,
 // along it), take each pixel's own share out and the exact centre weight
 // (0, or 1 kept) in, and divide by the exact weight sum:
 //   g(p) = (sum_ab w_a(px) w_b(py) conv(a, b) + (centre - K~(p, p)) S(p)
-//           + add(p)) / W(p).
+//           + add(p)) / W(p),
+// add(p) the exact parts (bright pixels, near fields), which g holds on
+// entry and is overwritten by the glow.
 void interpolate(const Source& s, const BloomParams& p, const Cells& C,
                  const std::vector<double>& conv, const std::vector<double>& self,
-                 const std::vector<uint8_t>& is_bright, const std::vector<float> add[3],
-                 const WeightSums& W, std::vector<float> g[3], int nthreads)
+                 const std::vector<uint8_t>& is_bright, const WeightSums& W,
+                 std::vector<float> g[3], int nthreads)
 {
     const int k = C.k, cw = C.nx;
     const double centre = p.include_center ? 1.0 : 0.0;
@@ -321,7 +323,7 @@ void interpolate(const Source& s, const BloomParams& p, const Cells& C,
             if (dn > 0) {
                 const double inv = 1 / dn;
                 for (int ch = 0; ch < 3; ++ch)
-                    g[ch][i] = float((v[ch] + own * s.c[ch][i] + add[ch][i]) * inv);
+                    g[ch][i] = float((v[ch] + own * s.c[ch][i] + g[ch][i]) * inv);
             } else {
                 for (int ch = 0; ch < 3; ++ch)
                     g[ch][i] = no_glow(s, p, ch, i);
@@ -339,14 +341,12 @@ void glow_fast(const Source& s, const BloomParams& p, double d, int k, std::vect
     const Bright br = select_bright(s, d, 100, nthreads, report);
     const std::vector<double> conv = convolve_cells(splat(s, C, br.mask, nthreads), C, nthreads);
     const std::vector<double> self = own_shares(C);
-    // The exact parts, in float: the bright pixels, then the near field.
-    std::vector<float> add[3];
-    for (auto& a : add)
-        a.assign(size_t(s.w) * s.h, 0.0f);
+    // The exact parts, in float, gathered in g: the bright pixels, then the
+    // near field; interpolate adds the rest.
     const KernelTable K(d, p.include_center, s.w, s.h);
-    add_bright(s, br.index, d, K, add, nthreads);
-    add_near_field(s, d, C, near_sources(s, d, C, conv, br.mask, nthreads, report), add, nthreads);
-    interpolate(s, p, C, conv, self, br.mask, add, WeightSums(K, s.w, s.h), g, nthreads);
+    add_bright(s.w, s.h, br.index, bright_values(s, br.index), d, K, g, nthreads);
+    add_near_field(s, d, C, near_sources(s, d, C, conv, br.mask, nthreads, report), g, nthreads);
+    interpolate(s, p, C, conv, self, br.mask, WeightSums(K, s.w, s.h), g, nthreads);
 }
 
 }  // namespace hdrfilm::bloom_pvt

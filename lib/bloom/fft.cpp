@@ -1,7 +1,11 @@
 // fft: the glow's numerators by FFT convolution in double (KISS FFT), the
 // weight sums exactly by a summed-area table (bloom_pvt.h), the brightest
-// pixels summed directly.  fft_convolve also serves fast's cells.
+// pixels summed directly.  fft_convolve also serves fast's cells.  Its
+// memory: one plane's row spectra and the kernel's (fft_memory), whatever
+// the number of planes.
 #include "bloom_pvt.h"
+
+#include "hdrfilm/maths.h"
 
 #include <kissfft.hh>
 
@@ -28,177 +32,202 @@ int fft_size(int n)
     }
 }
 
-// A 2-D complex FFT of M x N, in place, in double: KISS FFT's C++ template
+// A real row of even length N by KISS FFT's complex transform of N/2
 // (kissfft.hh, header-only in Debian's libkissfft-dev; the compiled library
 // Debian ships is float only, whose round-off of ~1e-7 of the total energy
-// would swamp the dark pixels beside a sun).  Rows, then columns in blocks
-// of 8 gathered into contiguous buffers; both shared out among threads.
-// Unnormalised: forward then inverse multiplies by M N.  Threads share the
-// two kissfft objects, so M and N must come from fft_size.
-class FFT2 {
+// would swamp the dark pixels beside a sun), the two halves separated by
+// Hermitian symmetry (Press et al., Numerical Recipes, 12.3): with
+// z[n] = x[2n] + i x[2n+1] and Z its DFT,
+//   X[k] = E[k] + W^k O[k],  E = (Z[k] + conj Z[N/2-k]) / 2,
+//   O = (Z[k] - conj Z[N/2-k]) / 2i,  W = exp(-2 pi i / N),
+// and back, E and O from X[k] and conj X[N/2-k].  A real row's spectrum is
+// kept as its N/2 + 1 first values.  Unnormalised: forward then inverse
+// multiplies by N/2.  Threads share the object, so N/2 comes from fft_size.
+class RealFFT {
 public:
-    FFT2(int M, int N, bool inverse) : m_M(M), m_N(N), m_rows(N, inverse), m_cols(M, inverse) {}
-
-    /// Rows from `rows` on are zero (their row transforms are skipped),
-    /// and only the first `cols` columns are wanted.
-    void transform(cpx* a, int nthreads, int rows = -1, int cols = -1) const
+    explicit RealFFT(int N) : m_H(N / 2), m_fwd(N / 2, false), m_inv(N / 2, true), m_tw(N / 2 + 1)
     {
-        rows = rows < 0 ? m_M : rows, cols = cols < 0 ? m_N : cols;
-        // Scratch per thread, kept between calls.
-        thread_local std::vector<cpx> in, out;
-        parallel_rows(0, rows, nthreads, [&](int64_t y) {
-            out.resize(m_N);
-            m_rows.transform(a + y * m_N, out.data());
-            std::copy(out.begin(), out.begin() + m_N, a + y * m_N);
-        });
-        const int B = 8;
-        parallel_rows(0, (cols + B - 1) / B, nthreads, [&](int64_t b) {
-            const int x0 = int(b) * B, nb = std::min(B, cols - x0);
-            in.resize(size_t(m_M) * B), out.resize(m_M);
-            for (int y = 0; y < m_M; ++y)
-                for (int j = 0; j < nb; ++j)
-                    in[size_t(j) * m_M + y] = a[size_t(y) * m_N + x0 + j];
-            for (int j = 0; j < nb; ++j) {
-                m_cols.transform(&in[size_t(j) * m_M], out.data());
-                for (int y = 0; y < m_M; ++y)
-                    a[size_t(y) * m_N + x0 + j] = out[y];
-            }
-        });
+        for (int k = 0; k <= m_H; ++k)
+            m_tw[k] = std::polar(1.0, -kPi * k / m_H);
+    }
+    /// x: N reals -> X: N/2 + 1 values.  `z`: scratch of N/2.
+    void forward(const double* x, cpx* X, cpx* z) const
+    {
+        m_fwd.transform(reinterpret_cast<const cpx*>(x), z);
+        for (int k = 0; k <= m_H; ++k) {
+            const cpx a = z[k % m_H], b = std::conj(z[(m_H - k) % m_H]);
+            X[k] = 0.5 * (a + b) + m_tw[k] * (cpx(0, -0.5) * (a - b));
+        }
+    }
+    /// X: N/2 + 1 values -> x: N reals, times N/2.  `z`: scratch of N/2.
+    void inverse(const cpx* X, double* x, cpx* z) const
+    {
+        for (int k = 0; k < m_H; ++k) {
+            const cpx a = X[k], b = std::conj(X[m_H - k]);
+            z[k] = 0.5 * (a + b) + cpx(0, 0.5) * ((a - b) * std::conj(m_tw[k]));
+        }
+        m_inv.transform(z, reinterpret_cast<cpx*>(x));
     }
 
 private:
-    int m_M, m_N;
-    kissfft<double> m_rows, m_cols;
+    int m_H;
+    kissfft<double> m_fwd, m_inv;
+    std::vector<cpx> m_tw;
 };
 
 }  // namespace
 
-// Each of `planes` (w x h reals) becomes its linear convolution with the
-// even kernel k(dx, dy) = k(-dx, -dy), |dx| <= Rx, |dy| <= Ry, restricted
-// to the image.  Zero padding to M >= h + Ry, N >= w + Rx keeps the
-// circular convolution from wrapping into the image.
+// Each plane's linear convolution with the even kernel k(dx, dy) =
+// k(-dx, dy) = k(dx, -dy), |dx| <= Rx, |dy| <= Ry, restricted to the image.
+// Zero padding to M >= h + Ry, N >= w + Rx keeps the circular convolution
+// from wrapping into the image.
 //
-// Real planes travel two to a complex transform, z = a + i b: the kernel
-// being real and even, its spectrum K^ is real, so IFFT(FFT(z) K^) =
-// a*k + i b*k exactly, with no unpacking.  The kernel itself rides with the
-// first plane, K^ and that plane's spectrum then separated by Hermitian
-// symmetry, F(u) = (Z(u) + conj Z(-u)) / 2, i G(u) = (Z(u) - conj Z(-u)) / 2.
+// One plane at a time, in one buffer of h x (N/2 + 1) complex values
+// (16 bytes each: some 0.75x the float size of a 3-channel frame): its
+// rows' real FFTs; then, in blocks of 16 columns gathered into contiguous
+// scratch, each column padded to M, transformed, multiplied by the
+// kernel's spectrum, transformed back and its first h values put back (a
+// column is read and written once, while it is in cache); then the rows
+// back.  The padded rows never exist, nor a second copy of the plane.  The
+// kernel's spectrum is real and even in u and v (the kernel is real and
+// even on both axes): its quarter u <= M/2, v <= N/2 is kept.
+void fft_convolve(int planes, int w, int h, int Rx, int Ry, const std::function<double(int, int)>& k,
+                  const RowLoad& load, const RowStore& store, int nthreads)
+{
+    if (planes <= 0)
+        return;
+    const int M = fft_size(h + Ry), H = fft_size((w + Rx + 1) / 2), N = 2 * H, V = H + 1;
+    const int MU = M / 2 + 1;
+    const RealFFT rows(N);
+    const kissfft<double> colf(M, false), coli(M, true);
+
+    // The kernel's spectrum Kh(u, v): its rows' (real) spectra, then those
+    // down the columns.
+    std::vector<double> Kh(size_t(MU) * V);
+    {
+        const int ny = 2 * Ry + 1;  // <= M: no row wraps onto another
+        std::vector<double> R(size_t(ny) * V);
+        parallel_rows(0, ny, nthreads, [&](int64_t j) {
+            std::vector<double> x(N, 0.0);
+            std::vector<cpx> X(V), z(H);
+            for (int dx = -Rx; dx <= Rx; ++dx)
+                x[(dx + N) % N] = k(dx, int(j) - Ry);
+            rows.forward(x.data(), X.data(), z.data());
+            for (int v = 0; v < V; ++v)
+                R[size_t(j) * V + v] = X[v].real();
+        });
+        parallel_rows(0, V, nthreads, [&](int64_t v) {
+            std::vector<cpx> a(M, cpx(0, 0)), b(M);
+            for (int j = 0; j < ny; ++j)
+                a[(j - Ry + M) % M] = R[size_t(j) * V + v];
+            colf.transform(a.data(), b.data());
+            for (int u = 0; u < MU; ++u)
+                Kh[size_t(u) * V + v] = b[u].real();
+        });
+    }
+
+    const double scale = 1.0 / (double(M) * H);
+    std::vector<cpx> buf(size_t(h) * V);
+    const int B = 16;
+    for (int a = 0; a < planes; ++a) {
+        parallel_rows(0, h, nthreads, [&](int64_t y) {
+            thread_local std::vector<double> x;
+            thread_local std::vector<cpx> z;
+            x.assign(N, 0.0), z.resize(H);
+            load(a, int(y), x.data());
+            rows.forward(x.data(), &buf[size_t(y) * V], z.data());
+        });
+        parallel_rows(0, (V + B - 1) / B, nthreads, [&](int64_t blk) {
+            thread_local std::vector<cpx> col, out;
+            const int v0 = int(blk) * B, nb = std::min(B, V - v0);
+            col.resize(size_t(M) * B), out.resize(M);
+            for (int y = 0; y < h; ++y) {
+                const cpx* r = &buf[size_t(y) * V + v0];
+                for (int j = 0; j < nb; ++j)
+                    col[size_t(j) * M + y] = r[j];
+            }
+            for (int j = 0; j < nb; ++j) {
+                cpx* c = &col[size_t(j) * M];
+                std::fill(c + h, c + M, cpx(0, 0));
+                colf.transform(c, out.data());
+                for (int u = 0; u < M; ++u)
+                    out[u] *= Kh[size_t(u < MU ? u : M - u) * V + v0 + j];
+                coli.transform(out.data(), c);
+            }
+            for (int y = 0; y < h; ++y) {
+                cpx* r = &buf[size_t(y) * V + v0];
+                for (int j = 0; j < nb; ++j)
+                    r[j] = col[size_t(j) * M + y];
+            }
+        });
+        parallel_rows(0, h, nthreads, [&](int64_t y) {
+            thread_local std::vector<double> x;
+            thread_local std::vector<cpx> z;
+            x.resize(N), z.resize(H);
+            rows.inverse(&buf[size_t(y) * V], x.data(), z.data());
+            for (int i = 0; i < w; ++i)
+                x[i] *= scale;
+            store(a, int(y), x.data());
+        });
+    }
+}
+
 void fft_convolve(std::vector<std::vector<double>>& planes, int w, int h, int Rx, int Ry,
                   const std::function<double(int, int)>& k, int nthreads)
 {
-    const int P = int(planes.size());
-    if (P == 0)
-        return;
-    const int M = fft_size(h + Ry), N = fft_size(w + Rx);
-    const size_t MN = size_t(M) * N;
-    const FFT2 fwd(M, N, false), inv(M, N, true);
+    fft_convolve(
+        int(planes.size()), w, h, Rx, Ry, k,
+        [&](int a, int y, double* row) { std::copy_n(&planes[a][size_t(y) * w], w, row); },
+        [&](int a, int y, const double* row) { std::copy_n(row, w, &planes[a][size_t(y) * w]); },
+        nthreads);
+}
 
-    // Forward: (kernel, plane 0), (1, 2), (3, 4), ...
-    // Every pass over the M x N arrays runs over rows, shared out.
-    auto load = [&](std::vector<cpx>& z, int a, int b) {
-        z.resize(MN);
-        parallel_rows(0, M, nthreads, [&](int64_t y) {
-            cpx* o = &z[size_t(y) * N];
-            std::fill(o, o + N, cpx(0, 0));
-            if (y < h)
-                for (int x = 0; x < w; ++x)
-                    o[x] = cpx(a >= 0 ? planes[a][size_t(y) * w + x] : 0.0,
-                               b >= 0 ? planes[b][size_t(y) * w + x] : 0.0);
-        });
-    };
-    // Round-off in a shared transform is relative to both signals, so the
-    // kernel is scaled to plane 0's size first, by a power of two (exact).
-    double kk = 0, pp = 0;
-    for (int dy = -Ry; dy <= Ry; ++dy)
-        for (int dx = -Rx; dx <= Rx; ++dx)
-            kk += k(dx, dy) * k(dx, dy);
-    for (double v : planes[0])
-        pp += v * v;
-    const double kscale = (kk > 0 && pp > 0 && std::isfinite(pp))
-                              ? std::ldexp(1.0, int(std::lround(0.5 * std::log2(pp / kk)))) : 1.0;
-    std::vector<cpx> z0;
-    load(z0, -1, 0);
-    for (int dy = -Ry; dy <= Ry; ++dy)
-        for (int dx = -Rx; dx <= Rx; ++dx)
-            z0[size_t((dy + M) % M) * N + (dx + N) % N].real(k(dx, dy) * kscale);
-    fwd.transform(z0.data(), nthreads);
-    std::vector<double> K(MN);  // the kernel's spectrum (real)
-    std::vector<cpx> s0(MN);     // plane 0's
-    parallel_rows(0, M, nthreads, [&](int64_t u) {
-        for (int v = 0; v < N; ++v) {
-            const cpx Z = z0[size_t(u) * N + v];
-            const cpx Zc = std::conj(z0[size_t((M - u) % M) * N + (N - v) % N]);
-            K[size_t(u) * N + v] = 0.5 * (Z + Zc).real() / kscale;
-            s0[size_t(u) * N + v] = (Z - Zc) * cpx(0, -0.5);
-        }
-    });
-    z0 = std::vector<cpx>();
-
-    // Convolve, inverse, and store: z holds a*k + i b*k.
-    const double scale = 1.0 / double(MN);
-    auto store = [&](std::vector<cpx>& z, int a, int b) {
-        inv.transform(z.data(), nthreads, -1, w);
-        parallel_rows(0, h, nthreads, [&](int64_t y) {
-            for (int x = 0; x < w; ++x) {
-                const cpx v = z[size_t(y) * N + x] * scale;
-                if (a >= 0)
-                    planes[a][size_t(y) * w + x] = v.real();
-                if (b >= 0)
-                    planes[b][size_t(y) * w + x] = v.imag();
-            }
-        });
-    };
-    // z *= K, or z = (s0 + i z) K.
-    auto times_kernel = [&](std::vector<cpx>& z, bool with_s0) {
-        parallel_rows(0, M, nthreads, [&](int64_t u) {
-            for (size_t i = size_t(u) * N; i < size_t(u + 1) * N; ++i)
-                z[i] = (with_s0 ? s0[i] + cpx(0, 1) * z[i] : z[i]) * K[i];
-        });
-    };
-    std::vector<cpx> z;
-    for (int a = 1; a + 1 < P; a += 2) {
-        load(z, a, a + 1);
-        fwd.transform(z.data(), nthreads, h);
-        times_kernel(z, false);
-        store(z, a, a + 1);
-    }
-    // Plane 0, with the last plane if that was left without a partner.
-    if (P % 2 == 0) {
-        load(z, P - 1, -1);
-        fwd.transform(z.data(), nthreads, h);
-        times_kernel(z, true);
-        store(z, 0, P - 1);
-    } else {
-        times_kernel(s0, false);
-        store(s0, 0, -1);
-    }
+double fft_memory(int w, int h, int Rx, int Ry)
+{
+    const int M = fft_size(h + Ry), H = fft_size((w + Rx + 1) / 2), V = H + 1;
+    return 16.0 * h * V + 8.0 * (M / 2 + 1) * V + 8.0 * (2 * Ry + 1) * V;
 }
 
 // fft: the numerators by FFT in double, the weight sums exactly.  Double
 // round-off is ~1e-16 of the largest values, which a sun 10^9 times the
 // darkest pixels would still lift to 1e-7 of them: pixels over 10^4 times
 // the scene's level are summed directly (a sun is a handful of pixels).
-void glow_fft(const Source& s, const BloomParams& p, double d, std::vector<float> g[3],
-              int nthreads, BloomReport& report)
+// Each plane of S is read once, then overwritten by its numerators (in
+// float, as the glow is kept), which become the glow.
+void glow_fft(Source& s, const BloomParams& p, double d, std::vector<float> g[3], int nthreads,
+              BloomReport& report)
 {
     const KernelTable K(d, p.include_center, s.w, s.h);
-    const Bright br = select_bright(s, d, 1e4, nthreads, report);
-    std::vector<std::vector<double>> num(3);
-    for (int c = 0; c < 3; ++c) {
-        num[c].assign(s.c[c].begin(), s.c[c].end());
-        for (size_t i : br.index)
-            num[c][i] = 0;
-    }
-    fft_convolve(num, s.w, s.h, K.Rx, K.Ry, [&](int dx, int dy) { return double(K.at(dx, dy)); },
-                 nthreads);
-    add_bright(s, br.index, d, K, num.data(), nthreads);
+    std::vector<size_t> bright = select_bright(s, d, 1e4, nthreads, report).index;
+    const std::vector<float> values = bright_values(s, bright);
+    for (int c = 0; c < 3; ++c)
+        for (size_t i : bright)
+            s.c[c][i] = 0;
+    const int w = s.w;
+    fft_convolve(
+        3, s.w, s.h, K.Rx, K.Ry, [&](int dx, int dy) { return double(K.at(dx, dy)); },
+        [&](int c, int y, double* row) {
+            const float* in = &s.c[c][size_t(y) * w];
+            for (int x = 0; x < w; ++x)
+                row[x] = in[x];
+        },
+        [&](int c, int y, const double* row) {
+            float* out = &s.c[c][size_t(y) * w];
+            for (int x = 0; x < w; ++x)
+                out[x] = float(row[x]);
+        },
+        nthreads);
+    for (int c = 0; c < 3; ++c)
+        g[c] = std::move(s.c[c]);
+    add_bright(s.w, s.h, bright, values, d, K, g, nthreads);
     const WeightSums W(K, s.w, s.h);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
+        const WeightSums::Row wrow = W.row(int(y));
         for (int x = 0; x < s.w; ++x) {
-            const double den = W.at(x, int(y));
+            const double inv = 1 / W.at(wrow, x);  // > 0: compute_glow saw that S glows
             const size_t i = size_t(y) * s.w + x;
             for (int c = 0; c < 3; ++c)
-                g[c][i] = den > 0 ? float(num[c][i] / den) : no_glow(s, p, c, i);
+                g[c][i] = float(g[c][i] * inv);
         }
     });
 }

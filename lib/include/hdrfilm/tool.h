@@ -3,7 +3,7 @@
 //   TOOL [options] [INPUT ...] [-o OUTPUT]      (INPUT and OUTPUT default to "-")
 //
 // --help, --version, -v, --threads, --colorconfig, --colorspace,
-// --nonfinite, --max-pixels, --format, --frames, --progress; exit codes 0
+// --nonfinite, --max-pixels, --max-memory, --format, --frames, --progress; exit codes 0
 // (success), 1 (bad input or I/O), 2 (usage); errors are one line:
 // "tool: file: what is wrong".
 //
@@ -209,6 +209,7 @@ private:
     std::string m_threads_text = "0", m_colorconfig, m_colorspace;
     std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";
     std::string m_format;
+    std::string m_max_memory_text;  // --max-memory (memory.h holds the limit)
     bool m_verbose = false, m_version = false, m_help = false;
     int m_threads = 0;
     Nonfinite m_nonfinite = Nonfinite::Fix;

@@ -30,9 +30,15 @@
 namespace hdrfilm::bloom_pvt {
 
 // The reduction factor for fast: the kernel radius stays >= 32 cells (at
-// factor 1, fast is the FFT itself), and k <= 16, which bounds the
-// near-field table (k^2 (4k+1)^2 values) whatever d is.
-int fast_factor_for(double d) { return std::clamp(int(d / 32), 1, 16); }
+// factor 1, fast is the FFT itself), and k <= 6.  The cap keeps fast's
+// cost linear in the pixels: each near-field source costs (4k+1)^2 taps and
+// their number grows with the pixels (a fixed share of a scene is brighter
+// than the glow about it), so a k growing with d would make the near field
+// grow as d^2 per pixel (k = 16 at 8192x4096: 4225 taps for each of 1.4M
+// sources), while the cells' FFT, at (w/6) x (h/6), stays a small part.
+// With d/k >= 32 cells the low-resolution kernel errs O((k/d)^3), less as
+// d grows.
+int fast_factor_for(double d) { return std::clamp(int(d / 32), 1, 6); }
 
 namespace {
 

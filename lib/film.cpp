@@ -47,7 +47,11 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
             for (int x = 0; x < N; ++x)
                 m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
     }
-    m_acc.assign(size_t(m_nx) * m_ny * (nch + 1), 0.0f);
+    // In blocks of rows, so that take_image() gives each back once converted.
+    const int nblocks = (m_ny + kBlockRows - 1) / kBlockRows;
+    m_acc.assign(nblocks, {});
+    for (int b = 0; b < nblocks; ++b)
+        m_acc[b].assign(size_t(m_nx) * std::min(kBlockRows, m_ny - b * kBlockRows) * (nch + 1), 0.0f);
     m_samples = m_outside = m_nonfinite = 0;
     return true;
 }
@@ -104,7 +108,7 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
             // R, G, B and the weight are one 4-wide vector per pixel.
             const simd::vfloat4 v(L[0], L[1], L[2], 1.0f);
             for (int y = y0; y <= y1; ++y) {
-                float* px = &m_acc[(size_t(y - m_y0) * m_nx + (x0 - m_x0)) * 4];
+                float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * 4;
                 if (N > 0) {
                     const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
                     for (int x = x0; x <= x1; ++x, px += 4) {
@@ -124,7 +128,7 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
             continue;
         }
         for (int y = y0; y <= y1; ++y) {
-            float* px = &m_acc[(size_t(y - m_y0) * m_nx + (x0 - m_x0)) * ps];
+            float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
             if (N > 0) {
                 const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
                 for (int x = x0; x <= x1; ++x, px += ps) {
@@ -259,17 +263,29 @@ void Film::add_image(const ImageBuf& src, int nthreads)
 
 ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight) const
 {
+    return make_image(names, zero_weight, nullptr);
+}
+
+ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight)
+{
+    return make_image(names, zero_weight, &m_acc);
+}
+
+ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_weight,
+                          std::vector<std::vector<float>>* give_back) const
+{
+    const bool take = give_back != nullptr;
     ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
     spec.x = m_x0, spec.y = m_y0;
     spec.full_x = 0, spec.full_y = 0, spec.full_width = m_p.xres, spec.full_height = m_p.yres;
     spec.channelnames = names;
     spec.alpha_channel = m_alpha;
-    ImageBuf img(spec);
+    ImageBuf img(spec, InitializePixels::No);  // every pixel written below, its pages as rows are
     const int ps = m_nch + 1;
     int64_t zero = 0;
     for (int y = 0; y < m_ny; ++y) {
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
-        const float* px = &m_acc[size_t(y) * m_nx * ps];
+        const float* px = acc_row(y);
         for (int x = 0; x < m_nx; ++x, px += ps, out += m_nch) {
             const double W = px[m_nch];
             // Negative lobes (mitchell, sinc) can cancel: no reliable value.
@@ -292,7 +308,14 @@ ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight
                     if (c != m_alpha)
                         out[c] *= out[m_alpha];
         }
+        // The last row of a block converted: the block is given back (a
+        // block of 64 rows of a large film is its own mapping, returned to
+        // the system), so the film and its image are never both whole.
+        if (take && ((y + 1) % kBlockRows == 0 || y + 1 == m_ny))
+            std::vector<float>().swap((*give_back)[y / kBlockRows]);
     }
+    if (take)
+        give_back->clear();
     if (zero_weight)
         *zero_weight = zero;
     return img;
@@ -342,6 +365,20 @@ bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& 
                       int64_t* zero_weight) const
 {
     out = m_film.image(m_channels, zero_weight);
+    return finish(out, cfg, to, source, nthreads, err);
+}
+
+bool FrameFilm::take_image(ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+                           const ImageSpec* source, int nthreads, std::string& err,
+                           int64_t* zero_weight)
+{
+    out = m_film.take_image(m_channels, zero_weight);
+    return finish(out, cfg, to, source, nthreads, err);
+}
+
+bool FrameFilm::finish(ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+                       const ImageSpec* source, int nthreads, std::string& err) const
+{
     out.specmod().attribute("oiio:ColorSpace", m_colorspace);
     if (!to.empty()) {
         if (out.nchannels() < 3) {

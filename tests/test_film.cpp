@@ -251,3 +251,28 @@ TEST(Film, ImageModeIdentity)
             for (int c = 0; c < 3; ++c)
                 ASSERT_EQ(px(out, x, y, c), px(src, x, y, c));
 }
+
+TEST(Film, TakeImageIsTheImageAndEmptiesTheFilm)
+{
+    // A film taller than a block of rows (64), with a crop: take_image()
+    // gives the image image() gives, bit for bit, and the film's blocks
+    // back; init() starts the film again.
+    auto rec = random_samples(200000, 70, 150, 3, 5, [](float x, float y, int c) { return x - y + c; });
+    auto f = make("mitchell");
+    FilmParams p;
+    p.xres = 70, p.yres = 150, p.table = 16;
+    p.crop[2] = 0.1, p.crop[3] = 0.95;
+    Film film;
+    std::string err;
+    ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+    film.add_samples(rec.data(), rec.size() / 5, 2);
+    int64_t z1 = -1, z2 = -1;
+    const OIIO::ImageBuf a = film.image({"R", "G", "B"}, &z1);
+    const OIIO::ImageBuf b = film.take_image({"R", "G", "B"}, &z2);
+    EXPECT_EQ(z1, z2);
+    EXPECT_EQ(b.roi(), a.roi());
+    expect_same_pixels(a, b);
+    ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+    film.add_samples(rec.data(), rec.size() / 5, 1);
+    expect_same_pixels(film.take_image({"R", "G", "B"}), a);
+}

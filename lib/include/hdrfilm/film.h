@@ -59,6 +59,10 @@ public:
     /// if given, receives the number of pixels whose |sum w| was below the
     /// threshold (set to 0).
     OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr) const;
+    /// The same, the last time: the film's memory is given back as its
+    /// rows are converted (peak: the film, not the film and its image), and
+    /// the film is empty after (init() starts it again).
+    OIIO::ImageBuf take_image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr);
 
     int64_t samples() const { return m_samples; }
     int64_t outside() const { return m_outside; }     ///< footprint misses the film
@@ -80,7 +84,17 @@ private:
     float m_xw = 0, m_yw = 0;
     double m_peak = 1;
     std::vector<float> m_table;  // N x N, entry (x, y) = f((x+.5) xw/N, (y+.5) yw/N)
-    std::vector<float> m_acc;    // per pixel: nch values, then the weight sum
+    // image(); with `give_back` (take_image), its blocks freed as converted.
+    OIIO::ImageBuf make_image(const std::vector<std::string>& names, int64_t* zero_weight,
+                              std::vector<std::vector<float>>* give_back) const;
+    // Per pixel: nch values, then the weight sum; in blocks of kBlockRows rows.
+    static constexpr int kBlockRows = 64;
+    std::vector<std::vector<float>> m_acc;
+    float* acc_row(int y) { return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * (m_nch + 1)]; }
+    const float* acc_row(int y) const
+    {
+        return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * (m_nch + 1)];
+    }
     int64_t m_samples = 0, m_outside = 0, m_nonfinite = 0;
 };
 
@@ -108,6 +122,12 @@ public:
     bool image(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
                const OIIO::ImageSpec* source, int nthreads, std::string& err,
                int64_t* zero_weight = nullptr) const;
+    /// The same for the frame's last image (after its last sample):
+    /// Film::take_image, so the film's memory is given back as its image is
+    /// made (hdrfilter's peak: about the film, not the film and its image).
+    bool take_image(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+                    const OIIO::ImageSpec* source, int nthreads, std::string& err,
+                    int64_t* zero_weight = nullptr);
     /// The warning a frame's samples deserve ("" for none): NaN/Inf
     /// samples, or every sample outside the film.
     std::string warning() const;
@@ -115,6 +135,8 @@ public:
     std::string summary(int64_t zero_weight) const;
 
 private:
+    bool finish(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
+                const OIIO::ImageSpec* source, int nthreads, std::string& err) const;
     FilmParams m_p;
     const Filter* m_f;
     Film m_film;

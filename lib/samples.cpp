@@ -5,6 +5,7 @@
 #include <OpenImageIO/fmath.h>
 #include <OpenImageIO/strutil.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -60,14 +61,19 @@ bool SampleReader::fill()
         m_buf.erase(0, m_pos);
         m_pos = 0;
     }
-    char chunk[1 << 16];
+    // Read straight into the buffer's end, up to 1 MiB at a time (a
+    // renderer's pipe gives what it has; a file, a binary stream's records
+    // in few system calls).
+    const size_t at = m_buf.size(), want = size_t(1) << 20;
+    m_buf.resize(at + want);
     for (;;) {
-        ssize_t n = ::read(m_fd, chunk, sizeof chunk);
+        ssize_t n = ::read(m_fd, &m_buf[at], want);
         if (n > 0) {
-            m_buf.append(chunk, size_t(n));
+            m_buf.resize(at + size_t(n));
             return true;
         }
         if (n == 0 || errno != EINTR) {
+            m_buf.resize(at);
             m_eof = true;
             return false;
         }
@@ -267,14 +273,16 @@ bool SampleReader::read_records(std::vector<float>& out, size_t max, size_t& got
                 end = true;
                 return true;
             }
-            while (got < max && m_buf.size() - m_pos >= rec) {
+            // The whole records the buffer holds, at once.
+            const size_t k = std::min(max - got, (m_buf.size() - m_pos) / rec);
+            if (k > 0) {
                 const size_t at = out.size();
-                out.resize(at + nf);
-                std::memcpy(&out[at], m_buf.data() + m_pos, rec);
+                out.resize(at + k * nf);
+                std::memcpy(&out[at], m_buf.data() + m_pos, k * rec);
                 if (!OIIO::littleendian())
-                    OIIO::swap_endian(&out[at], nf);
-                m_pos += rec;
-                ++got;
+                    OIIO::swap_endian(&out[at], int(k * nf));
+                m_pos += k * rec;
+                got += k;
             }
         }
         return true;

@@ -244,13 +244,21 @@ void Tool::describe(const std::string& label, const ImageBuf& img) const
 const ColorConfig& Tool::colors()
 {
     if (!m_colors_loaded) {
+        const double t0 = m_timer();
         std::string path = m_colorconfig.empty() ? default_config_path() : m_colorconfig;
         std::string err;
         if (!m_colors.load(path, err))
             fail(path, err);
         m_colors_loaded = true;
-        if (m_verbose)
+        // Its own line under -v, and not part of the stage under way:
+        // loading the config is start-up, not the work on the frame during
+        // which it may first be needed.
+        const double t = m_timer() - t0;
+        m_last_mark += t;
+        if (m_verbose) {
             std::fprintf(stderr, "%s: colour config %s\n", m_name.c_str(), path.c_str());
+            std::fprintf(stderr, "%s: %-28s %8.1f ms\n", m_name.c_str(), "load colour config", 1000.0 * t);
+        }
     }
     return m_colors;
 }

@@ -141,8 +141,8 @@ int main(int argc, char** argv)
         }
         return 0;
     }
-    std::printf("%-10s %6s %8s %-7s %10s %12s %12s %12s %s\n", "image", "radius", "d px", "method",
-                "ms", "max rel err", "mean rel err", "max err/mY", "");
+    std::printf("%-10s %6s %8s %-7s %10s %8s %12s %12s %12s %s\n", "image", "radius", "d px", "method",
+                "cold ms", "warm ms", "max rel err", "mean rel err", "max err/mY", "");
     double last_direct[2] = {0, 0}, last_cost[2] = {0, 0};  // per radius: s, N d^2
     for (int a = 1; a < argc; ++a) {
         OIIO::ImageBuf img;
@@ -184,24 +184,32 @@ int main(int argc, char** argv)
                         want[i * 3 + c] = q[c];
                 }
             }
-            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %12s %12s %12s %s\n", w, h, radius, d,
-                        "direct", 1000 * tref, "0", "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
+            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %8s %12s %12s %12s %s\n", w, h, radius, d,
+                        "direct", 1000 * tref, "", "0", "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
             for (BloomMethod m : {BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
-                // Best of three runs (the host is shared and noisy).
+                // The first run is the tool's (hdrbloom runs once, cold: its
+                // buffers fresh pages, its caches empty); then the best of
+                // two more (warm: the allocator gives back the pages just
+                // freed).  The host is shared and noisy.
                 OIIO::ImageBuf g;
                 BloomReport rep;
-                double tm = 1e30;
+                double tm = 1e30, cold = 0;
                 for (int run = 0; run < 3; ++run) {
+                    OIIO::ImageBuf fresh;
                     OIIO::Timer t;
                     if (m == BloomMethod::Auto) {
                         // Auto as the tool runs it, the blend included; its
                         // error is measured on that output, below.
-                        bloom(g, img, p, &rep);
-                        tm = std::min(tm, t());
+                        bloom(fresh, img, p, &rep);
                     } else {
-                        bloom_glow(g, img, p, m, 0, &rep);
-                        tm = std::min(tm, t());
+                        bloom_glow(fresh, img, p, m, 0, &rep);
                     }
+                    const double s = t();
+                    if (run == 0)
+                        cold = s;
+                    else
+                        tm = std::min(tm, s);
+                    g = std::move(fresh);
                 }
                 double worst = 0, sum = 0, worst_abs = 0;
                 for (size_t i = 0; i < pts.size(); ++i) {
@@ -229,8 +237,8 @@ int main(int argc, char** argv)
                 if (rep.factor > 1)
                     std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
                                   " factor %d, %d bright, %d near", rep.factor, rep.splatted, rep.near);
-                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %12.3g %12.3g %12.3g %s\n", w, h,
-                            radius, d, name_of(kBloomMethods, m), 1000 * tm, worst,
+                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %8.1f %12.3g %12.3g %12.3g %s\n", w, h,
+                            radius, d, name_of(kBloomMethods, m), 1000 * cold, 1000 * tm, worst,
                             sum / (3 * pts.size()), worst_abs, note);
             }
         }

@@ -1,5 +1,6 @@
 #include "hdrfilm/tool.h"
 
+#include "hdrfilm/memory.h"
 #include "hdrfilm/sequence.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -66,6 +67,9 @@ Tool::Tool(std::string name, std::string summary, std::string example)
         .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
     m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
         .help("Refuse larger images before allocating (default 2^30)");
+    m_ap.arg("--max-memory %s:SIZE", &m_max_memory_text)
+        .help("Refuse a frame whose work would need more memory, before allocating it, in one "
+              "line giving what it needs (bytes, or with K, M, G; default half the physical memory)");
     m_ap.arg("--frames %s:SPEC", &m_frames_text)
         .help("Frames of a pattern INPUT (f.#.exr, f.@@.exr, f.%04d.exr): 1001-1100, 1-100x2, "
               "1,5,9-12 (default: every file that matches)");
@@ -199,6 +203,12 @@ void Tool::parse(int argc, const char** argv)
     m_nonfinite = choice("--nonfinite", m_nonfinite_text, kNonfinitePolicies);
     m_threads = int(integer("--threads", m_threads_text, 0, 1024));
     m_max_pixels = integer("--max-pixels", m_max_pixels_text, 1, int64_t(1) << 40);
+    if (given("--max-memory")) {
+        int64_t bytes = 0;
+        if (!parse_bytes(m_max_memory_text, bytes))
+            usage_error("--max-memory: '" + m_max_memory_text + "' is not a size (bytes, or 512M, 4G)");
+        set_memory_limit(bytes);
+    }
     if (!m_format.empty()) {
         std::string f = Strutil::lower(m_format);
         if (f == "tif")
@@ -292,11 +302,17 @@ void Tool::describe(const std::string& label, const ImageBuf& img) const
 const ColorConfig& Tool::colors()
 {
     if (!m_colors_loaded) {
+        const double t0 = m_timer();
         std::string path = m_colorconfig.empty() ? default_config_path() : m_colorconfig;
         std::string err;
         if (!m_colors.load(path, err))
             fail(path, err);
         m_colors_loaded = true;
+        // Its own line under -v, and not part of the stage under way:
+        // loading the config is start-up, not the work on the frame during
+        // which it may first be needed.
+        const double t = m_timer() - t0;
+        m_last_mark += t;
         if (m_verbose)
             std::fprintf(stderr, "%s: colour config %s%s loaded in %.1f ms\n", m_name.c_str(),
                          path.c_str(),

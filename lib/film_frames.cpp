@@ -26,14 +26,21 @@ void FilmFrames::start(int xres, int yres, const std::vector<std::string>& chann
     }
 }
 
-// The film's image in --to's colour space; with `report`, its warning and
-// its -v line (not for the images --write-every writes on the way).
+// The film's image in --to's colour space; with `report` (the frame's last),
+// its warning and its -v line (not for the images --write-every writes on
+// the way).
 OIIO::ImageBuf FilmFrames::result(const OIIO::ImageSpec* source, bool report)
 {
     OIIO::ImageBuf img;
     int64_t zero_weight = 0;
     std::string err;
-    if (!m_ff.image(img, m_tool.colors(), m_p.to, source, m_tool.threads(), err, &zero_weight))
+    // The frame's last image takes the film's memory back as it is made
+    // (hdrfilter's peak: the film, not the film and its image).
+    const bool ok = report ? m_ff.take_image(img, m_tool.colors(), m_p.to, source,
+                                             m_tool.threads(), err, &zero_weight)
+                           : m_ff.image(img, m_tool.colors(), m_p.to, source,
+                                        m_tool.threads(), err, &zero_weight);
+    if (!ok)
         m_tool.fail(m_label, err);
     if (report && !m_ff.warning().empty())
         m_tool.warn(m_label + ": " + m_ff.warning());

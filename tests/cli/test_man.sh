@@ -96,6 +96,11 @@ got=$(complete_words hdrgamma --colorconfig "$T/other.ocio" --display "" | tr '\
 check "--display<TAB> from --colorconfig, a name with spaces one word (got: $got)" test "$got" = 'My\ Display '
 got=$(OCIO=$T/other.ocio complete_words hdrbloom --colorspace scene | tr '\n' ' ')
 check "--colorspace<TAB> from \$OCIO (got: $got)" test "$got" = "scene_a scene_b "
+got=$(complete_words hdrgamma --colorconfig ocio://default --display sRGB | tr '\n' ' ')
+check "--display<TAB> on the ACES CG config (got: $got)" test "$got" = 'sRGB\ -\ Display '
+got=$(complete_words hdrgamma --colorconfig ocio://default --display "sRGB - Display" --view ACES | tr '\n' ' ')
+check "--view<TAB> of an ACES display (got: $got)" test "$got" = 'ACES\ 1.0\ -\ SDR\ Video '
+check "hdrgamma.1 names the shipped ACES configs" grep -q 'studio\\-config\\-v1.0.0' "$MAN/man1/hdrgamma.1"
 check "--list of an unknown option is a usage error" bash -c "hdrbloom --list nope 2>/dev/null; test \$? -eq 2"
 
 finish man

@@ -17,7 +17,8 @@ int main(int argc, const char** argv)
     int bits = 0, maxval = 0;
     auto& ap = tool.args();
     ap.separator("hdrdither options (1.0 in = the maximum code value):");
-    tool.num_arg("--bits", "B", &bits, 1, 16).help("Bits per sample: 8 (default), 10, 12 or 16");
+    tool.num_arg("--bits", "B", &bits, 1, 16)
+        .help("Bits per sample: 8 (default), 10, 12 or 16 (default: -d's, when given)");
     tool.num_arg("--max-value", "V", &maxval, 1, 65535)
         .help("Maximum code value instead of --bits (pbrt's maxDisplayValue, e.g. 255)");
     ap.arg("--method %s:M", &method)
@@ -30,8 +31,20 @@ int main(int argc, const char** argv)
         tool.usage_error("--bits and --max-value are alternatives; give one");
     if (bits && bits != 8 && bits != 10 && bits != 12 && bits != 16)
         tool.usage_error("--bits: " + std::to_string(bits) + " is not 8, 10, 12 or 16");
+    // -d uint8/uint10/uint12/uint16 is the file's depth: without --bits it
+    // sets the code values too (-d uint10 = --bits 10); with them it must
+    // hold them.  -d half or float stores q / max value.
+    const int dbits = tool.data_type().basetype == OIIO::TypeDesc::UINT8    ? 8
+                      : tool.data_type().basetype == OIIO::TypeDesc::UINT16 ? (tool.data_bits() ? tool.data_bits() : 16)
+                                                                            : 0;
     if (maxval || bits)
         p.max_value = maxval ? maxval : (1 << bits) - 1;
+    else if (dbits)
+        p.max_value = (1 << dbits) - 1;
+    if (dbits && p.max_value > (1 << dbits) - 1)
+        tool.usage_error(OIIO::Strutil::fmt::format("-d {} holds code values up to {}, not {}",
+                                                    data_type_name(tool.data_type(), tool.data_bits()),
+                                                    (1 << dbits) - 1, p.max_value));
     p.method = tool.choice("--method", method, kDitherMethods);
     // Each frame's seed: its output file's name (without the folder, so a
     // shot written elsewhere is the same), or on a stream the name "-" and

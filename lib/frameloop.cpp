@@ -311,7 +311,6 @@ private:
     {
         Frame f;
         while (m_wslot.take(f)) {
-            const double t0 = now_seconds();
             if (f.numbered)
                 f.image.specmod().attribute(kFrameAttr, f.number);
             else
@@ -325,7 +324,14 @@ private:
                 m_pfm_warned = true;
             }
             tool.describe("output " + f.output, f.image);
+            const double t0 = now_seconds();  // -v's write time: the encoding
             std::string err;
+            if (!tool.fit_half(f.image, f.wopt, f.label, err)) {
+                m_werror = f.label + ": " + err;
+                m_wfailed = true;
+                m_wslot.cancel();
+                return;
+            }
             if (!write_image(f.image, f.output, f.wopt, err)) {
                 m_werror = f.output + ": " + err;
                 m_wfailed = true;
@@ -399,9 +405,7 @@ void Tool::set_output(Frame& f, const WriteOptions& opt) const
 {
     f.output = output_for(f.number);
     f.numbered |= output_is_pattern();  // a numbered file carries its number
-    f.wopt = opt;
-    if (f.output == "-" && f.wopt.format.empty())
-        f.wopt.format = m_format;  // --format is for standard output
+    f.wopt = write_options(opt, f.output);  // -d, --compression, --quality, --format
 }
 
 
@@ -467,6 +471,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         if (total > 1 && m_output != "-" && !output_is_pattern())
             usage_error(several_frames(m_output, total));
     }
+    write_options(opt, m_output);  // a usage error before anything is read
     loop.progress.init(m_name, m_progress, !m_no_progress && !m_verbose, total);
     m_loop = &loop;
     if (stream)

@@ -3,11 +3,14 @@
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/fmath.h>
+#include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cmath>
 #include <cerrno>
 #include <cstring>
 #include <functional>
@@ -240,7 +243,7 @@ std::unique_ptr<ImageInput> open_input(const std::string& fmt, const std::string
     auto in = open(false);
     if (in && fmt == "openexr") {
         std::string comp = in->spec().get_string_attribute("compression", "none");
-        if (comp == "none" || comp == "zip" || comp == "zips") {
+        if (comp == "none" || comp == "rle" || comp == "zip" || comp == "zips") {
             in->close();
             in = open(true);
         }
@@ -301,6 +304,197 @@ std::string format_from_extension(const std::string& path)
     if (ext == "pfm" || ext == "png" || ext == "dpx")
         return ext;
     return "";
+}
+
+// ---------------------------------------------------------------- options
+
+// Chosen from bench/formats' table (docs/formats.md): the fastest lossless
+// writes on 2048x1024 frames.
+const char* const kDefaultExrCompression = "rle";
+const char* const kDefaultTiffCompression = "none";
+
+namespace {
+
+struct DataTypeName {
+    const char* name;
+    TypeDesc type;
+    int bits;
+};
+const DataTypeName kDataTypes[] = {
+    {"half", TypeHalf, 0},     {"float", TypeFloat, 0},    {"uint8", TypeUInt8, 0},
+    {"uint16", TypeUInt16, 0}, {"uint10", TypeUInt16, 10}, {"uint12", TypeUInt16, 12},
+};
+
+// What each format takes: its data types, its compressions (with the
+// range of their levels; lo > hi: no level), and whether --quality applies.
+struct CompressionRule {
+    const char* name;
+    int lo, hi;
+};
+struct FormatRule {
+    const char* format;
+    const char* label;
+    std::vector<const char*> types;
+    std::vector<CompressionRule> compressions;
+    bool quality;
+};
+const std::vector<FormatRule>& format_rules()
+{
+    // OpenEXR's zip level is zlib's (1-9); DWA's is its quantisation level
+    // (OpenEXR's default 45); PNG's zip level is zlib's (0 = stored).
+    static const std::vector<FormatRule> rules = {
+        {"exr", "OpenEXR", {"half", "float"},
+         {{"none", 1, 0}, {"rle", 1, 0}, {"zip", 1, 9}, {"zips", 1, 9}, {"piz", 1, 0},
+          {"pxr24", 1, 0}, {"b44", 1, 0}, {"b44a", 1, 0}, {"dwaa", 1, 100000}, {"dwab", 1, 100000}},
+         false},
+        {"png", "PNG", {"uint8", "uint16"}, {{"none", 1, 0}, {"zip", 0, 9}}, false},
+        // OIIO 2.4's TIFF writer stores half as float: not offered.
+        {"tiff", "TIFF", {"uint8", "uint16", "uint10", "uint12", "float"},
+         {{"none", 1, 0}, {"lzw", 1, 0}, {"zip", 1, 9}}, false},
+        {"dpx", "DPX", {"uint8", "uint10", "uint12", "uint16", "float"}, {{"none", 1, 0}}, false},
+        {"jpeg", "JPEG", {"uint8"}, {}, true},
+        // OIIO 2.4.7's PNM writer garbles 16-bit samples (it reads its
+        // converted row with the float row's stride): 8 bits only.
+        {"pnm", "PNM", {"uint8"}, {}, false},
+        {"pfm", "PFM", {"float"}, {}, false},
+        {"hdr", "Radiance HDR", {"float"}, {}, false},
+    };
+    return rules;
+}
+
+// "zip:6" -> {"zip", 6}; {"zip", -1} without a level, level -2 if it is not
+// a whole number.
+std::pair<std::string, int> split_compression(const std::string& text)
+{
+    auto colon = text.find(':');
+    if (colon == std::string::npos)
+        return {text, -1};
+    const std::string name = text.substr(0, colon), level = text.substr(colon + 1);
+    if (level.empty() || level.size() > 6 || !std::all_of(level.begin(), level.end(), ::isdigit))
+        return {name, -2};
+    return {name, std::stoi(level)};
+}
+
+std::string or_list(const std::vector<std::string>& names)
+{
+    std::string s;
+    for (size_t i = 0; i < names.size(); ++i)
+        s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+    return s;
+}
+
+}  // namespace
+
+bool parse_data_type(const std::string& name, TypeDesc& type, int& bits)
+{
+    for (const auto& d : kDataTypes)
+        if (name == d.name) {
+            type = d.type;
+            bits = d.bits;
+            return true;
+        }
+    return false;
+}
+
+std::string data_type_name(TypeDesc type, int bits)
+{
+    if (type == TypeUnknown)
+        return "float";
+    for (const auto& d : kDataTypes)
+        if (type == d.type && (bits == d.bits || (bits == int(8 * type.size()) && d.bits == 0)))
+            return d.name;
+    return type.c_str();
+}
+
+std::string data_type_list()
+{
+    std::vector<std::string> names;
+    for (const auto& d : kDataTypes)
+        names.emplace_back(d.name);
+    return or_list(names);
+}
+
+std::string default_compression(const std::string& format, bool to_stream)
+{
+    if (format == "exr")
+        return to_stream ? "none" : kDefaultExrCompression;
+    if (format == "tiff")
+        return kDefaultTiffCompression;
+    if (format == "png")
+        // zlib level 1 (docs/formats.md): the fastest level, for a file
+        // about 10% larger than level 6.
+        return "zip:1";
+    return "";
+}
+
+bool check_write_options(const std::string& format, const WriteOptions& opt, std::string& err)
+{
+    const auto& rules = format_rules();
+    auto rule = std::find_if(rules.begin(), rules.end(),
+                             [&](const FormatRule& r) { return format == r.format; });
+    if (rule == rules.end())
+        return true;  // an unknown format is write_image()'s to report
+    if (opt.dtype != TypeUnknown) {
+        const std::string t = data_type_name(opt.dtype, opt.bits);
+        if (std::find(rule->types.begin(), rule->types.end(), t) == rule->types.end()) {
+            std::vector<std::string> names(rule->types.begin(), rule->types.end());
+            err = Strutil::fmt::format("-d {}: {} holds {}", t, rule->label, or_list(names));
+            return false;
+        }
+    }
+    if (!opt.compression.empty()) {
+        auto [name, level] = split_compression(opt.compression);
+        // PNG: the zlib level alone ("--compression 1") is zip at that level.
+        if (format == "png" && level == -1 && !name.empty() && name.size() < 3
+            && std::all_of(name.begin(), name.end(), ::isdigit))
+            level = std::stoi(name), name = "zip";
+        std::vector<std::string> names;
+        for (const auto& c : rule->compressions)
+            names.push_back(c.lo <= c.hi ? Strutil::fmt::format("{}[:{}-{}]", c.name, c.lo, c.hi)
+                                         : std::string(c.name));
+        if (rule->compressions.empty()) {
+            err = Strutil::fmt::format("--compression: {} has no choice of compression{}",
+                                       rule->label, rule->quality ? " (use --quality)" : "");
+            return false;
+        }
+        auto c = std::find_if(rule->compressions.begin(), rule->compressions.end(),
+                              [&](const CompressionRule& r) { return name == r.name; });
+        if (c == rule->compressions.end() || level == -2 || (level >= 0 && c->lo > c->hi)
+            || (level >= 0 && (level < c->lo || level > c->hi))) {
+            err = Strutil::fmt::format("--compression: '{}' is not one of {}'s: {}",
+                                       opt.compression, rule->label, or_list(names));
+            return false;
+        }
+    }
+    if (opt.quality != 0 && !rule->quality) {
+        err = Strutil::fmt::format("--quality is for JPEG files (.jpg), not {}", rule->label);
+        return false;
+    }
+    return true;
+}
+
+int64_t fit_half_range(ImageBuf& img, Nonfinite policy, int nthreads)
+{
+    std::atomic<int64_t> total{0};
+    const bool change = policy == Nonfinite::Fix || policy == Nonfinite::Black;
+    // The tools' images are float and in memory (read_image()).
+    if (img.spec().format != TypeFloat || !img.localpixels())
+        img.read(0, 0, true, TypeFloat);
+    const int nch = img.nchannels();
+    ImageBufAlgo::parallel_image(img.roi(), nthreads, [&](ROI roi) {
+        int64_t n = 0;
+        for (int y = roi.ybegin; y < roi.yend; ++y) {
+            float* p = static_cast<float*>(img.pixeladdr(roi.xbegin, y, roi.zbegin));
+            for (int i = 0; i < (roi.xend - roi.xbegin) * nch; ++i)
+                if (std::abs(p[i]) > kHalfMax && std::isfinite(p[i])) {
+                    ++n;
+                    if (change)
+                        p[i] = policy == Nonfinite::Fix ? std::copysign(kHalfMax, p[i]) : 0.0f;
+                }
+        }
+        total += n;
+    });
+    return total;
 }
 
 namespace {
@@ -433,32 +627,42 @@ std::string resolve_format(const std::string& path, const WriteOptions& opt,
     return fmt;
 }
 
+// The data type a format is written with when none is asked for.
+TypeDesc default_type(const std::string& fmt)
+{
+    return (fmt == "png" || fmt == "jpeg" || fmt == "pnm" || fmt == "dpx") ? TypeUInt8 : TypeFloat;
+}
+
 ImageSpec output_spec(const ImageSpec& src, const std::string& fmt,
                       const WriteOptions& opt, bool to_stream)
 {
     ImageSpec spec = src;
-    TypeDesc t = opt.dtype;
-    if (t == TypeUnknown)
-        t = (fmt == "png" || fmt == "jpeg" || fmt == "pnm" || fmt == "dpx")
-                ? TypeUInt8 : TypeFloat;
-    spec.set_format(t);
+    spec.set_format(opt.dtype == TypeUnknown ? default_type(fmt) : opt.dtype);
     spec.channelformats.clear();
     if (opt.bits > 0)
         spec.attribute("oiio:BitsPerSample", opt.bits);
+    const std::string comp = opt.compression.empty() ? default_compression(fmt, to_stream)
+                                                     : opt.compression;
     if (fmt == "png") {
-        // zlib level 3: measured 3x faster than the default 6 on a 2048x1024
-        // frame (188 ms against 560 ms) for a file 8% larger.
-        int level = 3;
-        auto colon = opt.compression.find(':');
-        if (colon != std::string::npos)
-            level = Strutil::stoi(opt.compression.substr(colon + 1));
+        // OIIO's PNG writer takes the zlib level as png:compressionLevel;
+        // "compression" names a zlib strategy there, left at its default.
+        auto [name, level] = split_compression(comp);
+        if (level < 0)
+            level = name == "none" ? 0 : 6;  // zlib's default
+        if (std::all_of(name.begin(), name.end(), ::isdigit))
+            level = std::stoi(name);
         spec.attribute("png:compressionLevel", std::clamp(level, 0, 9));
+        // libpng's "sub" filter (0x10) alone: at zlib levels 1-3 the fastest
+        // choice measured (bench/formats), for files about 10% larger than
+        // with libpng's adaptive choice, kept for the higher levels.
+        if (level <= 3)
+            spec.attribute("png:filter", 0x10);
     }
-    if (fmt == "exr") {
-        std::string comp = opt.compression;
-        if (comp.empty())
-            comp = to_stream ? "none" : "zip";
+    if (fmt == "exr" || fmt == "tiff")
         spec.attribute("compression", comp);
+    if (fmt == "jpeg" && opt.quality > 0)
+        spec.attribute("compression", Strutil::fmt::format("jpeg:{}", opt.quality));
+    if (fmt == "exr") {
         std::string cs = spec.get_string_attribute("oiio:ColorSpace");
         if (!cs.empty())
             spec.attribute(kColorSpaceAttr, cs);

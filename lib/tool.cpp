@@ -51,6 +51,14 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("-o %s:OUTPUT", &m_output).help("Output file (default -, standard output); format from the extension");
     m_ap.arg("--format %s:FMT", &m_format)
         .help("Format on standard output: exr (float32, uncompressed; the default), pfm, hdr, tiff, png");
+    m_ap.arg("-d %s:TYPE", &m_dtype_text)
+        .help("Data type of the output, file or stream: half, float (EXR's default), uint8 (PNG's, "
+              "JPEG's, DPX's), uint16, and uint10, uint12 for DPX and TIFF");
+    m_ap.arg("--compression %s:NAME", &m_compression)
+        .help("NAME[:LEVEL]: EXR none (the stream's default), rle (files' default), zip, zips, piz, "
+              "pxr24, b44, b44a, dwaa, dwab (zip:1-9, dwaa:45); PNG zip:0-9 (zlib level, default 1); "
+              "TIFF none (default), lzw, zip[:1-9]");
+    m_ap.arg("--quality %s:Q", &m_quality_text).help("JPEG quality, 1-100 (default 98)");
     m_ap.arg("-v", &m_verbose).help("Verbose: per-stage timings and image statistics on stderr");
     m_ap.arg("--threads %s:N", &m_threads_text).help("Threads to use (default 0 = all cores)");
     m_ap.arg("--colorconfig %s:FILE", &m_colorconfig)
@@ -152,6 +160,13 @@ void Tool::parse(int argc, const char** argv)
             usage_error("--format: '" + m_format + "' is not exr, pfm, hdr, tiff, png, jpeg, pnm or dpx");
         m_format = f;
     }
+
+    if (given("-d") && !parse_data_type(m_dtype_text, m_dtype, m_dtype_bits))
+        usage_error("-d: '" + m_dtype_text + "' is not " + data_type_list());
+    if (given("--quality"))
+        m_quality = int(integer("--quality", m_quality_text, 1, 100));
+    if (given("--compression") && m_compression.empty())
+        usage_error("--compression needs a NAME");
 
     std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is reported as EPIPE
     for (int sig : {SIGINT, SIGTERM, SIGHUP})
@@ -293,18 +308,75 @@ ImageBuf Tool::finish_input(ImageBuf img, const std::string& label)
     return img;
 }
 
+WriteOptions Tool::write_options(WriteOptions opt, const std::string& output) const
+{
+    if (output == "-" && opt.format.empty())
+        opt.format = m_format;  // --format is for standard output
+    if (m_dtype != TypeUnknown) {
+        opt.dtype = m_dtype;
+        opt.bits = m_dtype_bits;
+    }
+    if (!m_compression.empty())
+        opt.compression = m_compression;
+    if (m_quality)
+        opt.quality = m_quality;
+    const std::string fmt = !opt.format.empty() ? opt.format
+                            : output == "-"     ? "exr"
+                                                : format_from_extension(output);
+    std::string err;
+    if (!check_write_options(fmt, opt, err))
+        usage_error(err);
+    return opt;
+}
+
+bool Tool::fit_half(ImageBuf& img, const WriteOptions& opt, const std::string& label,
+                    std::string& err) const
+{
+    if (opt.dtype != TypeHalf)
+        return true;
+    // Half's largest finite value is 65504 (IEEE 754 binary16); beyond it
+    // the conversion gives Inf, so --nonfinite decides (fit_half_range()).
+    const int64_t n = fit_half_range(img, m_nonfinite, m_threads);
+    if (n == 0)
+        return true;
+    const std::string what = Strutil::fmt::format("{} values beyond +-65504, half's largest", n);
+    switch (m_nonfinite) {
+    case Nonfinite::Error:
+        err = what + " (-d half, --nonfinite error)";
+        return false;
+    case Nonfinite::Keep:
+        warn(label + ": " + what + ", written as Inf (--nonfinite keep)");
+        break;
+    case Nonfinite::Fix:
+        warn(label + ": " + what + ", clamped to +-65504 (-d half)");
+        break;
+    case Nonfinite::Black:
+        warn(label + ": " + what + ", set to 0 (-d half, --nonfinite black)");
+        break;
+    }
+    return true;
+}
+
 void Tool::write_output(const ImageBuf& img, WriteOptions opt)
 {
-    if (m_output == "-" && opt.format.empty())
-        opt.format = m_format;
+    opt = write_options(std::move(opt), m_output);
     std::string fmt = opt.format.empty() ? (m_output == "-" ? "exr" : format_from_extension(m_output))
                                          : opt.format;
     if (fmt == "pfm" && img.nchannels() > 3)
         warn(Strutil::fmt::format("PFM holds 1 or 3 channels: writing the first 3 of {}",
                                   img.nchannels()));
     describe("output " + m_output, img);
+    m_last_mark = m_timer();  // -v's write time: the encoding
     std::string err;
-    if (!write_image(img, m_output, opt, err))
+    ImageBuf fitted;
+    const ImageBuf* out = &img;
+    if (opt.dtype == TypeHalf) {
+        fitted = img.copy(TypeFloat);
+        if (!fit_half(fitted, opt, m_input, err))
+            fail(m_input, err);
+        out = &fitted;
+    }
+    if (!write_image(*out, m_output, opt, err))
         fail(m_output, err);
     mark("write " + m_output);
 }

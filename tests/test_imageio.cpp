@@ -5,7 +5,9 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <Imath/half.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <unistd.h>
@@ -189,7 +191,7 @@ TEST(Read, OpenExrCorePathIsIdentical)
     ASSERT_TRUE(read_image(source_path("data/courtyard.exr"), ours, err)) << err;
     expect_same_pixels(ref, ours, 3);
 
-    for (const char* comp : {"none", "zip", "zips"}) {
+    for (const char* comp : {"none", "rle", "zip", "zips"}) {
         std::string path = temp_dir() + "/core_" + comp + ".exr";
         WriteOptions wo;
         wo.compression = comp;
@@ -273,4 +275,233 @@ TEST(Write, FormatsByExtension)
     EXPECT_EQ(format_from_extension("dir.d/a.jpeg"), "jpeg");
     EXPECT_EQ(format_from_extension("a.ppm"), "pnm");
     EXPECT_EQ(format_from_extension("noext"), "");
+}
+
+// ---------------------------------------------------------------- -d, --compression
+
+TEST(WriteOptions, DataTypeNames)
+{
+    for (const char* name : {"half", "float", "uint8", "uint16", "uint10", "uint12"}) {
+        OIIO::TypeDesc t;
+        int bits = -1;
+        ASSERT_TRUE(parse_data_type(name, t, bits)) << name;
+        EXPECT_EQ(data_type_name(t, bits), name);
+    }
+    OIIO::TypeDesc t;
+    int bits = 0;
+    ASSERT_TRUE(parse_data_type("uint10", t, bits));
+    EXPECT_EQ(t, OIIO::TypeUInt16);
+    EXPECT_EQ(bits, 10);
+    EXPECT_FALSE(parse_data_type("int8", t, bits));
+    EXPECT_FALSE(parse_data_type("", t, bits));
+}
+
+TEST(WriteOptions, ImpossibleCombinationsAreRefused)
+{
+    auto ok = [](const std::string& fmt, const std::string& type, const std::string& comp,
+                 int quality = 0) {
+        WriteOptions o;
+        if (!type.empty())
+            EXPECT_TRUE(parse_data_type(type, o.dtype, o.bits));
+        o.compression = comp;
+        o.quality = quality;
+        std::string err;
+        bool r = check_write_options(fmt, o, err);
+        EXPECT_EQ(r, err.empty()) << err;
+        return r;
+    };
+    EXPECT_TRUE(ok("exr", "half", "piz"));
+    EXPECT_TRUE(ok("exr", "float", "zip:9"));
+    EXPECT_TRUE(ok("exr", "", "dwaa:45"));
+    EXPECT_FALSE(ok("exr", "uint8", ""));
+    EXPECT_FALSE(ok("exr", "", "zip:0"));
+    EXPECT_FALSE(ok("exr", "", "piz:4"));
+    EXPECT_FALSE(ok("exr", "", "lzw"));
+    EXPECT_FALSE(ok("exr", "", "", 90));
+    EXPECT_TRUE(ok("png", "uint16", "zip:0"));
+    EXPECT_TRUE(ok("png", "uint8", "7"));
+    EXPECT_FALSE(ok("png", "float", ""));
+    EXPECT_FALSE(ok("png", "uint10", ""));
+    EXPECT_FALSE(ok("png", "", "zip:10"));
+    EXPECT_TRUE(ok("tiff", "uint12", "lzw"));
+    EXPECT_FALSE(ok("tiff", "half", ""));
+    EXPECT_TRUE(ok("dpx", "uint10", ""));
+    EXPECT_FALSE(ok("dpx", "", "zip"));
+    EXPECT_TRUE(ok("jpeg", "uint8", "", 90));
+    EXPECT_FALSE(ok("jpeg", "uint16", ""));
+    EXPECT_FALSE(ok("jpeg", "", "zip"));
+    EXPECT_FALSE(ok("pfm", "half", ""));
+    EXPECT_FALSE(ok("pnm", "uint16", ""));
+    std::string err;
+    WriteOptions o;
+    o.compression = "lz4";
+    EXPECT_FALSE(check_write_options("exr", o, err));
+    EXPECT_NE(err.find("none, rle, zip[:1-9], zips[:1-9], piz, pxr24, b44, b44a"), std::string::npos) << err;
+}
+
+TEST(WriteOptions, DefaultCompressions)
+{
+    EXPECT_EQ(default_compression("exr", true), "none");  // the stream
+    EXPECT_EQ(default_compression("exr", false), kDefaultExrCompression);
+    EXPECT_EQ(default_compression("tiff", false), kDefaultTiffCompression);
+    EXPECT_EQ(default_compression("png", false), "zip:1");
+    EXPECT_EQ(default_compression("dpx", false), "");
+}
+
+// Half's largest finite value is 65504 = (2 - 2^-10) * 2^15; --nonfinite
+// decides what becomes of values beyond it.
+TEST(WriteOptions, HalfOverflowFollowsNonfinite)
+{
+    const float v[] = {1e6f, -1e6f, 65504.0f, 65505.0f, 1.0f, -3.0f};
+    auto img = [&] { return make_image(6, 1, 1, [&](int x, int, int) { return v[x]; }); };
+    ImageBuf fix = img(), black = img(), keep = img();
+    EXPECT_EQ(fit_half_range(fix, Nonfinite::Fix), 3);
+    EXPECT_EQ(fit_half_range(black, Nonfinite::Black), 3);
+    EXPECT_EQ(fit_half_range(keep, Nonfinite::Keep), 3);
+    const float want_fix[] = {65504.0f, -65504.0f, 65504.0f, 65504.0f, 1.0f, -3.0f};
+    const float want_black[] = {0.0f, 0.0f, 65504.0f, 0.0f, 1.0f, -3.0f};
+    for (int x = 0; x < 6; ++x) {
+        EXPECT_EQ(px(fix, x, 0, 0), want_fix[x]);
+        EXPECT_EQ(px(black, x, 0, 0), want_black[x]);
+        EXPECT_EQ(px(keep, x, 0, 0), v[x]);
+    }
+    // Written as half, the fixed image is finite and exact; kept, 1e6 is Inf.
+    std::string err, path = temp_dir() + "/fit.exr";
+    WriteOptions wo;
+    wo.dtype = OIIO::TypeHalf;
+    ASSERT_TRUE(write_image(fix, path, wo, err)) << err;
+    ImageBuf back;
+    ASSERT_TRUE(read_image(path, back, err)) << err;
+    for (int x = 0; x < 6; ++x)
+        EXPECT_EQ(px(back, x, 0, 0), want_fix[x]);
+    ASSERT_TRUE(write_image(keep, path, wo, err)) << err;
+    ASSERT_TRUE(read_image(path, back, err)) << err;
+    EXPECT_TRUE(std::isinf(px(back, 0, 0, 0)));
+}
+
+namespace {
+
+// Random values, and below them exact code values q / (2^bits - 1).
+ImageBuf test_pattern(int bits)
+{
+    const float m = float((1 << bits) - 1);
+    return make_image(37, 11, 3, [&](int x, int y, int c) {
+        float u = hash01(x, y, c);
+        return y < 5 ? u : std::round(u * m) / m;
+    });
+}
+
+ImageBuf read_back(const std::string& path)
+{
+    ImageBuf b;
+    std::string err;
+    EXPECT_TRUE(read_image(path, b, err)) << path << ": " << err;
+    return b;
+}
+
+}  // namespace
+
+// Every format x data type: what is read back is the value quantised as a
+// formula says (round(v * (2^bits - 1)), half's rounding, the float
+// itself), and the same as the file OIIO's writer makes with its own
+// defaults (the encoder hdrfilm used before these options).
+TEST(WriteOptions, EveryFormatAndTypeRoundTrips)
+{
+    struct Case {
+        const char* ext;
+        const char* type;
+        int bits;  // significant bits; 0: float, -1: half
+    };
+    const Case cases[] = {
+        {"exr", "float", 0},   {"exr", "half", -1},   {"tif", "float", 0},  {"pfm", "float", 0},
+        {"png", "uint8", 8},   {"png", "uint16", 16}, {"tif", "uint8", 8},  {"tif", "uint16", 16},
+        {"tif", "uint10", 10}, {"tif", "uint12", 12}, {"dpx", "uint8", 8},  {"dpx", "uint10", 10},
+        {"dpx", "uint12", 12}, {"dpx", "uint16", 16}, {"ppm", "uint8", 8},
+        {"dpx", "float", 0},
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(std::string(k.ext) + " " + k.type);
+        ImageBuf src = test_pattern(k.bits > 0 ? k.bits : 10);
+        WriteOptions wo;
+        ASSERT_TRUE(parse_data_type(k.type, wo.dtype, wo.bits));
+        std::string err, path = temp_dir() + "/rt_" + k.type + "." + k.ext;
+        ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+        ImageBuf back = read_back(path);
+        const double m = k.bits > 0 ? double((1 << k.bits) - 1) : 0;
+        for (int y = 0; y < 11; ++y)
+            for (int x = 0; x < 37; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const float v = px(src, x, y, c), b = px(back, x, y, c);
+                    if (k.bits == 0) {
+                        ASSERT_EQ(b, v) << x << "," << y << "," << c;
+                    } else if (k.bits < 0) {
+                        ASSERT_EQ(b, float(half(v))) << x << "," << y << "," << c;
+                    } else {
+                        // The code value: round(v * m) exactly for code values
+                        // (rows 5 up) and for 8 and 16 bits; random values
+                        // within one for 10 and 12 bits (OIIO's 16 -> 10/12
+                        // step truncates).
+                        const long q = std::lround(b * m), want = std::lround(v * float(m));  // in float, as OIIO
+                        ASSERT_NEAR(b, q / m, 1.0 / 65535);  // 10/12-bit reads: bits replicated to 16
+                        if (y >= 5 || k.bits == 8 || k.bits == 16)
+                            ASSERT_EQ(q, want) << x << "," << y << "," << c;
+                        else
+                            ASSERT_LE(std::abs(q - want), 1) << x << "," << y << "," << c;
+                    }
+                }
+        if (std::string(k.ext) == "pfm")
+            continue;  // OIIO 2.4 has no PFM writer
+        ImageBuf plain = src.copy(OIIO::TypeFloat);
+        plain.specmod().attribute("oiio:BitsPerSample", k.bits > 0 ? k.bits : 0);
+        const std::string ref = temp_dir() + "/ref_" + k.type + "." + k.ext;
+        ASSERT_TRUE(plain.write(ref, wo.dtype)) << plain.geterror();
+        expect_same_pixels(read_back(ref), back, 3);
+    }
+}
+
+TEST(WriteOptions, CompressionIsReadBackAndLossless)
+{
+    ImageBuf src = test_pattern(16);
+    for (const char* c : {"none", "rle", "zip", "zips", "piz", "zip:1", "zip:9"}) {
+        for (const char* t : {"float", "half"}) {
+            SCOPED_TRACE(std::string(c) + " " + t);
+            WriteOptions wo;
+            wo.compression = c;
+            ASSERT_TRUE(parse_data_type(t, wo.dtype, wo.bits));
+            std::string err, path = temp_dir() + "/comp.exr";
+            ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+            auto in = OIIO::ImageInput::open(path);
+            ASSERT_TRUE(in);
+            std::string name = c;
+            EXPECT_EQ(in->spec().get_string_attribute("compression"), name.substr(0, name.find(':')));
+            in->close();
+            ImageBuf back = read_back(path);
+            ImageBuf want = src.copy(wo.dtype).copy(OIIO::TypeFloat);
+            expect_same_pixels(want, back, 3);
+        }
+    }
+    for (const char* c : {"none", "lzw", "zip"}) {
+        WriteOptions wo;
+        wo.compression = c;
+        wo.dtype = OIIO::TypeUInt16;
+        std::string err, path = temp_dir() + "/comp.tif";
+        ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+        auto in = OIIO::ImageInput::open(path);
+        ASSERT_TRUE(in);
+        EXPECT_EQ(in->spec().get_string_attribute("compression"), c);
+        in->close();
+        expect_same_pixels(read_back(path), src.copy(OIIO::TypeUInt16).copy(OIIO::TypeFloat), 3);
+    }
+    // The stream: uncompressed float unless asked.
+    std::vector<unsigned char> bytes;
+    std::string err;
+    ASSERT_TRUE(encode_image(src, {}, bytes, err)) << err;
+    ImageBuf back;
+    ASSERT_TRUE(read_image_from_memory(bytes, back, err)) << err;
+    expect_same_pixels(src, back, 3);
+    const size_t float_size = bytes.size();
+    WriteOptions half;
+    half.dtype = OIIO::TypeHalf;
+    ASSERT_TRUE(encode_image(src, half, bytes, err)) << err;
+    EXPECT_LT(bytes.size(), float_size * 6 / 10);
 }

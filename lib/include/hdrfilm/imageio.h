@@ -6,6 +6,8 @@
 // OpenEXR, which any OpenEXR reader accepts.
 #pragma once
 
+#include "hdrfilm/nonfinite.h"
+
 #include <OpenImageIO/imagebuf.h>
 
 #include <cstdint>
@@ -63,9 +65,46 @@ struct WriteOptions {
     /// Bits per sample for formats that store fewer than their container
     /// (DPX and TIFF at 10 or 12 bits); 0 = the container's.
     int bits = 0;
-    /// EXR compression; empty = "none" for standard output, "zip" for files.
+    /// NAME[:LEVEL] (--compression); empty = default_compression().
     std::string compression;
+    /// JPEG quality 1-100 (--quality); 0 = OIIO's default, 98.
+    int quality = 0;
 };
+
+/// -d TYPE, oiiotool's names: "half", "float", "uint8", "uint16", and
+/// "uint10", "uint12" (a 16-bit container holding 10 or 12 bits: DPX and
+/// TIFF store that many, hdrdither's --bits 10 and 12).  Sets `type` and
+/// `bits` (0 = the container's); false for any other name.
+bool parse_data_type(const std::string& name, OIIO::TypeDesc& type, int& bits);
+/// The name parse_data_type() takes for `type` and `bits` ("float" for
+/// TypeUnknown).
+std::string data_type_name(OIIO::TypeDesc type, int bits = 0);
+/// "half, float, uint8, uint16, uint10 or uint12".
+std::string data_type_list();
+
+/// Whether a file of `format` ("exr", "png", ...) can be written with
+/// `opt`'s data type, compression and quality; else false and `err` saying
+/// what the format takes ("PNG holds uint8 or uint16, not float").
+bool check_write_options(const std::string& format, const WriteOptions& opt, std::string& err);
+
+/// The compression a file of `format` is written with when none is asked
+/// for (docs/formats.md says why): EXR "none" on standard output (the
+/// stream between tools) and kDefaultExrCompression in files, PNG zlib
+/// level 3, TIFF kDefaultTiffCompression; "" for formats without a choice.
+std::string default_compression(const std::string& format, bool to_stream);
+
+/// The default compression of EXR files and of TIFF files.
+extern const char* const kDefaultExrCompression;
+extern const char* const kDefaultTiffCompression;
+
+/// The largest finite half, 65504; larger values round to Inf in half.
+inline constexpr float kHalfMax = 65504.0f;
+
+/// What --nonfinite does to finite values of `img` beyond +-65504 before
+/// a half-float write: Fix clamps them to +-65504 (the nearest half), Black
+/// sets them to 0, Keep and Error leave them (Keep: they are written as
+/// +-Inf; Error: the caller refuses the image).  Returns their number.
+int64_t fit_half_range(OIIO::ImageBuf& img, Nonfinite policy, int nthreads = 0);
 
 /// The format a path's extension names ("exr", "png", ...), or "".
 std::string format_from_extension(const std::string& path);

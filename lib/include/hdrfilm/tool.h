@@ -3,7 +3,8 @@
 //   TOOL [options] [INPUT ...] [-o OUTPUT]      (INPUT and OUTPUT default to "-")
 //
 // --help, --version, -v, --threads, --colorconfig, --colorspace,
-// --nonfinite, --max-pixels, --format, --frames, --progress; exit codes 0
+// --nonfinite, --max-pixels, --format, -d, --compression, --quality,
+// --frames, --progress; exit codes 0
 // (success), 1 (bad input or I/O), 2 (usage); errors are one line:
 // "tool: file: what is wrong".
 //
@@ -153,6 +154,17 @@ public:
     /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
     void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
 
+    /// How `output` is written: `opt` (the tool's own choice) with -d,
+    /// --compression and --quality over it, and --format on standard
+    /// output; a usage error if that format cannot hold them (-d float to
+    /// a .png).  run(), emit() and write_output() apply it.
+    WriteOptions write_options(WriteOptions opt, const std::string& output) const;
+    /// -d: the type (TypeUnknown when not given) and its bits (uint10: 10, else 0).
+    OIIO::TypeDesc data_type() const { return m_dtype; }
+    int data_bits() const { return m_dtype_bits; }
+    /// --nonfinite.
+    Nonfinite nonfinite() const { return m_nonfinite; }
+
     /// The colour config (--colorconfig, else default_config_path()),
     /// loaded on first use.  Exits 1 if it cannot be loaded.
     const ColorConfig& colors();
@@ -209,6 +221,14 @@ private:
     std::string m_threads_text = "0", m_colorconfig, m_colorspace;
     std::string m_nonfinite_text = "fix", m_max_pixels_text = "1073741824";
     std::string m_format;
+    // -d, --compression, --quality (write_options()); fit_half() applies
+    // --nonfinite to values beyond half's range before a half write: false
+    // and `err` under --nonfinite error.
+    std::string m_dtype_text, m_compression, m_quality_text;
+    OIIO::TypeDesc m_dtype = OIIO::TypeUnknown;
+    int m_dtype_bits = 0, m_quality = 0;
+    bool fit_half(OIIO::ImageBuf& img, const WriteOptions& opt, const std::string& label,
+                  std::string& err) const;
     bool m_verbose = false, m_version = false, m_help = false;
     int m_threads = 0;
     Nonfinite m_nonfinite = Nonfinite::Fix;

@@ -5,6 +5,7 @@
 #include <OpenImageIO/fmath.h>
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/imageio.h>
+#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
@@ -688,9 +689,33 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
         err = tidy_error(out->geterror(), "cannot write " + fmt);
         return false;
     }
-    bool ok = img.write(out.get());
-    if (!ok)
-        err = tidy_error(img.geterror(), "cannot write " + fmt);
+    bool ok;
+    const TypeDesc t = spec.format;
+    if ((fmt == "dpx" || fmt == "tiff") && (t == TypeUInt8 || t == TypeUInt16)
+        && img.spec().format == TypeFloat && img.localpixels() && spec.tile_width == 0) {
+        // OIIO 2.4's DPX and TIFF writers turn float rows into integers one
+        // row at a time on the calling thread, more time than the encoding
+        // itself (bench/formats).  Here the rows are converted on every
+        // thread with the function those writers call (OIIO::convert_type,
+        // row by row: the same values), then written in one call.
+        const size_t row = size_t(spec.width) * spec.nchannels;
+        std::unique_ptr<char[]> native(new char[row * t.size() * size_t(spec.height)]);
+        parallel_for(0, spec.height, [&](int64_t j) {
+            const float* src = static_cast<const float*>(img.pixeladdr(spec.x, spec.y + int(j)));
+            void* dst = native.get() + size_t(j) * row * t.size();
+            if (t == TypeUInt8)
+                convert_type(src, static_cast<unsigned char*>(dst), row);
+            else
+                convert_type(src, static_cast<unsigned short*>(dst), row);
+        });
+        ok = out->write_image(t, native.get());
+        if (!ok)
+            err = tidy_error(out->geterror(), "cannot write " + fmt);
+    } else {
+        ok = img.write(out.get());
+        if (!ok)
+            err = tidy_error(img.geterror(), "cannot write " + fmt);
+    }
     if (!out->close() && ok) {
         err = tidy_error(out->geterror(), "cannot finish writing " + fmt);
         ok = false;

@@ -31,20 +31,16 @@ int main(int argc, const char** argv)
         tool.usage_error("--bits and --max-value are alternatives; give one");
     if (bits && bits != 8 && bits != 10 && bits != 12 && bits != 16)
         tool.usage_error("--bits: " + std::to_string(bits) + " is not 8, 10, 12 or 16");
-    // -d uint8/uint10/uint12/uint16 is the file's depth: without --bits it
-    // sets the code values too (-d uint10 = --bits 10); with them it must
-    // hold them.  -d half or float stores q / max value.
-    const int dbits = tool.data_type().basetype == OIIO::TypeDesc::UINT8    ? 8
-                      : tool.data_type().basetype == OIIO::TypeDesc::UINT16 ? (tool.data_bits() ? tool.data_bits() : 16)
-                                                                            : 0;
-    if (maxval || bits)
-        p.max_value = maxval ? maxval : (1 << bits) - 1;
-    else if (dbits)
-        p.max_value = (1 << dbits) - 1;
+    // -d uintN is the file's depth: without --bits it sets the code values
+    // (-d uint10 = --bits 10), with them it must hold them.  -d half/float
+    // store q / max value.
+    const OIIO::TypeDesc dt = tool.data_type();
+    const int dbits = dt == OIIO::TypeUInt8 ? 8 : dt == OIIO::TypeUInt16 ? (tool.data_bits() ? tool.data_bits() : 16) : 0;
+    if (maxval || bits || dbits)
+        p.max_value = maxval ? maxval : (1 << (bits ? bits : dbits)) - 1;
     if (dbits && p.max_value > (1 << dbits) - 1)
         tool.usage_error(OIIO::Strutil::fmt::format("-d {} holds code values up to {}, not {}",
-                                                    data_type_name(tool.data_type(), tool.data_bits()),
-                                                    (1 << dbits) - 1, p.max_value));
+            data_type_name(tool.data_type(), tool.data_bits()), (1 << dbits) - 1, p.max_value));
     p.method = tool.choice("--method", method, kDitherMethods);
     // Each frame's seed: its output file's name (without the folder, so a
     // shot written elsewhere is the same), or on a stream the name "-" and

@@ -309,9 +309,13 @@ std::string format_from_extension(const std::string& path)
 
 // ---------------------------------------------------------------- options
 
-// Chosen from bench/formats' table (docs/formats.md): the fastest lossless
-// writes on 2048x1024 frames.
-const char* const kDefaultExrCompression = "rle";
+// Chosen from bench/formats' table (docs/formats.md), 2048x1024 frames,
+// 2 threads: on float data OpenEXR's lossless compressions save 0-22 % for
+// 4-60x the uncompressed write (rle 0 %, zip 8 %, piz 22 %), so float files
+// are written as they are; on half data piz saves 55 % for 1.5x.  TIFF: zip
+// saves a third of a 16-bit frame for 7x the write.
+const char* const kDefaultExrCompression = "none";
+const char* const kDefaultExrHalfCompression = "piz";
 const char* const kDefaultTiffCompression = "none";
 
 namespace {
@@ -415,10 +419,10 @@ std::string data_type_list()
     return or_list(names);
 }
 
-std::string default_compression(const std::string& format, bool to_stream)
+std::string default_compression(const std::string& format, bool to_stream, TypeDesc dtype)
 {
     if (format == "exr")
-        return to_stream ? "none" : kDefaultExrCompression;
+        return to_stream ? "none" : dtype == TypeHalf ? kDefaultExrHalfCompression : kDefaultExrCompression;
     if (format == "tiff")
         return kDefaultTiffCompression;
     if (format == "png")
@@ -642,7 +646,7 @@ ImageSpec output_spec(const ImageSpec& src, const std::string& fmt,
     spec.channelformats.clear();
     if (opt.bits > 0)
         spec.attribute("oiio:BitsPerSample", opt.bits);
-    const std::string comp = opt.compression.empty() ? default_compression(fmt, to_stream)
+    const std::string comp = opt.compression.empty() ? default_compression(fmt, to_stream, spec.format)
                                                      : opt.compression;
     if (fmt == "png") {
         // OIIO's PNG writer takes the zlib level as png:compressionLevel;

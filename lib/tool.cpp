@@ -55,7 +55,7 @@ Tool::Tool(std::string name, std::string summary, std::string example)
         .help("Data type of the output, file or stream: half, float (EXR's default), uint8 (PNG's, "
               "JPEG's, DPX's), uint16, and uint10, uint12 for DPX and TIFF");
     m_ap.arg("--compression %s:NAME", &m_compression)
-        .help("NAME[:LEVEL]: EXR none (the stream's default), rle (files' default), zip, zips, piz, "
+        .help("NAME[:LEVEL]: EXR none (the default, but piz for -d half files), rle, zip, zips, piz, "
               "pxr24, b44, b44a, dwaa, dwab (zip:1-9, dwaa:45); PNG zip:0-9 (zlib level, default 1); "
               "TIFF none (default), lzw, zip[:1-9]");
     m_ap.arg("--quality %s:Q", &m_quality_text).help("JPEG quality, 1-100 (default 98)");

@@ -342,7 +342,9 @@ TEST(WriteOptions, ImpossibleCombinationsAreRefused)
 TEST(WriteOptions, DefaultCompressions)
 {
     EXPECT_EQ(default_compression("exr", true), "none");  // the stream
-    EXPECT_EQ(default_compression("exr", false), kDefaultExrCompression);
+    EXPECT_EQ(default_compression("exr", true, OIIO::TypeHalf), "none");
+    EXPECT_EQ(default_compression("exr", false), "none");  // float files
+    EXPECT_EQ(default_compression("exr", false, OIIO::TypeHalf), "piz");
     EXPECT_EQ(default_compression("tiff", false), kDefaultTiffCompression);
     EXPECT_EQ(default_compression("png", false), "zip:1");
     EXPECT_EQ(default_compression("dpx", false), "");

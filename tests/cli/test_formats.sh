@@ -93,9 +93,12 @@ pass "$T/disp.exr" --compression zip:0 -o "$T/l0.png"
 pass "$T/disp.exr" --compression 9 -o "$T/l9.png"
 check "png level 0 larger than 9" bash -c "[ \$(stat -c %s '$T/l0.png') -gt \$(stat -c %s '$T/l9.png') ]"
 check "png levels lossless" bash -c "same '$T/l0.png' '$T/l9.png' && same '$T/l0.png' '$T/iref_uint8.png'"
-# The defaults: files rle (EXR) and none (TIFF); the stream uncompressed float.
+# The defaults: EXR files none (float) and piz (half), TIFF none; the stream
+# uncompressed float (below).
 pass "$T/lin.exr" -o "$T/def.exr"
-check "exr file default rle" bash -c "[ \"\$(field '$T/def.exr' compression)\" = '\"rle\"' ]"
+check "exr float file default none" bash -c "[ \"\$(field '$T/def.exr' compression)\" = '\"none\"' ]"
+pass "$T/lin.exr" -d half -o "$T/defh.exr"
+check "exr half file default piz" bash -c "[ \"\$(field '$T/defh.exr' compression)\" = '\"piz\"' ]"
 pass "$T/disp.exr" -d uint16 -o "$T/def.tif"
 check "tiff default none" bash -c "[ \"\$(field '$T/def.tif' compression)\" = '\"none\"' ]"
 

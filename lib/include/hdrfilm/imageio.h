@@ -87,14 +87,17 @@ std::string data_type_list();
 /// what the format takes ("PNG holds uint8 or uint16, not float").
 bool check_write_options(const std::string& format, const WriteOptions& opt, std::string& err);
 
-/// The compression a file of `format` is written with when none is asked
-/// for (docs/formats.md says why): EXR "none" on standard output (the
-/// stream between tools) and kDefaultExrCompression in files, PNG zlib
-/// level 3, TIFF kDefaultTiffCompression; "" for formats without a choice.
-std::string default_compression(const std::string& format, bool to_stream);
+/// The compression a file of `format` and data type `dtype` is written with
+/// when none is asked for (docs/formats.md says why): EXR "none" on
+/// standard output (the stream between tools), in files
+/// kDefaultExrCompression for float and kDefaultExrHalfCompression for
+/// half; PNG zlib level 1; TIFF kDefaultTiffCompression; "" for formats
+/// without a choice.
+std::string default_compression(const std::string& format, bool to_stream,
+                                OIIO::TypeDesc dtype = OIIO::TypeUnknown);
 
-/// The default compression of EXR files and of TIFF files.
 extern const char* const kDefaultExrCompression;
+extern const char* const kDefaultExrHalfCompression;
 extern const char* const kDefaultTiffCompression;
 
 /// The largest finite half, 65504; larger values round to Inf in half.

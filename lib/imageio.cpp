@@ -311,9 +311,9 @@ std::string format_from_extension(const std::string& path)
 
 // Chosen from bench/formats' table (docs/formats.md), 2048x1024 frames,
 // 2 threads: on float data OpenEXR's lossless compressions save 0-22 % for
-// 4-60x the uncompressed write (rle 0 %, zip 8 %, piz 22 %), so float files
-// are written as they are; on half data piz saves 55 % for 1.5x.  TIFF: zip
-// saves a third of a 16-bit frame for 7x the write.
+// 2.7-29x the uncompressed write (rle 0 %, zip 8 %, piz 22 %), so float files
+// are written as they are; on half data piz saves 55 % for 2.3x.  TIFF: zip
+// saves a third of a 16-bit frame for 21x the write.
 const char* const kDefaultExrCompression = "none";
 const char* const kDefaultExrHalfCompression = "piz";
 const char* const kDefaultTiffCompression = "none";

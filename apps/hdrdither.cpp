@@ -17,7 +17,8 @@ int main(int argc, const char** argv)
     int bits = 0, maxval = 0;
     auto& ap = tool.args();
     ap.separator("hdrdither options (1.0 in = the maximum code value):");
-    tool.num_arg("--bits", "B", &bits, 1, 16).help("Bits per sample: 8 (default), 10, 12 or 16");
+    tool.num_arg("--bits", "B", &bits, 1, 16)
+        .help("Bits per sample: 8 (default), 10, 12 or 16 (default: -d's, when given)");
     tool.num_arg("--max-value", "V", &maxval, 1, 65535)
         .help("Maximum code value instead of --bits (pbrt's maxDisplayValue, e.g. 255)");
     tool.choice_arg("--method", "M", &p.method, kDitherMethods)
@@ -30,8 +31,16 @@ int main(int argc, const char** argv)
         tool.usage_error("--bits and --max-value are alternatives; give one");
     if (bits && bits != 8 && bits != 10 && bits != 12 && bits != 16)
         tool.usage_error("--bits: " + std::to_string(bits) + " is not 8, 10, 12 or 16");
-    if (maxval || bits)
-        p.max_value = maxval ? maxval : (1 << bits) - 1;
+    // -d uintN is the file's depth: without --bits it sets the code values
+    // (-d uint10 = --bits 10), with them it must hold them.  -d half/float
+    // store q / max value.
+    const OIIO::TypeDesc dt = tool.data_type();
+    const int dbits = dt == OIIO::TypeUInt8 ? 8 : dt == OIIO::TypeUInt16 ? (tool.data_bits() ? tool.data_bits() : 16) : 0;
+    if (maxval || bits || dbits)
+        p.max_value = maxval ? maxval : (1 << (bits ? bits : dbits)) - 1;
+    if (dbits && p.max_value > (1 << dbits) - 1)
+        tool.usage_error(OIIO::Strutil::fmt::format("-d {} holds code values up to {}, not {}",
+            data_type_name(tool.data_type(), tool.data_bits()), (1 << dbits) - 1, p.max_value));
     // Each frame's seed: its output file's name (without the folder, so a
     // shot written elsewhere is the same), or on a stream the name "-" and
     // its frame number, so the noise differs from frame to frame

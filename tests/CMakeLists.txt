@@ -43,3 +43,6 @@ add_test(NAME cli_slurm
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_slurm.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME cli_formats
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_formats.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})

@@ -55,6 +55,10 @@ find_path(KISSFFT_INCLUDE_DIR kissfft.hh PATH_SUFFIXES kissfft REQUIRED)
 target_include_directories(hdrfilm SYSTEM PRIVATE ${KISSFFT_INCLUDE_DIR})
 target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO
                                      Threads::Threads)
+# nlohmann-json (MIT, Debian's nlohmann-json3-dev, header-only): the
+# statistics files of hdrtonemap (tonemap/common.cpp).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(hdrfilm PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(hdrfilm PRIVATE
   HDRFILM_VERSION="${PROJECT_VERSION}"
   HDRFILM_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/hdrfilm")

@@ -7,6 +7,8 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <cfloat>
 #include <limits>
 
@@ -353,6 +355,93 @@ TEST(ToneStatsTest, PercentileAndMerge)
     EXPECT_EQ(back.fovea_hist, s.fovea_hist);
     EXPECT_FALSE(back.from_json("{\"count\": 3}", err));
     EXPECT_FALSE(back.from_json("not json", err));
+}
+
+// A statistics file written by the hand-written writer of hdrfilm 0.1
+// (`hdrtonemap data/courtyard.exr --stats-out`, before nlohmann-json) still
+// reads, to the figures it holds, and reads back the same after a rewrite.
+TEST(ToneStatsJson, OldFilesStillRead)
+{
+    std::ifstream in(std::string(HDRFILM_SOURCE_DIR) + "/tests/data/tonestats-v1.json");
+    ASSERT_TRUE(in);
+    std::stringstream text;
+    text << in.rdbuf();
+    ToneStats s;
+    std::string err;
+    ASSERT_TRUE(s.from_json(text.str(), err)) << err;
+    EXPECT_EQ(s.count, 1024 * 512);  // data/courtyard.exr's pixels
+    EXPECT_EQ(s.zeros, 369);
+    EXPECT_EQ(s.log_sum, 2064050.1092478372);
+    EXPECT_EQ(s.ymin, 3.7296340646975068e-05);
+    EXPECT_EQ(s.ymax, 36118.914039611816);
+    EXPECT_EQ(s.fovea_count, 800);
+    ASSERT_EQ(int(s.hist.size()), ToneStats::kBins);
+    ASSERT_EQ(int(s.fovea_hist.size()), ToneStats::kBins);
+    // Self-consistent: the bins and the zeros count every pixel, and the
+    // figures the old writer printed for people follow from what was read.
+    double sum = 0;
+    for (double h : s.hist)
+        sum += h;
+    EXPECT_EQ(int64_t(sum) + s.zeros, s.count);
+    EXPECT_NEAR(s.log_average(), 51.257561773284436, 1e-12);
+    EXPECT_NEAR(s.percentile(50), 34.4367055, 1e-6);
+    EXPECT_NEAR(s.percentile(99.9), 12674.639, 1e-3);
+    // Written again (now through nlohmann-json) and read: the same.
+    ToneStats back;
+    ASSERT_TRUE(back.from_json(s.to_json(), err)) << err;
+    EXPECT_EQ(back.count, s.count);
+    EXPECT_EQ(back.log_sum, s.log_sum);
+    EXPECT_EQ(back.ymin, s.ymin);
+    EXPECT_EQ(back.ymax, s.ymax);
+    EXPECT_EQ(back.zeros, s.zeros);
+    EXPECT_EQ(back.hist, s.hist);
+    EXPECT_EQ(back.fovea_hist, s.fovea_hist);
+    EXPECT_EQ(back.fovea_count, s.fovea_count);
+    EXPECT_EQ(back.fovea_min, s.fovea_min);
+    EXPECT_EQ(back.fovea_max, s.fovea_max);
+}
+
+// The reader refuses what it cannot use, with a one-line reason.
+TEST(ToneStatsJson, MalformedFilesAreRefused)
+{
+    std::string good = [] {
+        ToneStats s;
+        s.count = 2, s.log_sum = 1.5, s.ymin = 1, s.ymax = 2;
+        s.hist.assign(ToneStats::kBins, 0);
+        s.hist[2000] = 2;
+        return s.to_json();
+    }();
+    ToneStats s;
+    std::string err;
+    ASSERT_TRUE(s.from_json(good, err)) << err;
+    auto refused = [&](const std::string& text, const std::string& why) {
+        ToneStats t;
+        std::string e;
+        EXPECT_FALSE(t.from_json(text, e)) << text.substr(0, 80);
+        EXPECT_NE(e.find(why), std::string::npos) << e;
+        EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    };
+    auto with = [&](const std::string& from, const std::string& to) {
+        std::string t = good;
+        size_t at = t.find(from);
+        EXPECT_NE(at, std::string::npos) << from;
+        return t.replace(at, from.size(), to);
+    };
+    refused("not json", "not JSON");
+    refused("", "not JSON");
+    refused(good.substr(0, good.size() / 2), "not JSON");
+    refused("[1, 2]", "expected a JSON object");
+    refused("{\"count\": 3}", "incomplete statistics");
+    refused(with("\"hdrfilm-tonestats 1\"", "\"other 1\""), "not an hdrfilm statistics file");
+    refused(with("[-10,10,4000]", "[-10,10,400]"), "histogram layout");
+    refused(with("\"count\": 2", "\"count\": -2"), "'count'");
+    refused(with("\"count\": 2", "\"count\": 2.5"), "'count'");
+    refused(with("\"count\": 2", "\"count\": 1e300"), "'count'");
+    refused(with("\"count\": 2", "\"count\": \"2\""), "'count'");
+    refused(with("\"log_sum\": 1.5", "\"log_sum\": null"), "'log_sum'");
+    refused(with("\"zeros\": 0", "\"zeros\": 99999999999999999999"), "'zeros'");
+    refused(with("[0,0,", "[-1,0,"), "'hist'");
+    refused(with("[0,0,", "[0,"), "'hist'");
 }
 
 TEST(ToneFormulas, CapacityAndThresholdFunctions)

@@ -9,6 +9,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/strutil.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <fstream>
@@ -178,160 +179,156 @@ void add_fovea_stats(ToneStats& s, const Luminance& L, double K, double fov)
     s.fovea_max = fmax;
 }
 
-// ---- JSON: our own small format, written and read here -----------------
+// ---- JSON (nlohmann-json): the statistics file ------------------------
+//
+// One object, one member a line, in this order (docs/tonemap.md):
+//   format "hdrfilm-tonestats 1", count, log_sum, log_average, min, max,
+//   p50, p90, p99, p99.9, zeros, hist_log10 [lo, hi, bins], hist [bins],
+//   and, with the ward97 histogram, fovea_count, fovea_min, fovea_max,
+//   fovea_hist.
+// Read back: count, log_sum and hist are required; log_average and the
+// percentiles are for people and are recomputed.
 
 namespace {
 
-std::string json_array(const std::vector<double>& v)
+using Json = nlohmann::ordered_json;
+
+// Pixel counts read from a file: whole numbers up to 2^40 (a trillion
+// pixels a frame), so that merging many files cannot overflow int64.
+constexpr int64_t kMaxCount = int64_t(1) << 40;
+
+bool json_count(const Json& v, int64_t& out)
 {
-    std::string s = "[";
+    if (!v.is_number_integer())
+        return false;
+    const int64_t c = v.get<int64_t>();
+    if (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(kMaxCount))
+        return false;
+    if (c < 0 || c > kMaxCount)
+        return false;
+    out = c;
+    return true;
+}
+
+bool json_real(const Json& v, double& out)
+{
+    if (!v.is_number())
+        return false;
+    out = v.get<double>();
+    return std::isfinite(out);
+}
+
+// A histogram: kBins counts, each finite and >= 0.
+bool json_hist(const Json& v, std::vector<double>& out)
+{
+    if (!v.is_array() || v.size() != size_t(ToneStats::kBins))
+        return false;
+    out.resize(v.size());
     for (size_t i = 0; i < v.size(); ++i)
-        s += (i ? "," : "") + Strutil::fmt::format("{:.17g}", v[i]);
-    return s + "]";
+        if (!json_real(v[i], out[i]) || out[i] < 0 || out[i] > double(kMaxCount))
+            return false;
+    return true;
+}
+
+// Numbers as the file has always spelled them: whole ones (the bins'
+// counts) without a fraction ("0", not "0.0"), others to the digit that
+// reads back the same double.
+Json json_numbers(const std::vector<double>& v)
+{
+    Json a = Json::array();
+    for (double x : v)
+        if (x == std::floor(x) && std::abs(x) < 9007199254740992.0)
+            a.push_back(int64_t(x));
+        else
+            a.push_back(x);
+    return a;
 }
 
 }  // namespace
 
 std::string ToneStats::to_json() const
 {
-    std::string s = "{\n";
-    s += Strutil::fmt::format("  \"format\": \"hdrfilm-tonestats 1\",\n");
-    s += Strutil::fmt::format("  \"count\": {},\n  \"log_sum\": {:.17g},\n", count, log_sum);
-    s += Strutil::fmt::format("  \"log_average\": {:.17g},\n", log_average());
-    s += Strutil::fmt::format("  \"min\": {:.17g},\n  \"max\": {:.17g},\n", ymin, ymax);
-    s += Strutil::fmt::format("  \"p50\": {:.9g}, \"p90\": {:.9g}, \"p99\": {:.9g}, \"p99.9\": {:.9g},\n",
-                              percentile(50), percentile(90), percentile(99), percentile(99.9));
-    s += Strutil::fmt::format("  \"zeros\": {},\n", zeros);
-    s += Strutil::fmt::format("  \"hist_log10\": [{}, {}, {}],\n", kLogLo, kLogHi, kBins);
-    s += "  \"hist\": " + json_array(hist);
+    Json j;
+    j["format"] = "hdrfilm-tonestats 1";
+    j["count"] = count;
+    j["log_sum"] = log_sum;
+    j["log_average"] = log_average();
+    j["min"] = ymin;
+    j["max"] = ymax;
+    j["p50"] = percentile(50);
+    j["p90"] = percentile(90);
+    j["p99"] = percentile(99);
+    j["p99.9"] = percentile(99.9);
+    j["zeros"] = zeros;
+    j["hist_log10"] = json_numbers({kLogLo, kLogHi, double(kBins)});
+    j["hist"] = json_numbers(hist);
     if (!fovea_hist.empty()) {
-        s += Strutil::fmt::format(",\n  \"fovea_count\": {},\n  \"fovea_min\": {:.17g},\n"
-                                  "  \"fovea_max\": {:.17g},\n",
-                                  fovea_count, fovea_min, fovea_max);
-        s += "  \"fovea_hist\": " + json_array(fovea_hist);
+        j["fovea_count"] = fovea_count;
+        j["fovea_min"] = fovea_min;
+        j["fovea_max"] = fovea_max;
+        j["fovea_hist"] = json_numbers(fovea_hist);
     }
-    return s + "\n}\n";
+    // One member a line, each value compact (dump(2) would put every
+    // histogram bin on a line of its own).
+    std::string s = "{\n";
+    for (auto it = j.begin(); it != j.end(); ++it)
+        s += "  " + Json(it.key()).dump() + ": " + it.value().dump() + (std::next(it) == j.end() ? "\n" : ",\n");
+    return s + "}\n";
 }
 
 bool ToneStats::from_json(const std::string& text, std::string& err)
 {
     *this = ToneStats();
-    // A flat object of numbers and number arrays: scan "key": value pairs.
-    size_t pos = 0;
-    auto skip = [&] {
-        while (pos < text.size() && std::isspace((unsigned char)text[pos]))
-            ++pos;
-    };
-    auto number = [&](double& v) {
-        skip();
-        const char* start = text.c_str() + pos;
-        char* end = nullptr;
-        v = std::strtod(start, &end);
-        if (end == start)
-            return false;
-        pos += size_t(end - start);
-        return true;
-    };
-    bool have_count = false, have_sum = false;
-    skip();
-    if (pos >= text.size() || text[pos] != '{') {
+    const Json j = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) {
+        err = "malformed statistics file (not JSON)";
+        return false;
+    }
+    if (!j.is_object()) {
         err = "not a statistics file (expected a JSON object)";
         return false;
     }
-    ++pos;
-    for (;;) {
-        skip();
-        if (pos < text.size() && text[pos] == '}')
-            break;
-        if (pos >= text.size() || text[pos] != '"') {
-            err = "malformed statistics file";
-            return false;
-        }
-        size_t close = text.find('"', pos + 1);
-        if (close == std::string::npos) {
-            err = "malformed statistics file";
-            return false;
-        }
-        std::string key = text.substr(pos + 1, close - pos - 1);
-        pos = close + 1;
-        skip();
-        if (pos >= text.size() || text[pos] != ':') {
-            err = "malformed statistics file";
-            return false;
-        }
-        ++pos;
-        skip();
-        if (pos < text.size() && text[pos] == '"') {  // a string value
-            size_t e = text.find('"', pos + 1);
-            if (e == std::string::npos) {
-                err = "malformed statistics file";
-                return false;
-            }
-            if (key == "format" && text.substr(pos + 1, e - pos - 1) != "hdrfilm-tonestats 1") {
-                err = "not an hdrfilm statistics file";
-                return false;
-            }
-            pos = e + 1;
-        } else if (pos < text.size() && text[pos] == '[') {
-            ++pos;
-            std::vector<double> arr;
-            for (;;) {
-                skip();
-                if (pos < text.size() && text[pos] == ']') {
-                    ++pos;
-                    break;
-                }
-                double v;
-                if (!number(v)) {
-                    err = "malformed number in '" + key + "'";
-                    return false;
-                }
-                arr.push_back(v);
-                skip();
-                if (pos < text.size() && text[pos] == ',')
-                    ++pos;
-            }
-            if (key == "hist")
-                hist = arr;
-            else if (key == "fovea_hist")
-                fovea_hist = arr;
-            else if (key == "hist_log10"
-                     && (arr.size() != 3 || arr[0] != kLogLo || arr[1] != kLogHi || arr[2] != kBins)) {
-                err = "histogram layout differs from this version's";
-                return false;
-            }
-        } else {
-            double v;
-            if (!number(v) || !std::isfinite(v)) {
-                err = "malformed number in '" + key + "'";
-                return false;
-            }
-            if (key == "count")
-                count = int64_t(v), have_count = true;
-            else if (key == "log_sum")
-                log_sum = v, have_sum = true;
-            else if (key == "min")
-                ymin = v;
-            else if (key == "max")
-                ymax = v;
-            else if (key == "zeros")
-                zeros = int64_t(v);
-            else if (key == "fovea_count")
-                fovea_count = int64_t(v);
-            else if (key == "fovea_min")
-                fovea_min = v;
-            else if (key == "fovea_max")
-                fovea_max = v;
-        }
-        skip();
-        if (pos < text.size() && text[pos] == ',')
-            ++pos;
+    if (j.contains("format")
+        && !(j.at("format").is_string() && j.at("format").get<std::string>() == "hdrfilm-tonestats 1")) {
+        err = "not an hdrfilm statistics file";
+        return false;
     }
-    if (!have_count || !have_sum || count <= 0 || int(hist.size()) != kBins
-        || (!fovea_hist.empty() && int(fovea_hist.size()) != kBins)) {
+    if (j.contains("hist_log10")) {
+        const Json& h = j.at("hist_log10");
+        if (!(h.is_array() && h.size() == 3 && h[0].is_number() && h[1].is_number()
+              && h[2].is_number() && h[0].get<double>() == kLogLo && h[1].get<double>() == kLogHi
+              && h[2].get<double>() == kBins)) {
+            err = "histogram layout differs from this version's";
+            return false;
+        }
+    }
+    if (!j.contains("count") || !j.contains("log_sum") || !j.contains("hist")) {
         err = "incomplete statistics (count, log_sum and hist are required)";
         return false;
     }
+    // Each member: read when present, and then it must be well formed.
+    struct Member {
+        const char* key;
+        bool ok;
+    };
+    const Member members[] = {
+        {"count", json_count(j.at("count"), count) && count > 0},
+        {"log_sum", json_real(j.at("log_sum"), log_sum)},
+        {"min", !j.contains("min") || json_real(j.at("min"), ymin)},
+        {"max", !j.contains("max") || json_real(j.at("max"), ymax)},
+        {"zeros", !j.contains("zeros") || json_count(j.at("zeros"), zeros)},
+        {"hist", json_hist(j.at("hist"), hist)},
+        {"fovea_count", !j.contains("fovea_count") || json_count(j.at("fovea_count"), fovea_count)},
+        {"fovea_min", !j.contains("fovea_min") || json_real(j.at("fovea_min"), fovea_min)},
+        {"fovea_max", !j.contains("fovea_max") || json_real(j.at("fovea_max"), fovea_max)},
+        {"fovea_hist", !j.contains("fovea_hist") || json_hist(j.at("fovea_hist"), fovea_hist)},
+    };
+    for (const Member& m : members)
+        if (!m.ok) {
+            *this = ToneStats();
+            err = std::string("malformed '") + m.key + "' in the statistics";
+            return false;
+        }
     return true;
 }
 

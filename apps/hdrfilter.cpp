@@ -3,6 +3,7 @@
 // lib/film.cpp, lib/filters.cpp and lib/samples.cpp.
 #include "hdrfilm/color.h"
 #include "hdrfilm/film.h"
+#include "hdrfilm/options.h"
 #include "hdrfilm/samples.h"
 #include "hdrfilm/sequence.h"
 #include "hdrfilm/tool.h"
@@ -55,7 +56,7 @@ int main(int argc, const char** argv)
     if (!crop.empty() && !parse_crop(crop, film_p.crop, err))
         tool.usage_error("--crop: " + err);
     int rw = 0, rh = 0;
-    if (!resolution.empty() && (std::sscanf(resolution.c_str(), "%dx%d", &rw, &rh) != 2 || rw < 1 || rh < 1))
+    if (!resolution.empty() && !parse_resolution(resolution, rw, rh))
         tool.usage_error("--resolution: '" + resolution + "' is not WxH");
     if (every && tool.output() == "-")
         tool.usage_error("--write-every rewrites a file: give -o FILE");

@@ -25,6 +25,7 @@ add_library(hdrfilm SHARED
   framestream.cpp
   imageio.cpp
   nonfinite.cpp
+  options.cpp
   samples.cpp
   sequence.cpp
   tool.cpp

@@ -1,4 +1,5 @@
 #include "hdrfilm/tool.h"
+#include "hdrfilm/options.h"
 
 #include "hdrfilm/sequence.h"
 
@@ -163,9 +164,8 @@ void Tool::parse(int argc, const char** argv)
 
 double Tool::number(const char* option, const std::string& text, double lo, double hi) const
 {
-    char* end = nullptr;
-    double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end == text.c_str() || *end != '\0' || !std::isfinite(v))
+    double v = 0;
+    if (!parse_real(text, v))
         usage_error(std::string(option) + ": '" + text + "' is not a number");
     if (v < lo || v > hi)
         usage_error(Strutil::fmt::format("{}: {} is out of range [{}, {}]", option, text, lo, hi));
@@ -174,10 +174,8 @@ double Tool::number(const char* option, const std::string& text, double lo, doub
 
 int64_t Tool::integer(const char* option, const std::string& text, int64_t lo, int64_t hi) const
 {
-    char* end = nullptr;
-    errno = 0;
-    long long v = std::strtoll(text.c_str(), &end, 10);
-    if (text.empty() || end == text.c_str() || *end != '\0' || errno == ERANGE)
+    int64_t v = 0;
+    if (!parse_whole(text, v))
         usage_error(std::string(option) + ": '" + text + "' is not a whole number");
     if (v < lo || v > hi)
         usage_error(Strutil::fmt::format("{}: {} is out of range [{}, {}]", option, text, lo, hi));

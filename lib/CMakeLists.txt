@@ -24,6 +24,7 @@ add_library(hdrfilm SHARED
   filters.cpp
   framestream.cpp
   imageio.cpp
+  inputcheck.cpp
   nonfinite.cpp
   options.cpp
   samples.cpp

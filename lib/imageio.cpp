@@ -1,5 +1,6 @@
 // Image I/O through files and pipes.  See imageio.h.
 #include "hdrfilm/imageio.h"
+#include "hdrfilm/inputcheck.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/fmath.h>
@@ -316,6 +317,9 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
     }
     const std::string fake = std::string("stdin.")
                              + extension_for(fmt == "openexr" ? "exr" : fmt);
+    if (fmt == "tiff" && !check_tiff_extent(proxy, err))
+        return false;
+    LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, fake, &proxy, err);
     bool ok = in && read_opened(*in, fmt, dst, err, opt);
     if (in)
@@ -399,6 +403,12 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
+    if (fmt == "tiff") {
+        Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
+        if (!check_tiff_extent(file, err))
+            return false;
+    }
+    LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, path, nullptr, err);
     if (!in)
         return false;

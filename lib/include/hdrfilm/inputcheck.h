@@ -1,0 +1,35 @@
+// Checks made on an input before a Debian library's decoder sees it, where
+// the decoder would otherwise succeed on a broken file or say more than one
+// line about it (docs/reliability.md lists each case).
+#pragma once
+
+#include <OpenImageIO/filesystem.h>
+
+#include <string>
+
+namespace hdrfilm {
+
+/// TIFF: the first image's strips (or tiles) lie inside the file.  OIIO
+/// 2.4's TIFF reader returns black pixels and no error for a file cut short
+/// inside its pixel data; this refuses it ("truncated TIFF file ...").
+/// Structures it cannot follow are left to the decoder (true).
+bool check_tiff_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
+
+/// While alive, whatever is written on stderr (fd 2) goes to a memory file;
+/// on destruction stderr is restored and what was written meanwhile is
+/// passed on, except libpng's own "libpng error: ..." / "libpng warning:"
+/// lines: OIIO 2.4's PNG reader installs no libpng error handler, so libpng
+/// prints the message that OIIO then reports again.  Inactive when `on` is
+/// false or a memory file cannot be made.
+class LibpngStderr {
+public:
+    explicit LibpngStderr(bool on);
+    ~LibpngStderr();
+    LibpngStderr(const LibpngStderr&) = delete;
+    LibpngStderr& operator=(const LibpngStderr&) = delete;
+
+private:
+    int m_saved = -1, m_mem = -1;
+};
+
+}  // namespace hdrfilm

@@ -162,6 +162,13 @@ bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string
         err = "empty frame list";
         return false;
     }
+    // The messages below quote the list: a control character (a newline)
+    // in it would break the one-line error.
+    for (unsigned char c : spec)
+        if (c < 0x20 || c == 0x7f) {
+            err = "control character in the frame list";
+            return false;
+        }
     struct Range {
         int first, last, step;
         bool complement;

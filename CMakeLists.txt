@@ -11,6 +11,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 include(GNUInstallDirs)
 include(cmake/DebianWorkarounds.cmake)
+include(cmake/Sanitize.cmake)
 
 find_package(OpenImageIO 2.4 CONFIG REQUIRED)
 hdrfilm_fix_oiio_includes()

@@ -46,6 +46,11 @@ add_library(hdrfilm SHARED
   tonemap/ward97.cpp
 )
 add_library(hdrfilm::hdrfilm ALIAS hdrfilm)
+# A sanitized library needs its runtime loaded first in every program that
+# links it: find_package(hdrfilm) users of such a build get the flag too.
+if(HDRFILM_SANITIZE)
+  target_link_options(hdrfilm INTERFACE -fsanitize=${HDRFILM_SANITIZE})
+endif()
 target_include_directories(hdrfilm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -44,26 +44,31 @@ public:
     void transform(cpx* a, int nthreads, int rows = -1, int cols = -1) const
     {
         rows = rows < 0 ? m_M : rows, cols = cols < 0 ? m_N : cols;
-        // Scratch per thread, kept between calls.
-        thread_local std::vector<cpx> in, out;
-        parallel_rows(0, rows, nthreads, [&](int64_t y) {
-            out.resize(m_N);
-            m_rows.transform(a + y * m_N, out.data());
-            std::copy(out.begin(), out.begin() + m_N, a + y * m_N);
-        });
-        const int B = 8;
-        parallel_rows(0, (cols + B - 1) / B, nthreads, [&](int64_t b) {
-            const int x0 = int(b) * B, nb = std::min(B, cols - x0);
-            in.resize(size_t(m_M) * B), out.resize(m_M);
-            for (int y = 0; y < m_M; ++y)
-                for (int j = 0; j < nb; ++j)
-                    in[size_t(j) * m_M + y] = a[size_t(y) * m_N + x0 + j];
-            for (int j = 0; j < nb; ++j) {
-                m_cols.transform(&in[size_t(j) * m_M], out.data());
-                for (int y = 0; y < m_M; ++y)
-                    a[size_t(y) * m_N + x0 + j] = out[y];
+        // Scratch per chunk of rows or column blocks.  (Per-thread scratch,
+        // thread_local on OIIO's pool threads, outlived every caller and was
+        // reported as a leak by LeakSanitizer.)
+        OIIO::parallel_for_chunked(0, rows, 0, [&](int64_t y0, int64_t y1) {
+            std::vector<cpx> out(m_N);
+            for (int64_t y = y0; y < y1; ++y) {
+                m_rows.transform(a + y * m_N, out.data());
+                std::copy(out.begin(), out.begin() + m_N, a + y * m_N);
             }
-        });
+        }, coarse(nthreads));
+        const int B = 8;
+        OIIO::parallel_for_chunked(0, (cols + B - 1) / B, 0, [&](int64_t b0, int64_t b1) {
+            std::vector<cpx> in(size_t(m_M) * B), out(m_M);
+            for (int64_t b = b0; b < b1; ++b) {
+                const int x0 = int(b) * B, nb = std::min(B, cols - x0);
+                for (int y = 0; y < m_M; ++y)
+                    for (int j = 0; j < nb; ++j)
+                        in[size_t(j) * m_M + y] = a[size_t(y) * m_N + x0 + j];
+                for (int j = 0; j < nb; ++j) {
+                    m_cols.transform(&in[size_t(j) * m_M], out.data());
+                    for (int y = 0; y < m_M; ++y)
+                        a[size_t(y) * m_N + x0 + j] = out[y];
+                }
+            }
+        }, coarse(nthreads));
     }
 
 private:

@@ -317,7 +317,8 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
     }
     const std::string fake = std::string("stdin.")
                              + extension_for(fmt == "openexr" ? "exr" : fmt);
-    if (fmt == "tiff" && !check_tiff_extent(proxy, err))
+    if ((fmt == "tiff" && !check_tiff_extent(proxy, err))
+        || (fmt == "png" && !check_png_extent(proxy, err)))
         return false;
     LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, fake, &proxy, err);
@@ -403,9 +404,9 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
-    if (fmt == "tiff") {
+    if (fmt == "tiff" || fmt == "png") {
         Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
-        if (!check_tiff_extent(file, err))
+        if (!(fmt == "tiff" ? check_tiff_extent(file, err) : check_png_extent(file, err)))
             return false;
     }
     LibpngStderr quiet(fmt == "png");

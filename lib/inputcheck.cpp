@@ -106,6 +106,29 @@ bool check_tiff_extent(IOProxy& in, std::string& err)
     return true;
 }
 
+bool check_png_extent(IOProxy& in, std::string& err)
+{
+    // The signature, then chunks of length (4 bytes, big-endian), type (4),
+    // data and CRC (4), up to IEND.
+    const uint64_t size = in.size();
+    uint64_t at = 8;
+    for (int n = 0;; ++n) {
+        unsigned char h[8];
+        if (at > size || size - at < 12 || in.pread(h, 8, int64_t(at)) != 8) {
+            err = "truncated PNG file (it ends in chunk " + std::to_string(n + 1) + ")";
+            return false;
+        }
+        const uint64_t len = (uint64_t(h[0]) << 24) | (h[1] << 16) | (h[2] << 8) | h[3];
+        if (len > size - at - 12) {
+            err = "truncated PNG file (it ends in chunk " + std::to_string(n + 1) + ")";
+            return false;
+        }
+        at += 12 + len;
+        if (h[4] == 'I' && h[5] == 'E' && h[6] == 'N' && h[7] == 'D')
+            return true;
+    }
+}
+
 LibpngStderr::LibpngStderr(bool on)
 {
     if (!on)

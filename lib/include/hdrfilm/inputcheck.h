@@ -15,6 +15,12 @@ namespace hdrfilm {
 /// Structures it cannot follow are left to the decoder (true).
 bool check_tiff_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 
+/// PNG: every chunk up to IEND lies inside the file.  OIIO 2.4's PNG
+/// reader, on a read past the end, leaves libpng's longjmp to skip its own
+/// destructors (a leak) after libpng printed a line of its own; this
+/// refuses the file first ("truncated PNG file ...").
+bool check_png_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
+
 /// While alive, whatever is written on stderr (fd 2) goes to a memory file;
 /// on destruction stderr is restored and what was written meanwhile is
 /// passed on, except libpng's own "libpng error: ..." / "libpng warning:"

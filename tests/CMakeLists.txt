@@ -28,6 +28,9 @@ add_test(NAME install_and_find_package
 add_test(NAME cli_shots
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_shots.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_bad_input
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bad_input.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
 
 # The fuzz targets' corpora and regression inputs (tests/fuzz/).
 add_subdirectory(fuzz)

@@ -1,0 +1,193 @@
+#!/usr/bin/env bash
+# The bad-input matrix (docs/reliability.md): every tool against every kind
+# of bad input a pipeline meets.  Each must end with exit 1 (2 for usage)
+# and one line on stderr naming the tool, write no partial file, and leave
+# an existing output byte-identical.  Prints
+#   "N bad inputs tried, C crashes, P partial files"
+# and fails on any crash, partial file or wrong answer.
+#   tests/cli/test_bad_input.sh BINDIR SOURCEDIR
+set -u
+BIN=$1
+SRC=$2
+T=$(mktemp -d /tmp/hdrfilm-bad-XXXXXX)
+trap 'chmod -R u+w "$T" 2>/dev/null; rm -rf "$T"' EXIT
+export PATH="$BIN:$PATH"
+unset OCIO
+tools="hdrfilter hdrbloom hdrtonemap hdrgamma hdrdither"
+ext() { [ "$1" = hdrdither ] && echo png || echo exr; }
+
+tried=0 crashes=0 partial=0 wrong=0
+O=$T/out    # each attempt's output folder, emptied between attempts
+mkdir -p "$O"
+
+# judge TOOL WHAT WANT RC ERRFILE OUT HAD: the verdict on one attempt.
+# WANT: the exit code wanted (1 or 2), or "sig:N" (killed by signal N, or
+# exit 1).  HAD: OUT held $T/ref before.
+judge() {
+    local tool=$1 what=$2 want=$3 rc=$4 errf=$5 out=$6 had=$7
+    local lines; lines=$(grep -c . "$errf")
+    tried=$((tried + 1))
+    # A crash: a signal we did not send, a sanitizer's exit (86), a timeout.
+    if [ "$rc" -ge 124 ] && [ "$want" != "sig:$((rc - 128))" ] || [ "$rc" -eq 86 ]; then
+        crashes=$((crashes + 1))
+        echo "CRASH (exit $rc): $tool, $what: $(head -c 600 "$errf")" >&2
+    elif [ "${want#sig:}" != "$want" ]; then
+        if [ "$rc" -ne $((128 + ${want#sig:})) ] && { [ "$rc" -ne 1 ] || [ "$lines" -ne 1 ]; }; then
+            wrong=$((wrong + 1)); echo "FAIL: $tool, $what: exit $rc, $lines lines: $(cat "$errf")" >&2
+        fi
+    elif [ "$rc" -ne "$want" ] || [ "$lines" -ne 1 ] || ! grep -q "^$tool: " "$errf"; then
+        wrong=$((wrong + 1))
+        echo "FAIL: $tool, $what: exit $rc (want $want), $lines stderr lines: $(head -c 600 "$errf")" >&2
+    fi
+    # No partial file: the output as it was, and no temporary left beside it.
+    local dir; dir=$(dirname "$out")
+    if [ "$out" = /dev/full ]; then
+        :
+    elif { [ "$had" = 1 ] && ! cmp -s "$out" "$T/ref"; } || { [ "$had" = 0 ] && [ -e "$out" ]; } \
+       || { [ -d "$dir" ] && ls -A "$dir" | grep -q '^\.'; }; then
+        partial=$((partial + 1))
+        echo "PARTIAL: $tool, $what: $(ls -lA "$dir" | tail -n +2 | tr '\n' ';')" >&2
+    fi
+    [ -d "$O" ] && rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
+}
+
+# attempt TOOL WHAT WANT OUT COMMAND: runs COMMAND (bash, stdout to
+# /dev/null unless it says otherwise); every second attempt finds an
+# existing OUT that must survive.
+attempt() {
+    local tool=$1 what=$2 want=$3 out=$4 cmd=$5 had=0
+    if [ $((tried % 2)) -eq 1 ] && [ -d "$(dirname "$out")" ] && [ "$out" != /dev/full ]; then
+        printf 'precious output %d\n' "$tried" > "$T/ref"
+        cp "$T/ref" "$out" 2>/dev/null && had=1
+    fi
+    timeout -s KILL 120 bash -c "$cmd" > /dev/null 2> "$T/err"
+    judge "$tool" "$what" "$want" $? "$T/err" "$out" "$had"
+}
+
+# --- the inputs -------------------------------------------------------------
+oiiotool "$SRC/data/courtyard.exr" --resize 64x32 -d float -o "$T/in.exr"
+oiiotool "$T/in.exr" -o "$T/in.hdr"
+oiiotool "$T/in.exr" -d float -o "$T/in.tif"
+oiiotool "$T/in.exr" -d uint8 -o "$T/in.png"
+hdrgamma --to lin_rec709 --format pfm "$T/in.exr" > "$T/in.pfm"
+{ printf 'HDRSAMPLES 1\nresolution 16 8\nchannels R G B\nsamples 200\nend\n'
+  awk 'BEGIN { srand(5); for (i = 0; i < 200; i++) printf "%.5f %.5f %.4f %.4f %.4f\n", rand() * 16, rand() * 8, rand(), rand(), rand() }'
+} > "$T/in.samples"
+
+python3 - "$T" <<'PY'
+import random, struct, sys, zlib
+t = sys.argv[1]
+rnd = random.Random(13)
+def w(name, data): open(f"{t}/{name}", "wb").write(data)
+w("random.bin", bytes(rnd.randrange(256) for _ in range(4096)))
+w("random.exr", b"\x76\x2f\x31\x01" + bytes(rnd.randrange(256) for _ in range(4096)))
+w("random.pfm", b"PF\n" + bytes(rnd.randrange(256) for _ in range(4096)))
+w("random.hdr", b"#?RADIANCE\n" + bytes(rnd.randrange(256) for _ in range(4096)))
+w("random.samples", b"HDRSAMPLES 1\n" + bytes(rnd.randrange(256) for _ in range(4096)))
+# Headers claiming 2^31 x 2^31 pixels (PNG: its largest, 2^31 - 1), and a
+# few bytes of pixels.
+pad = bytes(256)
+w("huge.pfm", b"PF\n2147483648 2147483648\n-1.0\n" + pad)
+w("huge.hdr", b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2147483648 +X 2147483648\n" + pad)
+def attr(name, typ, data):
+    return name.encode() + b"\0" + typ.encode() + b"\0" + struct.pack("<i", len(data)) + data
+lo, hi = -(1 << 30), (1 << 30) - 1   # a window 2^31 wide and high
+box = struct.pack("<4i", lo, lo, hi, hi)
+exr = (b"\x76\x2f\x31\x01" + struct.pack("<I", 2)
+       + attr("channels", "chlist", b"R\0" + struct.pack("<iB3xii", 2, 0, 1, 1) + b"\0")
+       + attr("compression", "compression", b"\0")
+       + attr("dataWindow", "box2i", box) + attr("displayWindow", "box2i", box)
+       + attr("lineOrder", "lineOrder", b"\0")
+       + attr("pixelAspectRatio", "float", struct.pack("<f", 1))
+       + attr("screenWindowCenter", "v2f", struct.pack("<2f", 0, 0))
+       + attr("screenWindowWidth", "float", struct.pack("<f", 1)) + b"\0")
+w("huge.exr", exr + pad)
+n = 1 << 31
+entries = [(256, 4, n), (257, 4, n), (258, 3, 32), (259, 3, 1), (262, 3, 1), (273, 4, 8 + 2 + 10 * 12 + 4),
+           (277, 3, 1), (278, 4, 1), (279, 4, 4 * n - 4), (339, 3, 3)]
+ifd = struct.pack("<H", len(entries)) + b"".join(
+    struct.pack("<HHI", tag, typ, 1) + (struct.pack("<HH", v, 0) if typ == 3 else struct.pack("<I", v & 0xffffffff))
+    for tag, typ, v in entries) + struct.pack("<I", 0)
+w("huge.tif", b"II*\0" + struct.pack("<I", 8) + ifd + pad)
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xffffffff)
+big = (1 << 31) - 1
+w("huge.png", b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", big, big, 8, 2, 0, 0, 0))
+   + chunk(b"IDAT", zlib.compress(bytes(4096))) + chunk(b"IEND", b""))
+w("huge.samples", b"HDRSAMPLES 1\nresolution 2147483647 2147483647\nchannels R G B\nend\n0.5 0.5 1 1 1\n")
+PY
+mkdir "$T/a-folder"
+formats="exr hdr pfm tif png"
+
+for tool in $tools; do
+    x=$(ext "$tool")
+    fmts=$formats
+    [ "$tool" = hdrfilter ] && fmts="$fmts samples"
+    # Empty standard input.
+    attempt "$tool" "empty stdin" 1 "$O/o.$x" "$tool - -o '$O/o.$x' < /dev/null"
+    # Each format cut at 10 points.
+    for f in $fmts; do
+        size=$(stat -c %s "$T/in.$f")
+        for k in 1 2 3 4 5 6 7 8 9 10; do
+            head -c $((size * k / 11)) "$T/in.$f" > "$T/cut.$f"
+            attempt "$tool" "$f cut at $((size * k / 11)) of $size bytes" 1 "$O/o.$x" \
+                "$tool '$T/cut.$f' -o '$O/o.$x'"
+        done
+    done
+    # Random bytes, bare and behind each format's magic.
+    for r in bin exr pfm hdr samples; do
+        attempt "$tool" "random bytes ($r)" 1 "$O/o.$x" "$tool '$T/random.$r' -o '$O/o.$x'"
+    done
+    # A header claiming 2^31 x 2^31 pixels.
+    for f in $fmts; do
+        attempt "$tool" "2^31 x 2^31 $f" 1 "$O/o.$x" "$tool '$T/huge.$f' -o '$O/o.$x'"
+    done
+    # A folder as input.
+    attempt "$tool" "a folder as input" 1 "$O/o.$x" "$tool '$T/a-folder' -o '$O/o.$x'"
+    # An output in a folder that does not exist, or cannot be written (as
+    # root, permissions do not stop a write: /proc takes no files).
+    attempt "$tool" "output folder missing" 1 "$T/no-such-folder/o.$x" \
+        "$tool '$T/in.exr' -o '$T/no-such-folder/o.$x'"
+    if [ "$(id -u)" -eq 0 ]; then
+        attempt "$tool" "output folder read-only" 1 "/proc/hdrfilm-o.$x" "$tool '$T/in.exr' -o '/proc/hdrfilm-o.$x'"
+    else
+        mkdir -p "$T/ro" && chmod 555 "$T/ro"
+        attempt "$tool" "output folder read-only" 1 "$T/ro/o.$x" "$tool '$T/in.exr' -o '$T/ro/o.$x'"
+    fi
+    # Standard output to a full device.
+    attempt "$tool" "stdout to /dev/full" 1 /dev/full "$tool '$T/in.exr' -o - > /dev/full"
+    # A closed downstream: the tool sees EPIPE (SIGPIPE is ignored).
+    attempt "$tool" "closed downstream" 1 "$O/none" \
+        "$tool '$SRC/data/courtyard.exr' -o - | head -c 100 > /dev/null; exit \${PIPESTATUS[0]}"
+done
+
+# SIGTERM and SIGINT while writing a file: the signal is sent once the
+# temporary file beside the output exists.  The tool removes it and dies by
+# the signal (as a shell or make expects of an interrupted program).
+hdrfilter --resolution 2048x1024 "$SRC/data/courtyard.exr" -o "$T/big.exr"
+for tool in $tools; do
+    for s in "TERM 15" "INT 2"; do
+        set -- $s
+        x=$(ext "$tool"); out=$O/o.$x had=0
+        if [ $((tried % 2)) -eq 1 ]; then printf 'precious output %d\n' "$tried" > "$T/ref"; cp "$T/ref" "$out"; had=1; fi
+        "$tool" "$T/big.exr" -o "$out" 2> "$T/err" &
+        pid=$!
+        for i in $(seq 4000); do
+            ls -A "$O" | grep -q '^\.' && break
+            kill -0 "$pid" 2>/dev/null || break
+            sleep 0.005
+        done
+        if ! ls -A "$O" | grep -q '^\.'; then
+            wait "$pid"; wrong=$((wrong + 1)); tried=$((tried + 1))
+            echo "FAIL: $tool, SIG$1: never saw the temporary file to interrupt" >&2
+            rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
+            continue
+        fi
+        kill -s "$1" "$pid"
+        wait "$pid"
+        judge "$tool" "SIG$1 while writing" "sig:$2" $? "$T/err" "$out" "$had"
+    done
+done
+
+echo "$tried bad inputs tried, $crashes crashes, $partial partial files ($wrong wrong answers)"
+[ "$crashes" -eq 0 ] && [ "$partial" -eq 0 ] && [ "$wrong" -eq 0 ]

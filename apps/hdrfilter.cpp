@@ -3,6 +3,7 @@
 // lib/film_frames.cpp (the frames), lib/film.cpp,
 // lib/filters.cpp and lib/samples.cpp.
 #include "hdrfilm/film_frames.h"
+#include "hdrfilm/options.h"
 #include "hdrfilm/tool.h"
 
 #include <cstdio>
@@ -54,8 +55,7 @@ int main(int argc, const char** argv)
     p.to = to;
     p.extent = extent;
     p.every = every;
-    if (!resolution.empty() && (std::sscanf(resolution.c_str(), "%dx%d", &p.xres, &p.yres) != 2 ||
-                                p.xres < 1 || p.yres < 1))
+    if (!resolution.empty() && !parse_resolution(resolution, p.xres, p.yres))
         tool.usage_error("--resolution: '" + resolution + "' is not WxH");
     if (every && tool.output() == "-")
         tool.usage_error("--write-every rewrites a file: give -o FILE");

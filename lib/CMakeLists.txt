@@ -25,8 +25,10 @@ add_library(hdrfilm SHARED
   filters.cpp
   framestream.cpp
   imageio.cpp
+  inputcheck.cpp
   memory.cpp
   nonfinite.cpp
+  options.cpp
   samples.cpp
   sequence.cpp
   tool.cpp
@@ -46,6 +48,11 @@ add_library(hdrfilm SHARED
   tonemap/ward97.cpp
 )
 add_library(hdrfilm::hdrfilm ALIAS hdrfilm)
+# A sanitized library needs its runtime loaded first in every program that
+# links it: find_package(hdrfilm) users of such a build get the flag too.
+if(HDRFILM_SANITIZE)
+  target_link_options(hdrfilm INTERFACE -fsanitize=${HDRFILM_SANITIZE})
+endif()
 target_include_directories(hdrfilm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -57,6 +64,10 @@ find_path(KISSFFT_INCLUDE_DIR kissfft.hh PATH_SUFFIXES kissfft REQUIRED)
 target_include_directories(hdrfilm SYSTEM PRIVATE ${KISSFFT_INCLUDE_DIR})
 target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenColorIO
                                      Threads::Threads)
+# nlohmann-json (MIT, Debian's nlohmann-json3-dev, header-only): the
+# statistics files of hdrtonemap (tonemap/common.cpp).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(hdrfilm PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(hdrfilm PRIVATE
   HDRFILM_VERSION="${PROJECT_VERSION}"
   HDRFILM_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/hdrfilm")

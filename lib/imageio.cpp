@@ -1,5 +1,6 @@
 // Image I/O through files and pipes.  See imageio.h.
 #include "hdrfilm/imageio.h"
+#include "hdrfilm/inputcheck.h"
 #include "hdrfilm/memory.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -520,6 +521,10 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
     }
     const std::string fake = std::string("stdin.")
                              + extension_for(fmt == "openexr" ? "exr" : fmt);
+    if ((fmt == "tiff" && !check_tiff_extent(proxy, err))
+        || (fmt == "png" && !check_png_extent(proxy, err)))
+        return false;
+    LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, fake, &proxy, err);
     bool ok = in && read_opened(*in, fmt, dst, err, opt);
     if (in)
@@ -603,6 +608,12 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
+    if (fmt == "tiff" || fmt == "png") {
+        Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
+        if (!(fmt == "tiff" ? check_tiff_extent(file, err) : check_png_extent(file, err)))
+            return false;
+    }
+    LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, path, nullptr, err);
     if (!in)
         return false;

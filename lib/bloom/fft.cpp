@@ -130,44 +130,48 @@ void fft_convolve(int planes, int w, int h, int Rx, int Ry, const std::function<
     std::vector<cpx> buf(size_t(h) * V);
     const int B = 16;
     for (int a = 0; a < planes; ++a) {
-        parallel_rows(0, h, nthreads, [&](int64_t y) {
-            thread_local std::vector<double> x;
-            thread_local std::vector<cpx> z;
-            x.assign(N, 0.0), z.resize(H);
-            load(a, int(y), x.data());
-            rows.forward(x.data(), &buf[size_t(y) * V], z.data());
-        });
-        parallel_rows(0, (V + B - 1) / B, nthreads, [&](int64_t blk) {
-            thread_local std::vector<cpx> col, out;
-            const int v0 = int(blk) * B, nb = std::min(B, V - v0);
-            col.resize(size_t(M) * B), out.resize(M);
-            for (int y = 0; y < h; ++y) {
-                const cpx* r = &buf[size_t(y) * V + v0];
-                for (int j = 0; j < nb; ++j)
-                    col[size_t(j) * M + y] = r[j];
-            }
-            for (int j = 0; j < nb; ++j) {
-                cpx* c = &col[size_t(j) * M];
-                std::fill(c + h, c + M, cpx(0, 0));
-                colf.transform(c, out.data());
-                for (int u = 0; u < M; ++u)
-                    out[u] *= Kh[size_t(u < MU ? u : M - u) * V + v0 + j];
-                coli.transform(out.data(), c);
-            }
-            for (int y = 0; y < h; ++y) {
-                cpx* r = &buf[size_t(y) * V + v0];
-                for (int j = 0; j < nb; ++j)
-                    r[j] = col[size_t(j) * M + y];
+        parallel_chunks(0, h, nthreads, [&](int64_t y0, int64_t y1) {
+            std::vector<double> x(N);
+            std::vector<cpx> z(H);
+            for (int64_t y = y0; y < y1; ++y) {
+                std::fill(x.begin(), x.end(), 0.0);
+                load(a, int(y), x.data());
+                rows.forward(x.data(), &buf[size_t(y) * V], z.data());
             }
         });
-        parallel_rows(0, h, nthreads, [&](int64_t y) {
-            thread_local std::vector<double> x;
-            thread_local std::vector<cpx> z;
-            x.resize(N), z.resize(H);
-            rows.inverse(&buf[size_t(y) * V], x.data(), z.data());
-            for (int i = 0; i < w; ++i)
-                x[i] *= scale;
-            store(a, int(y), x.data());
+        parallel_chunks(0, (V + B - 1) / B, nthreads, [&](int64_t blk0, int64_t blk1) {
+            std::vector<cpx> col(size_t(M) * B), out(M);
+            for (int64_t blk = blk0; blk < blk1; ++blk) {
+                const int v0 = int(blk) * B, nb = std::min(B, V - v0);
+                for (int y = 0; y < h; ++y) {
+                    const cpx* r = &buf[size_t(y) * V + v0];
+                    for (int j = 0; j < nb; ++j)
+                        col[size_t(j) * M + y] = r[j];
+                }
+                for (int j = 0; j < nb; ++j) {
+                    cpx* c = &col[size_t(j) * M];
+                    std::fill(c + h, c + M, cpx(0, 0));
+                    colf.transform(c, out.data());
+                    for (int u = 0; u < M; ++u)
+                        out[u] *= Kh[size_t(u < MU ? u : M - u) * V + v0 + j];
+                    coli.transform(out.data(), c);
+                }
+                for (int y = 0; y < h; ++y) {
+                    cpx* r = &buf[size_t(y) * V + v0];
+                    for (int j = 0; j < nb; ++j)
+                        r[j] = col[size_t(j) * M + y];
+                }
+            }
+        });
+        parallel_chunks(0, h, nthreads, [&](int64_t y0, int64_t y1) {
+            std::vector<double> x(N);
+            std::vector<cpx> z(H);
+            for (int64_t y = y0; y < y1; ++y) {
+                rows.inverse(&buf[size_t(y) * V], x.data(), z.data());
+                for (int i = 0; i < w; ++i)
+                    x[i] *= scale;
+                store(a, int(y), x.data());
+            }
         });
     }
 }

@@ -22,4 +22,14 @@ template <class F> void parallel_rows(int64_t begin, int64_t end, int nthreads, 
     OIIO::parallel_for(begin, end, [&](int64_t i) { f(i); }, coarse(nthreads));
 }
 
+/// f(b0, b1) for chunks [b0, b1) of [begin, end) shared out the same way:
+/// for loops that need scratch, made once per chunk.  (Scratch made
+/// thread_local instead lives on in the pool's threads after the caller,
+/// which LeakSanitizer reports as a leak.)
+template <class F> void parallel_chunks(int64_t begin, int64_t end, int nthreads, F&& f)
+{
+    OIIO::parallel_for_chunked(begin, end, 0, [&](int64_t b0, int64_t b1) { f(b0, b1); },
+                               coarse(nthreads));
+}
+
 }  // namespace hdrfilm

@@ -2,6 +2,7 @@
 #include "hdrfilm/imageio.h"
 #include "hdrfilm/inputcheck.h"
 #include "hdrfilm/memory.h"
+#include "hdrfilm/parallel.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/fmath.h>
@@ -720,13 +721,22 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
         // row by row: the same values), then written in one call.
         const size_t row = size_t(spec.width) * spec.nchannels;
         std::unique_ptr<char[]> native(new char[row * t.size() * size_t(spec.height)]);
-        parallel_for(0, spec.height, [&](int64_t j) {
-            const float* src = static_cast<const float*>(img.pixeladdr(spec.x, spec.y + int(j)));
-            void* dst = native.get() + size_t(j) * row * t.size();
-            if (t == TypeUInt8)
-                convert_type(src, static_cast<unsigned char*>(dst), row);
-            else
-                convert_type(src, static_cast<unsigned short*>(dst), row);
+        // convert_type stores 4 values at a time with 8-byte stores: a row
+        // that does not start 8-byte aligned (width x channels not a
+        // multiple of 4) is converted into aligned scratch and copied.
+        parallel_chunks(0, spec.height, 0, [&](int64_t j0, int64_t j1) {
+            std::vector<uint64_t> scratch((row * t.size() + 7) / 8);
+            for (int64_t j = j0; j < j1; ++j) {
+                const float* src = static_cast<const float*>(img.pixeladdr(spec.x, spec.y + int(j)));
+                char* dst = native.get() + size_t(j) * row * t.size();
+                void* to = reinterpret_cast<uintptr_t>(dst) % 8 ? static_cast<void*>(scratch.data()) : dst;
+                if (t == TypeUInt8)
+                    convert_type(src, static_cast<unsigned char*>(to), row);
+                else
+                    convert_type(src, static_cast<unsigned short*>(to), row);
+                if (to != dst)
+                    std::memcpy(dst, to, row * t.size());
+            }
         });
         ok = out->write_image(t, native.get());
         if (!ok)

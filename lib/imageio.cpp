@@ -455,7 +455,11 @@ bool check_write_options(const std::string& format, const WriteOptions& opt, std
         }
     }
     if (!opt.compression.empty()) {
-        auto [name, level] = split_compression(opt.compression);
+        // (Named variables rather than a structured binding, which a
+        // lambda below cannot capture in C++17.)
+        const auto split = split_compression(opt.compression);
+        std::string name = split.first;
+        int level = split.second;
         // PNG: the zlib level alone ("--compression 1") is zip at that level.
         if (format == "png" && level == -1 && !name.empty() && name.size() < 3
             && std::all_of(name.begin(), name.end(), ::isdigit))

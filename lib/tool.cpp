@@ -23,6 +23,12 @@
 
 namespace hdrfilm {
 
+namespace {
+// --format's names (the message below spells them out in this order).
+const std::vector<std::string> kStreamFormats = {"exr", "pfm", "hdr", "tiff",
+                                                 "png", "jpeg", "pnm", "dpx"};
+}  // namespace
+
 using namespace OIIO;
 
 const char* version() { return HDRFILM_VERSION; }
@@ -89,8 +95,8 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("--list %s:OPTION", &m_list)
         .help("Print the values OPTION takes, one per line, and exit: colorspace, display, view "
               "(of --display), and this tool's named values (for shell completion)");
-    list_values("--nonfinite", {"fix", "black", "error", "keep"});
-    list_values("--format", {"exr", "pfm", "hdr", "tiff", "png", "jpeg", "pnm", "dpx"});
+    list_values("--nonfinite", kNonfinitePolicies);
+    list_values("--format", kStreamFormats);
 }
 
 void Tool::list_values(const std::string& option, std::vector<std::string> names)
@@ -224,8 +230,7 @@ void Tool::parse(int argc, const char** argv)
             f = "tiff";
         if (f == "jpg")
             f = "jpeg";
-        if (f != "exr" && f != "pfm" && f != "hdr" && f != "tiff" && f != "png"
-            && f != "jpeg" && f != "pnm" && f != "dpx")
+        if (std::find(kStreamFormats.begin(), kStreamFormats.end(), f) == kStreamFormats.end())
             usage_error("--format: '" + m_format + "' is not exr, pfm, hdr, tiff, png, jpeg, pnm or dpx");
         m_format = f;
     }

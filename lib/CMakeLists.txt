@@ -29,6 +29,7 @@ add_library(hdrfilm SHARED
   memory.cpp
   nonfinite.cpp
   options.cpp
+  png_encode.cpp
   samples.cpp
   sequence.cpp
   tool.cpp
@@ -68,6 +69,10 @@ target_link_libraries(hdrfilm PUBLIC OpenImageIO::OpenImageIO OpenColorIO::OpenC
 # statistics files of hdrtonemap (tonemap/common.cpp).
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(hdrfilm PRIVATE nlohmann_json::nlohmann_json)
+# zlib (Debian's zlib1g-dev) for PNG files deflated on every thread
+# (png_encode.cpp): OIIO and libpng deflate on one thread.
+find_package(ZLIB REQUIRED)
+target_link_libraries(hdrfilm PRIVATE ZLIB::ZLIB)
 target_compile_definitions(hdrfilm PRIVATE
   HDRFILM_VERSION="${PROJECT_VERSION}"
   HDRFILM_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/hdrfilm")

@@ -3,6 +3,7 @@
 #include "hdrfilm/inputcheck.h"
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
+#include "png_encode.h"
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/fmath.h>
@@ -359,7 +360,10 @@ const std::vector<FormatRule>& format_rules()
          {{"none", 1, 0}, {"rle", 1, 0}, {"zip", 1, 9}, {"zips", 1, 9}, {"piz", 1, 0},
           {"pxr24", 1, 0}, {"b44", 1, 0}, {"b44a", 1, 0}, {"dwaa", 1, 100000}, {"dwab", 1, 100000}},
          false},
-        {"png", "PNG", {"uint8", "uint16"}, {{"none", 1, 0}, {"zip", 0, 9}}, false},
+        // PNG's rle and huffman are zlib's strategies Z_RLE and
+        // Z_HUFFMAN_ONLY, by OIIO's names for them.
+        {"png", "PNG", {"uint8", "uint16"},
+         {{"none", 1, 0}, {"zip", 0, 9}, {"rle", 1, 0}, {"huffman", 1, 0}}, false},
         // OIIO 2.4's TIFF writer stores half as float: not offered.
         {"tiff", "TIFF", {"uint8", "uint16", "uint10", "uint12", "float"},
          {{"none", 1, 0}, {"lzw", 1, 0}, {"zip", 1, 9}}, false},
@@ -674,10 +678,12 @@ ImageSpec output_spec(const ImageSpec& src, const std::string& fmt,
         // "compression" names a zlib strategy there, left at its default.
         auto [name, level] = split_compression(comp);
         if (level < 0)
-            level = name == "none" ? 0 : 6;  // zlib's default
+            level = name == "none" ? 0 : name == "zip" ? 6 : 1;  // zlib's default
         if (std::all_of(name.begin(), name.end(), ::isdigit))
             level = std::stoi(name);
         spec.attribute("png:compressionLevel", std::clamp(level, 0, 9));
+        if (name == "rle" || name == "huffman")
+            spec.attribute("compression", name);  // OIIO's name of the strategy
         // libpng's "sub" filter (0x10) alone: at zlib levels 1-3 the fastest
         // choice measured (bench/formats), for files about 10% larger than
         // with libpng's adaptive choice, kept for the higher levels.
@@ -705,21 +711,37 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
         err = "no writer for " + fmt;
         return false;
     }
-    if (proxy && !out->set_ioproxy(proxy)) {
+    ImageSpec spec = output_spec(img.spec(), fmt, opt, proxy != nullptr);
+    // PNG at zlib levels 1-3 (the "sub" filter): OIIO writes the file with
+    // stored blocks into memory, and png_recompress() deflates it on every
+    // thread (lib/png_encode.cpp says why).
+    const int png_level = fmt == "png" && spec.get_int_attribute("png:filter", 0) == 0x10
+                              ? spec.get_int_attribute("png:compressionLevel", 0)
+                              : 0;
+    const std::string png_strategy = spec.get_string_attribute("compression");
+    std::vector<unsigned char> png_bytes;
+    Filesystem::IOVecOutput png_mem(png_bytes);
+    if (png_level > 0) {
+        spec.attribute("png:compressionLevel", 0);
+        spec.attribute("png:filter", 0x08);  // PNG_FILTER_NONE
+        const ImageSpec& s = img.spec();
+        png_bytes.reserve(size_t(s.image_pixels()) * s.nchannels * spec.format.size()
+                          + size_t(s.height) * 8 + 65536);
+        out->set_ioproxy(&png_mem);
+    } else if (proxy && !out->set_ioproxy(proxy)) {
         err = "the " + fmt + " writer cannot write to a stream";
         return false;
     }
-    ImageSpec spec = output_spec(img.spec(), fmt, opt, proxy != nullptr);
     if (!out->open(filename, spec)) {
         err = tidy_error(out->geterror(), "cannot write " + fmt);
         return false;
     }
     bool ok;
     const TypeDesc t = spec.format;
-    if ((fmt == "dpx" || fmt == "tiff") && (t == TypeUInt8 || t == TypeUInt16)
+    if ((fmt == "dpx" || fmt == "tiff" || png_level > 0) && (t == TypeUInt8 || t == TypeUInt16)
         && img.spec().format == TypeFloat && img.localpixels() && spec.tile_width == 0) {
-        // OIIO 2.4's DPX and TIFF writers turn float rows into integers one
-        // row at a time on the calling thread, more time than the encoding
+        // OIIO 2.4's DPX, TIFF and PNG writers turn float rows into integers
+        // one row at a time on the calling thread, more time than the encoding
         // itself (bench/formats).  Here the rows are converted on every
         // thread with the function those writers call (OIIO::convert_type,
         // row by row: the same values), then written in one call.
@@ -753,6 +775,18 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
     if (!out->close() && ok) {
         err = tidy_error(out->geterror(), "cannot finish writing " + fmt);
         ok = false;
+    }
+    if (ok && png_level > 0) {
+        ok = png_recompress(png_bytes, png_level, png_strategy, err);
+        if (ok && proxy)
+            ok = proxy->write(png_bytes.data(), png_bytes.size()) == png_bytes.size();
+        else if (ok) {
+            Filesystem::IOFile file(filename, Filesystem::IOProxy::Write);
+            ok = file.mode() == Filesystem::IOProxy::Write
+                 && file.write(png_bytes.data(), png_bytes.size()) == png_bytes.size();
+        }
+        if (!ok && err.empty())
+            err = std::string("write failed: ") + strerror(errno);
     }
     return ok;
 }

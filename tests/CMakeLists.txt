@@ -12,6 +12,9 @@ foreach(t algo color imageio nonfinite display dither tonemap bloom film samples
     HDRFILM_TEST_CONFIG="${HDRFILM_TEST_CONFIG}")
   gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60)
 endforeach()
+# test_imageio inflates PNG data itself, with zlib.
+find_package(ZLIB REQUIRED)
+target_link_libraries(test_imageio PRIVATE ZLIB::ZLIB)
 
 # The tools as a user runs them: pipes, files, bad input, exit codes.
 add_test(NAME cli_tools

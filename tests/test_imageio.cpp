@@ -6,6 +6,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 #include <Imath/half.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdio>
@@ -506,4 +507,105 @@ TEST(WriteOptions, CompressionIsReadBackAndLossless)
     half.dtype = OIIO::TypeHalf;
     ASSERT_TRUE(encode_image(src, half, bytes, err)) << err;
     EXPECT_LT(bytes.size(), float_size * 6 / 10);
+}
+
+namespace {
+
+// A PNG file's chunks: (type, data) in file order.
+std::vector<std::pair<std::string, std::vector<unsigned char>>> png_chunks(const std::string& path)
+{
+    const std::vector<unsigned char> f = slurp(path);
+    std::vector<std::pair<std::string, std::vector<unsigned char>>> chunks;
+    for (size_t p = 8; p + 12 <= f.size();) {
+        const size_t n = (size_t(f[p]) << 24) | (size_t(f[p + 1]) << 16) | (size_t(f[p + 2]) << 8) | f[p + 3];
+        chunks.emplace_back(std::string(f.begin() + long(p) + 4, f.begin() + long(p) + 8),
+                            std::vector<unsigned char>(f.begin() + long(p) + 8, f.begin() + long(p + 8 + n)));
+        p += 12 + n;
+    }
+    return chunks;
+}
+
+}  // namespace
+
+// PNG files deflated on every thread (lib/png_encode.cpp) against OIIO's own
+// writer: the same pixels, every chunk but the image data byte for byte the
+// same, and image data that zlib itself inflates (which checks the stream's
+// Adler-32) to rows of the size IHDR gives, all "sub"-filtered.  Sizes from
+// one row to several deflate pieces (about 1 MiB each), grey to RGBA with
+// partial alpha (OIIO de-associates it), 8 and 16 bits, every compression
+// that takes this path.
+TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
+{
+    struct Case {
+        int w, h, nch;
+        const char* type;
+    };
+    const Case cases[] = {{1, 1, 3, "uint8"},     {37, 11, 1, "uint8"},   {37, 11, 2, "uint16"},
+                          {301, 97, 4, "uint8"},  {1031, 700, 3, "uint8"}, {700, 1031, 4, "uint16"},
+                          {2048, 3, 3, "uint8"}};
+    for (const Case& k : cases) {
+        ImageBuf src(OIIO::ImageSpec(k.w, k.h, k.nch, OIIO::TypeFloat));
+        if (k.nch == 2 || k.nch == 4)
+            src.specmod().alpha_channel = k.nch - 1;
+        src.specmod().attribute("ImageDescription", "a test pattern");
+        src.specmod().attribute("oiio:ColorSpace", "sRGB");
+        // Smooth ramps with noise in the low bits, and alpha from 0 to 1
+        // (associated: colour scaled by it).
+        std::vector<float> pixels(size_t(k.w) * k.h * k.nch);
+        uint32_t rng = 12345;
+        for (int y = 0; y < k.h; ++y)
+            for (int x = 0; x < k.w; ++x) {
+                const bool alpha = k.nch == 2 || k.nch == 4;
+                const float a = alpha ? float(x % 17) / 16 : 1.0f;
+                for (int c = 0; c < k.nch; ++c) {
+                    rng = rng * 1664525u + 1013904223u;
+                    float v = float(x + 2 * y + 7 * c) / float(k.w + 2 * k.h + 21)
+                              + float(rng >> 24) / 255.0f * 0.02f;
+                    pixels[(size_t(y) * k.w + x) * k.nch + c]
+                        = alpha && c == k.nch - 1 ? a : std::min(1.0f, v) * a;
+                }
+            }
+        src.set_pixels(src.roi(), OIIO::TypeFloat, pixels.data());
+        WriteOptions type;
+        ASSERT_TRUE(parse_data_type(k.type, type.dtype, type.bits));
+        const std::string ref = temp_dir() + "/oiio.png";
+        ASSERT_TRUE(src.write(ref, type.dtype)) << src.geterror();
+        const ImageBuf want = read_back(ref);
+        for (const char* comp : {"zip:1", "zip:3", "rle", "huffman"}) {
+            SCOPED_TRACE(std::to_string(k.w) + "x" + std::to_string(k.h) + "x" + std::to_string(k.nch) + " "
+                         + k.type + " " + comp);
+            WriteOptions wo = type;
+            wo.compression = comp;
+            std::string err, ours = temp_dir() + "/pieces.png";
+            ASSERT_TRUE(write_image(src, ours, wo, err)) << err;
+            expect_same_pixels(want, read_back(ours), k.nch);
+
+            auto a = png_chunks(ours), b = png_chunks(ref);
+            std::vector<unsigned char> zdata;
+            auto strip = [&](decltype(a)& chunks, bool keep) {
+                decltype(a) rest;
+                for (auto& c : chunks)
+                    if (c.first != "IDAT")
+                        rest.push_back(c);
+                    else if (keep)
+                        zdata.insert(zdata.end(), c.second.begin(), c.second.end());
+                chunks.swap(rest);
+            };
+            strip(a, true);
+            strip(b, false);
+            ASSERT_EQ(a.size(), b.size());
+            for (size_t i = 0; i < a.size(); ++i) {
+                EXPECT_EQ(a[i].first, b[i].first);
+                EXPECT_TRUE(a[i].second == b[i].second) << a[i].first;
+            }
+            const size_t bpp = size_t(k.nch) * (std::string(k.type) == "uint8" ? 1 : 2);
+            const size_t stride = 1 + size_t(k.w) * bpp;
+            std::vector<unsigned char> rows(stride * size_t(k.h) + 1);
+            uLongf n = uLongf(rows.size());
+            ASSERT_EQ(uncompress(rows.data(), &n, zdata.data(), uLong(zdata.size())), Z_OK);
+            ASSERT_EQ(n, stride * size_t(k.h));
+            for (int y = 0; y < k.h; ++y)
+                ASSERT_EQ(rows[size_t(y) * stride], 1) << "row " << y << " not sub-filtered";
+        }
+    }
 }

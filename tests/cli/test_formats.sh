@@ -93,6 +93,14 @@ pass "$T/disp.exr" --compression zip:0 -o "$T/l0.png"
 pass "$T/disp.exr" --compression 9 -o "$T/l9.png"
 check "png level 0 larger than 9" bash -c "[ \$(stat -c %s '$T/l0.png') -gt \$(stat -c %s '$T/l9.png') ]"
 check "png levels lossless" bash -c "same '$T/l0.png' '$T/l9.png' && same '$T/l0.png' '$T/iref_uint8.png'"
+# zlib's strategies, by OIIO's names: lossless, and on these smooth frames
+# smaller than level 1 (bench/formats measures them on the shared HDRIs).
+pass "$T/disp.exr" --compression zip:1 -o "$T/l1.png"
+for c in rle huffman; do
+    pass "$T/disp.exr" --compression $c -o "$T/$c.png"
+    check "png $c lossless" same "$T/$c.png" "$T/iref_uint8.png"
+done
+check "png rle smaller than zip:1" bash -c "[ \$(stat -c %s '$T/rle.png') -lt \$(stat -c %s '$T/l1.png') ]"
 # The defaults: EXR files none (float) and piz (half), TIFF none; the stream
 # uncompressed float (below).
 pass "$T/lin.exr" -o "$T/def.exr"
@@ -119,7 +127,7 @@ expect_error 2 "^hdrgamma: --compression: 'lz4' is not one of OpenEXR's: none, r
 expect_error 2 "^hdrgamma: --compression: 'zip:12' is not one of OpenEXR's" "$X.exr" -- pass "$T/lin.exr" --compression zip:12 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'piz:3' is not one of OpenEXR's" "$X.exr" -- pass "$T/lin.exr" --compression piz:3 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'zip:x' is not" "$X.exr" -- pass "$T/lin.exr" --compression zip:x -o "$X.exr"
-expect_error 2 "^hdrgamma: --compression: 'piz' is not one of PNG's: none or zip\[:0-9\]" "$X.png" -- pass "$T/disp.exr" --compression piz -o "$X.png"
+expect_error 2 "^hdrgamma: --compression: 'piz' is not one of PNG's: none, zip\[:0-9\], rle or huffman" "$X.png" -- pass "$T/disp.exr" --compression piz -o "$X.png"
 expect_error 2 "^hdrgamma: --compression: 'piz' is not one of TIFF's: none, lzw or zip\[:1-9\]" "$X.tif" -- pass "$T/disp.exr" --compression piz -o "$X.tif"
 expect_error 2 "^hdrgamma: --compression: JPEG has no choice of compression \(use --quality\)" "$X.jpg" -- pass "$T/disp.exr" --compression zip -o "$X.jpg"
 expect_error 2 "^hdrgamma: --compression: PFM has no choice" "$X.pfm" -- pass "$T/lin.exr" --compression zip -o "$X.pfm"

@@ -18,6 +18,7 @@ add_library(hdrfilm SHARED
   blue_noise.cpp
   color.cpp
   display.cpp
+  exr_pipe.cpp
   dither.cpp
   film.cpp
   film_frames.cpp

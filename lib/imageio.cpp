@@ -3,6 +3,7 @@
 #include "hdrfilm/inputcheck.h"
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
+#include "exr_pipe.h"
 #include "png_encode.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -864,6 +865,35 @@ bool encode_image(const ImageBuf& img, const WriteOptions& opt,
                             &proxy, err);
 }
 
+bool write_to_fd(const ImageBuf& img, int fd, const WriteOptions& opt, std::string& err)
+{
+    // The stream's own format, uncompressed scanline EXR in increasing
+    // y, goes straight into the pipe (lib/exr_pipe.cpp), without a
+    // copy of the frame in memory; others are encoded, then written.
+    const std::string fmt = resolve_format("-", opt, err);
+    if (fmt.empty())
+        return false;
+    const ImageSpec spec = output_spec(img.spec(), fmt, opt, true);
+    const std::string order = spec.get_string_attribute("openexr:lineOrder", "increasingY");
+    if (fmt == "exr" && spec.get_string_attribute("compression") == "none"
+        && spec.tile_width == 0 && spec.depth <= 1 && order == "increasingY") {
+        ExrPipeProxy pipe(fd, spec.y, spec.height,
+                          int64_t(spec.width) * spec.nchannels * int64_t(spec.format.size()));
+        const bool ok = encode_with_oiio(img, fmt, opt, "stdout.exr", &pipe, err);
+        std::string why;
+        if (!pipe.finished(why) || !ok) {
+            if (!why.empty() && (!pipe.error_text().empty() || ok))
+                err = why;
+            return false;
+        }
+        return true;
+    }
+    std::vector<unsigned char> bytes;
+    if (!encode_image(img, opt, bytes, err))
+        return false;
+    return write_all(fd, bytes.data(), bytes.size(), err);
+}
+
 bool write_image(const ImageBuf& img, const std::string& path,
                  const WriteOptions& opt, std::string& err)
 {
@@ -873,10 +903,7 @@ bool write_image(const ImageBuf& img, const std::string& path,
                   "(redirect it, pipe it, or give -o FILE)";
             return false;
         }
-        std::vector<unsigned char> bytes;
-        if (!encode_image(img, opt, bytes, err))
-            return false;
-        return write_all(1, bytes.data(), bytes.size(), err);
+        return write_to_fd(img, 1, opt, err);
     }
 
     if (Filesystem::is_directory(path)) {

@@ -9,8 +9,10 @@
 #include <zlib.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <fcntl.h>
 #include <unistd.h>
 
 using namespace hdrfilm;
@@ -608,4 +610,70 @@ TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
                 ASSERT_EQ(rows[size_t(y) * stride], 1) << "row " << y << " not sub-filtered";
         }
     }
+}
+
+// The stream written straight into a descriptor (lib/exr_pipe.cpp) is, byte
+// for byte, the file encode_image() makes in memory: for shapes from one
+// pixel to one row of 2048, float and half, one to eight channels with
+// layer names, data windows off the origin and inside a larger display
+// window, and metadata; and for the cases it leaves to the buffered path
+// (decreasing y, compression, another format).
+TEST(Stream, WrittenStraightIntoThePipeIsTheEncodedFile)
+{
+    struct Case {
+        int w, h, nch, x, y;
+        const char* type;
+        const char* compression;
+        const char* order;
+    };
+    const Case cases[] = {
+        {1, 1, 3, 0, 0, "float", "", ""},        {37, 11, 3, 0, 0, "float", "", ""},
+        {37, 11, 4, -5, 3, "half", "", ""},      {2048, 1, 1, 0, 0, "float", "", ""},
+        {3, 700, 8, 10, -20, "float", "", ""},   {64, 33, 3, 0, 0, "float", "", "decreasingY"},
+        {64, 33, 3, 0, 0, "float", "zip", ""},   {64, 33, 3, 0, 0, "half", "piz", ""},
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(std::to_string(k.w) + "x" + std::to_string(k.h) + "x" + std::to_string(k.nch) + " "
+                     + k.type + " " + k.compression + " " + k.order);
+        OIIO::ImageSpec spec(k.w, k.h, k.nch, OIIO::TypeFloat);
+        spec.x = k.x;
+        spec.y = k.y;
+        spec.full_width = k.w + 9;
+        spec.full_height = k.h + 4;
+        if (k.nch == 8)
+            spec.channelnames = {"R", "G", "B", "A", "Z", "diffuse.R", "diffuse.G", "diffuse.B"};
+        spec.attribute("Software", "test");
+        spec.attribute("hdrfilm:frame", 7);
+        if (*k.order)
+            spec.attribute("openexr:lineOrder", k.order);
+        ImageBuf img(spec);
+        std::vector<float> v(size_t(k.w) * k.h * k.nch);
+        for (size_t i = 0; i < v.size(); ++i)
+            v[i] = float(i % 977) * 0.37f - 11.0f;
+        img.set_pixels(img.roi(), OIIO::TypeFloat, v.data());
+        WriteOptions wo;
+        int bits = 0;
+        ASSERT_TRUE(parse_data_type(k.type, wo.dtype, bits));
+        wo.compression = k.compression;
+        std::vector<unsigned char> want;
+        std::string err;
+        ASSERT_TRUE(encode_image(img, wo, want, err)) << err;
+        const std::string path = temp_dir() + "/straight.exr";
+        const int fd = ::open(path.c_str(), O_CREAT | O_TRUNC | O_WRONLY, 0644);
+        ASSERT_GE(fd, 0);
+        ASSERT_TRUE(write_to_fd(img, fd, wo, err)) << err;
+        ::close(fd);
+        const std::vector<unsigned char> got = slurp(path);
+        ASSERT_EQ(got.size(), want.size());
+        EXPECT_TRUE(got == want);
+    }
+    // A closed reading end: the one-line error, as from the buffered path.
+    std::signal(SIGPIPE, SIG_IGN);  // as the tools do (Tool)
+    int p[2];
+    ASSERT_EQ(pipe(p), 0);
+    ::close(p[0]);
+    std::string err;
+    EXPECT_FALSE(write_to_fd(test_pattern(16), p[1], {}, err));
+    EXPECT_EQ(err, "broken pipe (the reading end was closed)");
+    ::close(p[1]);
 }

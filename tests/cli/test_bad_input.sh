@@ -170,7 +170,10 @@ for tool in $tools; do
         set -- $s
         x=$(ext "$tool"); out=$O/o.$x had=0
         if [ $((tried % 2)) -eq 1 ]; then printf 'precious output %d\n' "$tried" > "$T/ref"; cp "$T/ref" "$out"; had=1; fi
-        "$tool" "$T/big.exr" -o "$out" 2> "$T/err" &
+        # A slow compression keeps the write (the window to hit) long on a
+        # busy machine: zip EXR, zlib level 9 PNG.
+        slow=zip; [ "$x" = png ] && slow=zip:9
+        "$tool" "$T/big.exr" --compression $slow -o "$out" 2> "$T/err" &
         pid=$!
         for i in $(seq 4000); do
             ls -A "$O" | grep -q '^\.' && break

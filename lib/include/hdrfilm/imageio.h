@@ -118,6 +118,13 @@ std::string format_from_extension(const std::string& path);
 bool encode_image(const OIIO::ImageBuf& img, const WriteOptions& opt,
                   std::vector<unsigned char>& bytes, std::string& err);
 
+/// Write `img` as a complete file of `opt.format` (default "exr") to the
+/// descriptor `fd` (a pipe, standard output): uncompressed scanline EXR,
+/// the stream's format, goes out as OpenEXR writes it, without a copy of
+/// the frame in memory; other files are encoded in memory, then written.
+/// The bytes are those encode_image() makes.
+bool write_to_fd(const OIIO::ImageBuf& img, int fd, const WriteOptions& opt, std::string& err);
+
 /// Write `img` to `path` ("-" = standard output).  A file is written to a
 /// temporary name in the same folder and renamed into place, so on any
 /// failure an existing file is untouched and no partial file is left.

@@ -713,41 +713,52 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
         return false;
     }
     ImageSpec spec = output_spec(img.spec(), fmt, opt, proxy != nullptr);
-    // PNG at zlib levels 1-3 (the "sub" filter): OIIO writes the file with
-    // stored blocks into memory, and png_recompress() deflates it on every
-    // thread (lib/png_encode.cpp says why).
+    const TypeDesc t = spec.format;
+    const bool native_rows = (t == TypeUInt8 || t == TypeUInt16) && img.spec().format == TypeFloat
+                             && img.localpixels() && spec.tile_width == 0;
+    // PNG at zlib levels 1-3 (the "sub" filter) is deflated on every thread
+    // (lib/png_encode.cpp says why).  OIIO writes the file into memory:
+    // without alpha, as a one-row image, whose chunks but the data are
+    // kept (png_from_rows); with alpha, which OIIO de-associates, the
+    // whole image in stored blocks (png_recompress).
     const int png_level = fmt == "png" && spec.get_int_attribute("png:filter", 0) == 0x10
                               ? spec.get_int_attribute("png:compressionLevel", 0)
                               : 0;
+    const bool png_rows = png_level > 0 && native_rows
+                          && (spec.alpha_channel < 0 || spec.get_int_attribute("oiio:UnassociatedAlpha", 0));
     const std::string png_strategy = spec.get_string_attribute("compression");
     std::vector<unsigned char> png_bytes;
     Filesystem::IOVecOutput png_mem(png_bytes);
+    ImageSpec open_spec = spec;
     if (png_level > 0) {
-        spec.attribute("png:compressionLevel", 0);
-        spec.attribute("png:filter", 0x08);  // PNG_FILTER_NONE
-        const ImageSpec& s = img.spec();
-        png_bytes.reserve(size_t(s.image_pixels()) * s.nchannels * spec.format.size()
-                          + size_t(s.height) * 8 + 65536);
+        open_spec.attribute("png:compressionLevel", 0);
+        open_spec.attribute("png:filter", 0x08);  // PNG_FILTER_NONE
+        if (png_rows) {
+            open_spec.height = 1;
+        } else {
+            const ImageSpec& s = img.spec();
+            png_bytes.reserve(size_t(s.image_pixels()) * s.nchannels * spec.format.size()
+                              + size_t(s.height) * 8 + 65536);
+        }
         out->set_ioproxy(&png_mem);
     } else if (proxy && !out->set_ioproxy(proxy)) {
         err = "the " + fmt + " writer cannot write to a stream";
         return false;
     }
-    if (!out->open(filename, spec)) {
+    if (!out->open(filename, open_spec)) {
         err = tidy_error(out->geterror(), "cannot write " + fmt);
         return false;
     }
     bool ok;
-    const TypeDesc t = spec.format;
-    if ((fmt == "dpx" || fmt == "tiff" || png_level > 0) && (t == TypeUInt8 || t == TypeUInt16)
-        && img.spec().format == TypeFloat && img.localpixels() && spec.tile_width == 0) {
+    std::unique_ptr<char[]> native;
+    if ((fmt == "dpx" || fmt == "tiff" || png_level > 0) && native_rows) {
         // OIIO 2.4's DPX, TIFF and PNG writers turn float rows into integers
         // one row at a time on the calling thread, more time than the encoding
         // itself (bench/formats).  Here the rows are converted on every
         // thread with the function those writers call (OIIO::convert_type,
         // row by row: the same values), then written in one call.
         const size_t row = size_t(spec.width) * spec.nchannels;
-        std::unique_ptr<char[]> native(new char[row * t.size() * size_t(spec.height)]);
+        native.reset(new char[row * t.size() * size_t(spec.height)]);
         // convert_type stores 4 values at a time with 8-byte stores: a row
         // that does not start 8-byte aligned (width x channels not a
         // multiple of 4) is converted into aligned scratch and copied.
@@ -778,7 +789,9 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
         ok = false;
     }
     if (ok && png_level > 0) {
-        ok = png_recompress(png_bytes, png_level, png_strategy, err);
+        ok = png_rows ? png_from_rows(png_bytes, reinterpret_cast<const unsigned char*>(native.get()),
+                                      spec.height, png_level, png_strategy, err)
+                      : png_recompress(png_bytes, png_level, png_strategy, err);
         if (ok && proxy)
             ok = proxy->write(png_bytes.data(), png_bytes.size()) == png_bytes.size();
         else if (ok) {

@@ -6,20 +6,22 @@
 // (bench/formats), the slowest stage of a shot's last tool.  Neither OIIO
 // nor libpng (nor libspng, tried: docs/formats.md) deflates in parallel.
 //
-// So the file is made in two steps, each by the libraries:
-//  1. OIIO's own PNG writer writes it with zlib level 0 (stored blocks) and
-//     no filter.  Everything but the compressed data therefore comes from
-//     OIIO exactly as before: IHDR, oFFs, pHYs, sRGB/gAMA, tIME and the
-//     tEXt metadata, the float -> integer conversion, the alpha
-//     de-association, the byte order.
-//  2. Its IDAT data is inflated back to the filtered rows (zlib; stored
-//     blocks inflate at memory speed), the rows are given PNG's "sub"
-//     filter (the one libpng used here before, PNG spec section 9.2), and
-//     the rows are deflated in pieces, one per task, each piece primed with
-//     the 32 KiB before it (deflateSetDictionary) and ended on a byte
-//     boundary with a sync flush, so the pieces concatenate into one zlib
-//     stream (RFC 1950/1951), whose Adler-32 is combined from the pieces'
-//     (adler32_combine).  This is how pigz compresses in parallel.
+// So OIIO's own PNG writer still writes everything but the compressed
+// data: IHDR, oFFs, pHYs, sRGB/gAMA, tIME and the tEXt metadata, exactly
+// as before.  Then the rows, given PNG's "sub" filter (the one libpng used
+// here before, PNG spec section 9.2), are deflated in pieces, one per
+// task, each piece primed with the 32 KiB before it (deflateSetDictionary)
+// and ended on a byte boundary with a sync flush, so that the pieces join
+// into one zlib stream (RFC 1950/1951) whose Adler-32 is combined from the
+// pieces' (adler32_combine): how pigz compresses in parallel.  The rows
+// come from one of two places:
+//  - without alpha (png_from_rows): OIIO writes a one-row image of the same
+//    spec, whose height in IHDR is then set; the rows are the samples the
+//    tools converted (OIIO::convert_type, as OIIO's writer converts them);
+//  - with alpha (png_recompress): OIIO writes the whole image with zlib
+//    level 0 (stored blocks) and no filter, so that its own alpha
+//    de-association and byte order stay in charge, and the stored blocks
+//    are inflated back to rows (zlib, at memory speed).
 // The pixels decode exactly as from OIIO's writer (tests/test_imageio.cpp
 // checks both, and the chunks).
 #include "png_encode.h"
@@ -31,6 +33,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 
 using namespace OIIO;
@@ -99,22 +102,31 @@ void deflate_piece(const unsigned char* raw, size_t begin, size_t end, bool last
 
 }  // namespace
 
-bool png_recompress(std::vector<unsigned char>& png, int level, const std::string& strategy,
-                    std::string& err)
+namespace {
+
+int zlib_strategy(const std::string& strategy)
 {
-    const int zstrategy = strategy == "rle" ? Z_RLE : strategy == "huffman" ? Z_HUFFMAN_ONLY
-                                                                             : Z_DEFAULT_STRATEGY;
+    return strategy == "rle" ? Z_RLE : strategy == "huffman" ? Z_HUFFMAN_ONLY : Z_DEFAULT_STRATEGY;
+}
+
+// A PNG file's layout, as OIIO wrote it: where its image data starts and
+// ends, and IHDR's fields.
+struct PngLayout {
+    size_t first_idat = 0, after_idat = 0, ihdr = 0;  // byte offsets
+    uint32_t width = 0, height = 0;
+    int bitdepth = 0, nch = 0;
+    std::vector<unsigned char> zdata;  // the IDAT chunks' data, joined
+};
+
+bool parse_png(const std::vector<unsigned char>& png, PngLayout& l, std::string& err)
+{
     static const unsigned char kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     if (png.size() < 8 + 25 || std::memcmp(png.data(), kSig, 8) != 0) {
         err = "PNG writer gave no PNG";
         return false;
     }
-    // The chunks around the IDAT run are kept as OIIO wrote them.
-    size_t first_idat = 0, after_idat = 0, pos = 8;
-    std::vector<unsigned char> zdata;
-    uint32_t width = 0, height = 0;
-    int bitdepth = 0, colortype = 0;
-    while (pos + 12 <= png.size()) {
+    int colortype = -1;
+    for (size_t pos = 8; pos + 12 <= png.size();) {
         const uint32_t n = get_be32(&png[pos]);
         if (n > png.size() - pos - 12) {
             err = "PNG writer gave a cut chunk";
@@ -122,84 +134,55 @@ bool png_recompress(std::vector<unsigned char>& png, int level, const std::strin
         }
         const unsigned char* type = &png[pos + 4];
         if (std::memcmp(type, "IHDR", 4) == 0 && n == 13) {
-            width = get_be32(&png[pos + 8]);
-            height = get_be32(&png[pos + 12]);
-            bitdepth = png[pos + 16];
+            l.ihdr = pos;
+            l.width = get_be32(&png[pos + 8]);
+            l.height = get_be32(&png[pos + 12]);
+            l.bitdepth = png[pos + 16];
             colortype = png[pos + 17];
         }
         if (std::memcmp(type, "IDAT", 4) == 0) {
-            if (!first_idat)
-                first_idat = pos;
-            zdata.insert(zdata.end(), &png[pos + 8], &png[pos + 8 + n]);
-            after_idat = pos + 12 + n;
+            if (!l.first_idat)
+                l.first_idat = pos;
+            l.zdata.insert(l.zdata.end(), &png[pos + 8], &png[pos + 8 + n]);
+            l.after_idat = pos + 12 + n;
         }
         pos += 12 + size_t(n);
     }
     static const int kChannels[7] = {1, 0, 3, 0, 2, 0, 4};  // by PNG colour type
-    const int nch = colortype >= 0 && colortype <= 6 ? kChannels[colortype] : 0;
-    if (!first_idat || !width || !height || nch == 0 || (bitdepth != 8 && bitdepth != 16)) {
+    l.nch = colortype >= 0 && colortype <= 6 ? kChannels[colortype] : 0;
+    if (!l.first_idat || !l.ihdr || !l.width || !l.height || l.nch == 0
+        || (l.bitdepth != 8 && l.bitdepth != 16)) {
         err = "PNG writer gave an unexpected layout";
         return false;
     }
-    const size_t bpp = size_t(nch) * size_t(bitdepth / 8);
-    const size_t stride = 1 + size_t(width) * bpp;  // filter byte + row
-    const size_t rawsize = stride * height;
+    return true;
+}
 
-    // 2a. The stored blocks back to rows (each row: filter 0, the bytes).
-    std::vector<unsigned char> raw(rawsize);
-    {
-        z_stream zs;
-        std::memset(&zs, 0, sizeof zs);
-        if (inflateInit(&zs) != Z_OK) {
-            err = "zlib: cannot start inflate";
-            return false;
-        }
-        zs.next_in = zdata.data();
-        zs.avail_in = uInt(zdata.size());
-        zs.next_out = raw.data();
-        zs.avail_out = uInt(raw.size());
-        const int r = inflate(&zs, Z_FINISH);
-        const bool ok = r == Z_STREAM_END && zs.avail_out == 0;
-        inflateEnd(&zs);
-        if (!ok) {
-            err = "PNG writer's data does not inflate to its rows";
-            return false;
-        }
-    }
-    std::vector<unsigned char>().swap(zdata);
+// The "sub" filter of one row in place (PNG spec 9.2: Sub(x) = Raw(x) -
+// Raw(x - bpp), bytes modulo 256), from the end backwards, so that each
+// byte is taken before it changes.
+void sub_filter(unsigned char* px, size_t nbytes, size_t bpp)
+{
+    for (size_t i = nbytes; i-- > bpp;)
+        px[i] = (unsigned char)(px[i] - px[i - bpp]);
+}
 
-    // 2b. The "sub" filter, every row on its own (PNG spec 9.2:
-    // Sub(x) = Raw(x) - Raw(x - bpp), bytes modulo 256), backwards so that
-    // each row is filtered in place.
-    parallel_chunks(0, int64_t(height), 0, [&](int64_t j0, int64_t j1) {
-        for (int64_t j = j0; j < j1; ++j) {
-            unsigned char* row = raw.data() + size_t(j) * stride;
-            if (row[0] != 0)
-                continue;  // not the unfiltered row asked for: left as it is
-            row[0] = 1;
-            unsigned char* px = row + 1;
-            for (size_t i = stride - 1; i-- > bpp;)
-                px[i] = (unsigned char)(px[i] - px[i - bpp]);
-        }
-    });
-    for (uint32_t j = 0; j < height; ++j)
-        if (raw[size_t(j) * stride] != 1) {
-            err = "PNG writer's rows were filtered";
-            return false;
-        }
-
-    // 2c. Deflate in pieces of whole rows: about 1 MiB each, so that two
-    // threads stay busy while the machine is shared, and no more pieces
-    // than rows.
+// `png` with its image data replaced by `raw` (filtered rows, each with
+// its filter byte) deflated in pieces on every thread; the chunks before
+// and after the data kept.
+bool replace_data(std::vector<unsigned char>& png, const PngLayout& l, const std::vector<unsigned char>& raw,
+                  size_t stride, int level, int zstrategy, std::string& err)
+{
+    // Pieces of whole rows: about 1 MiB each, so that two threads stay
+    // busy while the machine is shared, and no more pieces than rows.
     const size_t rows_per = std::max<size_t>(1, (size_t(1) << 20) / stride);
-    const size_t npieces = (height + rows_per - 1) / rows_per;
+    const size_t npieces = (l.height + rows_per - 1) / rows_per;
     std::vector<Piece> pieces(npieces);
     parallel_chunks(0, int64_t(npieces), 0, [&](int64_t p0, int64_t p1) {
         for (int64_t p = p0; p < p1; ++p) {
             const size_t begin = size_t(p) * rows_per * stride;
-            const size_t end = std::min(rawsize, (size_t(p) + 1) * rows_per * stride);
-            deflate_piece(raw.data(), begin, end, size_t(p) + 1 == npieces, level,
-                          zstrategy, pieces[p]);
+            const size_t end = std::min(raw.size(), (size_t(p) + 1) * rows_per * stride);
+            deflate_piece(raw.data(), begin, end, size_t(p) + 1 == npieces, level, zstrategy, pieces[p]);
         }
     });
     // RFC 1950: CMF 0x78 (deflate, 32 KiB window), FLG with FLEVEL as zlib
@@ -209,6 +192,10 @@ bool png_recompress(std::vector<unsigned char>& png, int level, const std::strin
     flg = (unsigned char)(flg + (31 - (0x78 * 256 + flg) % 31));
     std::vector<unsigned char> stream = {0x78, flg};
     uLong adler = 1;
+    size_t total = 0;
+    for (const Piece& piece : pieces)
+        total += piece.bytes.size();
+    stream.reserve(total + 6);
     for (const Piece& piece : pieces) {
         if (!piece.ok) {
             err = "zlib: deflate failed";
@@ -219,20 +206,112 @@ bool png_recompress(std::vector<unsigned char>& png, int level, const std::strin
     }
     put_be32(stream, uint32_t(adler));
     std::vector<Piece>().swap(pieces);
-    std::vector<unsigned char>().swap(raw);
 
     // The file: OIIO's chunks before the data, the new data in IDAT chunks
     // of 256 KiB (any size is valid; libpng reads them all alike), and
     // OIIO's chunks after it (IEND).
-    std::vector<unsigned char> out(png.begin(), png.begin() + long(first_idat));
-    out.reserve(first_idat + stream.size() + (stream.size() >> 18) * 12 + 12
-                + (png.size() - after_idat));
+    std::vector<unsigned char> out(png.begin(), png.begin() + long(l.first_idat));
+    out.reserve(l.first_idat + stream.size() + (stream.size() >> 18) * 12 + 12
+                + (png.size() - l.after_idat));
     for (size_t at = 0; at < stream.size(); at += size_t(1) << 18)
-        put_chunk(out, "IDAT", stream.data() + at,
-                  std::min(stream.size() - at, size_t(1) << 18));
-    out.insert(out.end(), png.begin() + long(after_idat), png.end());
+        put_chunk(out, "IDAT", stream.data() + at, std::min(stream.size() - at, size_t(1) << 18));
+    out.insert(out.end(), png.begin() + long(l.after_idat), png.end());
     png.swap(out);
     return true;
+}
+
+}  // namespace
+
+bool png_recompress(std::vector<unsigned char>& png, int level, const std::string& strategy,
+                    std::string& err)
+{
+    PngLayout l;
+    if (!parse_png(png, l, err))
+        return false;
+    const size_t bpp = size_t(l.nch) * size_t(l.bitdepth / 8);
+    const size_t stride = 1 + size_t(l.width) * bpp;  // filter byte + row
+
+    // The stored blocks back to rows (each row: filter 0, the bytes).
+    std::vector<unsigned char> raw(stride * l.height);
+    {
+        z_stream zs;
+        std::memset(&zs, 0, sizeof zs);
+        if (inflateInit(&zs) != Z_OK) {
+            err = "zlib: cannot start inflate";
+            return false;
+        }
+        zs.next_in = l.zdata.data();
+        zs.avail_in = uInt(l.zdata.size());
+        zs.next_out = raw.data();
+        zs.avail_out = uInt(raw.size());
+        const int r = inflate(&zs, Z_FINISH);
+        const bool ok = r == Z_STREAM_END && zs.avail_out == 0;
+        inflateEnd(&zs);
+        if (!ok) {
+            err = "PNG writer's data does not inflate to its rows";
+            return false;
+        }
+    }
+    std::vector<unsigned char>().swap(l.zdata);
+    std::atomic<bool> unfiltered{true};
+    parallel_chunks(0, int64_t(l.height), 0, [&](int64_t j0, int64_t j1) {
+        for (int64_t j = j0; j < j1; ++j) {
+            unsigned char* row = raw.data() + size_t(j) * stride;
+            if (row[0] != 0)
+                unfiltered = false;
+            row[0] = 1;
+            sub_filter(row + 1, stride - 1, bpp);
+        }
+    });
+    if (!unfiltered) {
+        err = "PNG writer's rows were filtered";
+        return false;
+    }
+    return replace_data(png, l, raw, stride, level, zlib_strategy(strategy), err);
+}
+
+bool png_from_rows(std::vector<unsigned char>& png, const unsigned char* rows, int height, int level,
+                   const std::string& strategy, std::string& err)
+{
+    PngLayout l;
+    if (!parse_png(png, l, err))
+        return false;
+    if (l.height != 1 || height < 1) {
+        err = "PNG writer gave an unexpected layout";
+        return false;
+    }
+    // IHDR gets the image's height, and its CRC again.
+    l.height = uint32_t(height);
+    for (int b = 0; b < 4; ++b)
+        png[l.ihdr + 12 + size_t(b)] = (unsigned char)(l.height >> (24 - 8 * b));
+    const uint32_t crc = uint32_t(crc32(0L, &png[l.ihdr + 4], 17));
+    for (int b = 0; b < 4; ++b)
+        png[l.ihdr + 21 + size_t(b)] = (unsigned char)(crc >> (24 - 8 * b));
+
+    // Each row: the filter byte, the samples (16-bit ones big-endian, as
+    // PNG stores them), sub-filtered.
+    const size_t bps = size_t(l.bitdepth / 8), bpp = size_t(l.nch) * bps;
+    const size_t rowbytes = size_t(l.width) * bpp, stride = 1 + rowbytes;
+    std::vector<unsigned char> raw(stride * l.height);
+    parallel_chunks(0, int64_t(l.height), 0, [&](int64_t j0, int64_t j1) {
+        for (int64_t j = j0; j < j1; ++j) {
+            unsigned char* row = raw.data() + size_t(j) * stride;
+            const unsigned char* src = rows + size_t(j) * rowbytes;
+            row[0] = 1;
+            if (bps == 1) {
+                std::memcpy(row + 1, src, rowbytes);
+            } else {
+                for (size_t i = 0; i < rowbytes; i += 2) {
+                    uint16_t v;
+                    std::memcpy(&v, src + i, 2);
+                    row[1 + i] = (unsigned char)(v >> 8);
+                    row[2 + i] = (unsigned char)v;
+                }
+            }
+            sub_filter(row + 1, rowbytes, bpp);
+        }
+    });
+    return replace_data(png, l, raw, stride, level, zlib_strategy(strategy), err);
 }
 
 }  // namespace hdrfilm

@@ -15,4 +15,12 @@ namespace hdrfilm {
 bool png_recompress(std::vector<unsigned char>& png, int level, const std::string& strategy,
                     std::string& err);
 
+/// `png`, a one-row PNG file as OIIO's writer made it from the first row of
+/// `rows`, made the file of all `height` rows (native samples, 8 or 16-bit
+/// in the machine's byte order, no alpha to de-associate): IHDR's height
+/// set, and the image data deflated as png_recompress() does.  Every other
+/// chunk is kept byte for byte.
+bool png_from_rows(std::vector<unsigned char>& png, const unsigned char* rows, int height, int level,
+                   const std::string& strategy, std::string& err);
+
 }  // namespace hdrfilm

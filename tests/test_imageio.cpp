@@ -533,9 +533,10 @@ std::vector<std::pair<std::string, std::vector<unsigned char>>> png_chunks(const
 // writer: the same pixels, every chunk but the image data byte for byte the
 // same, and image data that zlib itself inflates (which checks the stream's
 // Adler-32) to rows of the size IHDR gives, all "sub"-filtered.  Sizes from
-// one row to several deflate pieces (about 1 MiB each), grey to RGBA with
-// partial alpha (OIIO de-associates it), 8 and 16 bits, every compression
-// that takes this path.
+// one row to several deflate pieces (about 1 MiB each), grey and RGB (the
+// one-row path) and grey-alpha and RGBA with partial alpha (the stored
+// path: OIIO de-associates it), 8 and 16 bits, every compression that
+// takes this path.
 TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
 {
     struct Case {
@@ -544,7 +545,7 @@ TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
     };
     const Case cases[] = {{1, 1, 3, "uint8"},     {37, 11, 1, "uint8"},   {37, 11, 2, "uint16"},
                           {301, 97, 4, "uint8"},  {1031, 700, 3, "uint8"}, {700, 1031, 4, "uint16"},
-                          {2048, 3, 3, "uint8"}};
+                          {2048, 3, 3, "uint8"},  {513, 300, 3, "uint16"}, {37, 11, 1, "uint16"}};
     for (const Case& k : cases) {
         ImageBuf src(OIIO::ImageSpec(k.w, k.h, k.nch, OIIO::TypeFloat));
         if (k.nch == 2 || k.nch == 4)

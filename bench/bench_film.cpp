@@ -1,12 +1,15 @@
 // Speed against error of hdrfilter's film: samples per second for each
 // filter, table 16 against exact evaluation, 1 and 2 threads, on 10^7
 // random samples into a 1920x1080 film; and the error of each table size
-// against exact evaluation beside its speed.
+// against exact evaluation beside its speed; and the cost of the default
+// --normalize stable against pbrt's plain division (the positive part's
+// sums a negative-lobed filter keeps), side by side in one run.
 //   bench_film [NSAMPLES]
 #include "hdrfilm/film.h"
 
 #include <OpenImageIO/timer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,12 +19,14 @@
 using namespace hdrfilm;
 
 static const int W = 1920, H = 1080;
+static const int kThreads = std::getenv("BENCH_THREADS") ? std::atoi(std::getenv("BENCH_THREADS")) : 2;
 
 static double run(const std::vector<float>& rec, size_t n, const Filter& f, int table, int threads,
-                  OIIO::ImageBuf* out = nullptr)
+                  OIIO::ImageBuf* out = nullptr, Normalize norm = Normalize::Stable)
 {
     FilmParams p;
     p.xres = W, p.yres = H, p.table = table;
+    p.normalize = norm;
     p.keep_negative = true;
     Film film;
     std::string err;
@@ -63,6 +68,33 @@ int main(int argc, char** argv)
             std::printf("%-10s %-8s %14.1f %14.1f\n", name, table ? "table16" : "exact",
                         n / t1 / 1e6, n / t2 / 1e6);
         }
+    }
+    // Stable against pbrt, alternated (the machine is shared): RUNS pairs,
+    // the median of the ratios.
+    std::printf("\n--normalize stable against pbrt (table 16, 2 threads; 5 alternating pairs, median)\n");
+    std::printf("%-10s %12s %12s %12s %14s\n", "filter", "pbrt M/s", "stable M/s", "ratio", "film B/pixel");
+    for (const char* name : {"box", "mitchell", "sinc", "lanczos"}) {
+        FilterParams fp;
+        fp.name = name;
+        std::string err;
+        auto f = Filter::create(fp, err);
+        std::vector<double> tp, ts, ratio;
+        for (int k = 0; k < 5; ++k) {
+            tp.push_back(run(rec, n, *f, 16, kThreads, nullptr, Normalize::Pbrt));
+            ts.push_back(run(rec, n, *f, 16, kThreads, nullptr, Normalize::Stable));
+            ratio.push_back(tp.back() / ts.back());
+        }
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            return v[v.size() / 2];
+        };
+        FilmParams p;
+        std::printf("%-10s %12.1f %12.1f %12.3f %8.0f -> %.0f\n", name, n / median(tp) / 1e6,
+                    n / median(ts) / 1e6, median(ratio), [&] {
+                        FilmParams q = p;
+                        q.normalize = Normalize::Pbrt;
+                        return Film::bytes_per_pixel(q, *f, 3);
+                    }(), Film::bytes_per_pixel(p, *f, 3));
     }
     std::printf("\ntable size against exact evaluation (mitchell; pixel error relative to the mean)\n");
     std::printf("%-8s %12s %12s %14s\n", "table", "max err", "RMS err", "2 threads M/s");

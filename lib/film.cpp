@@ -1,6 +1,7 @@
 // pbrt's ImageFilm (pbrt-v1/v2 film/image.cpp): AddSample's footprint and
 // filter-table lookup, GetSampleExtent, WriteImage's normalisation, clamp
-// and alpha.  See film.h.
+// and alpha; the stable normalisation of negative-lobed filters (film.h,
+// Film::image).  See film.h.
 #include "hdrfilm/film.h"
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
@@ -47,13 +48,46 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
             for (int x = 0; x < N; ++x)
                 m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
     }
+    // The positive part's sums only where they can differ from the sums:
+    // a filter without negative values (box, triangle, gaussian) or
+    // --normalize pbrt keeps nch + 1 floats a pixel, as before.
+    m_stable = p.normalize == Normalize::Stable && has_negative_lobes(f, N);
+    m_ps = (nch + 1) * (m_stable ? 2 : 1);
     // In blocks of rows, so that take_image() gives each back once converted.
     const int nblocks = (m_ny + kBlockRows - 1) / kBlockRows;
     m_acc.assign(nblocks, {});
     for (int b = 0; b < nblocks; ++b)
-        m_acc[b].assign(size_t(m_nx) * std::min(kBlockRows, m_ny - b * kBlockRows) * (nch + 1), 0.0f);
+        m_acc[b].assign(size_t(m_nx) * std::min(kBlockRows, m_ny - b * kBlockRows) * m_ps, 0.0f);
     m_samples = m_outside = m_nonfinite = 0;
+    release_batch();
     return true;
+}
+
+bool Film::has_negative_lobes(const Filter& f, int table)
+{
+    // The filters are separable, f(x, y) = f(x) f(y), positive at 0: the
+    // 2-D filter has negative values where either axis has.  Looked at
+    // where the table samples it, or densely (exact evaluation).
+    const int n = table > 0 ? table : 4096;
+    for (int i = 0; i < n; ++i) {
+        const double u = table > 0 ? (i + 0.5) / n : double(i) / (n - 1);
+        if (f.fx(u * f.xwidth()) < 0 || f.fy(u * f.ywidth()) < 0)
+            return true;
+    }
+    return false;
+}
+
+double Film::bytes_per_pixel(const FilmParams& p, const Filter& f, int nch)
+{
+    const bool stable = p.normalize == Normalize::Stable && has_negative_lobes(f, p.table);
+    return 4.0 * (nch + 1) * (stable ? 2 : 1);
+}
+
+void Film::release_batch()
+{
+    std::vector<uint32_t>().swap(m_key);
+    m_sorted.reset();
+    m_sorted_size = 0;
 }
 
 SampleExtent Film::sample_extent() const
@@ -63,11 +97,17 @@ SampleExtent Film::sample_extent() const
             int(std::floor(m_y0 + 0.5 - m_yw)), int(std::ceil(m_y0 + 0.5 + m_ny + m_yw))};
 }
 
-template<int NCH>
+// POS: the film also keeps the positive part's sums, sum w+ L and sum w+
+// (w+ = max(w, 0)), after a pixel's sums; the sums themselves are added
+// exactly as without them.  (Adding w+ at every pixel, without a branch,
+// costs no more than adding w- only where w < 0: the loop is bound by the
+// film's memory, which the positive part doubles.)
+template<int NCH, bool POS>
 void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
-    const int stride = nch + 2, ps = nch + 1;
+    // A pixel's sums, then (POS) its positive part's: ps floats apart.
+    const int stride = nch + 2, ps = POS ? 2 * (nch + 1) : nch + 1;
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
     const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
@@ -105,46 +145,54 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
                 wx[x - x0] = float(m_f->fx(x - dx));
         }
         if constexpr (NCH == 3) {
-            // R, G, B and the weight are one 4-wide vector per pixel.
+            // R, G, B and the weight are one 4-wide vector per pixel (two
+            // with POS: the sums, then the positive part's).
             const simd::vfloat4 v(L[0], L[1], L[2], 1.0f);
+            auto add = [&](float* px, float w) {
+                simd::vfloat4 a(px);
+                a += simd::vfloat4(w) * v;
+                a.store(px);
+                if constexpr (POS) {
+                    simd::vfloat4 b(px + 4);
+                    b += simd::vfloat4(std::max(w, 0.0f)) * v;
+                    b.store(px + 4);
+                }
+            };
             for (int y = y0; y <= y1; ++y) {
-                float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * 4;
+                float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
                 if (N > 0) {
                     const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
-                    for (int x = x0; x <= x1; ++x, px += 4) {
-                        simd::vfloat4 a(px);
-                        a += simd::vfloat4(trow[ifx[x - x0]]) * v;
-                        a.store(px);
-                    }
+                    for (int x = x0; x <= x1; ++x, px += ps)
+                        add(px, trow[ifx[x - x0]]);
                 } else {
                     const float fyv = float(m_f->fy(y - dy));
-                    for (int x = x0; x <= x1; ++x, px += 4) {
-                        simd::vfloat4 a(px);
-                        a += simd::vfloat4(wx[x - x0] * fyv) * v;
-                        a.store(px);
-                    }
+                    for (int x = x0; x <= x1; ++x, px += ps)
+                        add(px, wx[x - x0] * fyv);
                 }
             }
             continue;
         }
         for (int y = y0; y <= y1; ++y) {
             float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
+            auto add = [&](float* p, float w) {
+                for (int c = 0; c < nch; ++c)
+                    p[c] += w * L[c];
+                p[nch] += w;
+                if constexpr (POS) {
+                    const float wp = std::max(w, 0.0f);
+                    for (int c = 0; c < nch; ++c)
+                        p[nch + 1 + c] += wp * L[c];
+                    p[2 * nch + 1] += wp;
+                }
+            };
             if (N > 0) {
                 const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
-                for (int x = x0; x <= x1; ++x, px += ps) {
-                    const float w = trow[ifx[x - x0]];
-                    for (int c = 0; c < nch; ++c)
-                        px[c] += w * L[c];
-                    px[nch] += w;
-                }
+                for (int x = x0; x <= x1; ++x, px += ps)
+                    add(px, trow[ifx[x - x0]]);
             } else {
                 const float fyv = float(m_f->fy(y - dy));
-                for (int x = x0; x <= x1; ++x, px += ps) {
-                    const float w = wx[x - x0] * fyv;
-                    for (int c = 0; c < nch; ++c)
-                        px[c] += w * L[c];
-                    px[nch] += w;
-                }
+                for (int x = x0; x <= x1; ++x, px += ps)
+                    add(px, wx[x - x0] * fyv);
             }
         }
     }
@@ -152,10 +200,19 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
 
 void Film::add_records(const float* rec, size_t n, int yb0, int yb1, bool validate)
 {
-    switch (m_nch) {  // 3 and 4 channels unrolled; any count otherwise
-    case 3: add_band<3>(rec, n, yb0, yb1, validate); break;
-    case 4: add_band<4>(rec, n, yb0, yb1, validate); break;
-    default: add_band<0>(rec, n, yb0, yb1, validate); break;
+    // 3 and 4 channels unrolled; any count otherwise.
+    if (m_stable) {
+        switch (m_nch) {
+        case 3: add_band<3, true>(rec, n, yb0, yb1, validate); break;
+        case 4: add_band<4, true>(rec, n, yb0, yb1, validate); break;
+        default: add_band<0, true>(rec, n, yb0, yb1, validate); break;
+        }
+        return;
+    }
+    switch (m_nch) {
+    case 3: add_band<3, false>(rec, n, yb0, yb1, validate); break;
+    case 4: add_band<4, false>(rec, n, yb0, yb1, validate); break;
+    default: add_band<0, false>(rec, n, yb0, yb1, validate); break;
     }
 }
 
@@ -175,7 +232,11 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
     // counting what cannot contribute; each band then reads only the tile
     // rows that can reach it.
     const int T = 32, ntx = (m_nx + T - 1) / T, nty = (m_ny + T - 1) / T;
-    std::vector<uint32_t> key(n);
+    // The keys and the sorted copy are kept from batch to batch (a batch's
+    // worth, not zeroed: every entry used is written), so that each batch
+    // does not fault in and clear 20 MB of new pages.
+    std::vector<uint32_t>& key = m_key;
+    key.resize(n);
     std::vector<size_t> start(size_t(ntx) * nty + 1, 0);
     const double xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
     std::atomic<int64_t> nonfinite{0}, outside{0};
@@ -211,12 +272,16 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
     for (size_t k = 1; k < start.size(); ++k)
         start[k] += start[k - 1];
     const size_t kept = start.back();
-    std::vector<float> sorted(kept * stride);
+    if (m_sorted_size < kept * stride) {
+        m_sorted.reset(new float[kept * stride]);
+        m_sorted_size = kept * stride;
+    }
+    float* const sorted = m_sorted.get();
     {
         std::vector<size_t> at(start.begin(), start.end() - 1);
         for (size_t i = 0; i < n; ++i)
             if (key[i] != UINT32_MAX)
-                std::copy(records + i * stride, records + (i + 1) * stride, &sorted[at[key[i]]++ * stride]);
+                std::copy(records + i * stride, records + (i + 1) * stride, sorted + at[key[i]]++ * stride);
     }
     if (kept < 4096)
         nb = 1;
@@ -226,7 +291,7 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
         const int t0 = std::clamp(int(std::floor((yb0 - m_yw - 1 - m_y0) / T)), 0, nty - 1);
         const int t1 = std::clamp(int(std::floor((yb1 + m_yw + 1 - m_y0) / T)), 0, nty - 1);
         const size_t s0 = start[size_t(t0) * ntx], s1 = start[size_t(t1 + 1) * ntx];
-        add_records(sorted.data() + s0 * stride, s1 - s0, yb0, yb1, false);
+        add_records(sorted + s0 * stride, s1 - s0, yb0, yb1, false);
     }, coarse(nb));
     m_samples += int64_t(n);
 }
@@ -261,17 +326,18 @@ void Film::add_image(const ImageBuf& src, int nthreads)
               double(m_p.xres) / s.width, double(m_p.yres) / s.height, nthreads);
 }
 
-ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight) const
+ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized) const
 {
-    return make_image(names, zero_weight, nullptr);
+    return make_image(names, zero_weight, stabilized, nullptr);
 }
 
-ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight)
+ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized)
 {
-    return make_image(names, zero_weight, &m_acc);
+    release_batch();
+    return make_image(names, zero_weight, stabilized, &m_acc);
 }
 
-ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_weight,
+ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
                           std::vector<std::vector<float>>* give_back) const
 {
     const bool take = give_back != nullptr;
@@ -281,22 +347,47 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     spec.channelnames = names;
     spec.alpha_channel = m_alpha;
     ImageBuf img(spec, InitializePixels::No);  // every pixel written below, its pages as rows are
-    const int ps = m_nch + 1;
-    int64_t zero = 0;
+    const int ps = m_ps;
+    const double kappa = m_p.kappa;
+    int64_t zero = 0, treated = 0;
     for (int y = 0; y < m_ny; ++y) {
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
         for (int x = 0; x < m_nx; ++x, px += ps, out += m_nch) {
             const double W = px[m_nch];
-            // Negative lobes (mitchell, sinc) can cancel: no reliable value.
-            if (!(std::abs(W) >= kMinWeight * m_peak)) {
+            // The stable normalisation ("positive-lobe fallback", film.h):
+            // r = |sum w| / sum |w|, with sum |w| = 2 sum w+ - sum w.  Below
+            // kappa the pixel blends pbrt's ratio P = sum w L / sum w into
+            // the positive part's Q = sum w+ L / sum w+ (a mean with weights
+            // >= 0: within the samples' range), by t rising smoothly from 0
+            // at r = kappa to 1 at r = kappa / 2; |P| <= max |L| / r stays
+            // bounded where it is still used.  Every channel, alpha too,
+            // takes the same t: one linear estimator per pixel.
+            const float* pos = px + m_nch + 1;
+            const double Wp = m_stable ? double(pos[m_nch]) : 0.0, A = 2 * Wp - W;
+            double t = 0;
+            if (m_stable && A > 0 && std::abs(W) < kappa * A) {
+                ++treated;
+                const double u = std::clamp((kappa - std::abs(W) / A) / (0.5 * kappa), 0.0, 1.0);
+                t = u * u * (3 - 2 * u);
+                if (!(Wp >= kMinWeight * m_peak)) {  // every weight too small to be trusted
+                    ++zero;
+                    for (int c = 0; c < m_nch; ++c)
+                        out[c] = 0;
+                    continue;
+                }
+            }
+            // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
+            // negative lobes (mitchell, sinc) can cancel: no reliable value.
+            if (t == 0 && !(std::abs(W) >= kMinWeight * m_peak)) {
                 ++zero;
                 for (int c = 0; c < m_nch; ++c)
                     out[c] = 0;
                 continue;
             }
             for (int c = 0; c < m_nch; ++c) {
-                double v = px[c] / W;
+                double v = t == 0 ? px[c] / W
+                                  : t * (pos[c] / Wp) + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
                     v = std::clamp(v, 0.0, 1.0);
                 else if (!m_p.keep_negative)
@@ -318,6 +409,8 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         give_back->clear();
     if (zero_weight)
         *zero_weight = zero;
+    if (stabilized)
+        *stabilized = treated;
     return img;
 }
 
@@ -351,9 +444,11 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
         return false;
     }
     // --max-memory (memory.h): the accumulation (each channel and the
-    // weight, in float), the image made from it, a batch of records.
+    // weight, in float; twice that for the stable normalisation of a
+    // negative-lobed filter), the image made from it, a batch of records.
     const double px = double(xres) * yres, nch = double(channels.size());
-    if (!memory_allows(px * 4 * (nch + 1) + px * 4 * nch + 64.0 * (1 << 20),
+    if (!memory_allows(px * Film::bytes_per_pixel(m_p, *m_f, int(channels.size())) + px * 4 * nch
+                           + 64.0 * (1 << 20),
                        Strutil::fmt::format("a {}x{} film of {} channels", xres, yres, channels.size()),
                        err))
         return false;
@@ -362,17 +457,17 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
 
 bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& to,
                       const ImageSpec* source, int nthreads, std::string& err,
-                      int64_t* zero_weight) const
+                      int64_t* zero_weight, int64_t* stabilized) const
 {
-    out = m_film.image(m_channels, zero_weight);
+    out = m_film.image(m_channels, zero_weight, stabilized);
     return finish(out, cfg, to, source, nthreads, err);
 }
 
 bool FrameFilm::take_image(ImageBuf& out, const ColorConfig& cfg, const std::string& to,
                            const ImageSpec* source, int nthreads, std::string& err,
-                           int64_t* zero_weight)
+                           int64_t* zero_weight, int64_t* stabilized)
 {
-    out = m_film.take_image(m_channels, zero_weight);
+    out = m_film.take_image(m_channels, zero_weight, stabilized);
     return finish(out, cfg, to, source, nthreads, err);
 }
 
@@ -410,12 +505,18 @@ std::string FrameFilm::warning() const
     return "";
 }
 
-std::string FrameFilm::summary(int64_t zero_weight) const
+std::string FrameFilm::summary(int64_t zero_weight, int64_t stabilized) const
 {
+    std::string norm = m_p.normalize == Normalize::Pbrt ? "normalize pbrt"
+                       : m_film.stable()
+                           ? Strutil::fmt::format("normalize stable: {} ill-conditioned pixels blended "
+                                                  "towards the positive lobe (kappa {:g})",
+                                                  stabilized, m_p.kappa)
+                           : "normalize stable: no negative lobes";
     return Strutil::fmt::format("{} samples ({} outside the film, {} NaN/Inf, skipped), {} filter "
-                                "{:g}x{:g}, table {}, {} pixels with no weight (set to 0)",
+                                "{:g}x{:g}, table {}, {} pixels with no weight (set to 0), {}",
                                 m_film.samples(), m_film.outside(), m_film.nonfinite(),
-                                m_f->name(), m_f->xwidth(), m_f->ywidth(), m_p.table, zero_weight);
+                                m_f->name(), m_f->xwidth(), m_f->ywidth(), m_p.table, zero_weight, norm);
 }
 
 }  // namespace hdrfilm

@@ -32,21 +32,21 @@ void FilmFrames::start(int xres, int yres, const std::vector<std::string>& chann
 OIIO::ImageBuf FilmFrames::result(const OIIO::ImageSpec* source, bool report)
 {
     OIIO::ImageBuf img;
-    int64_t zero_weight = 0;
+    int64_t zero_weight = 0, stabilized = 0;
     std::string err;
     // The frame's last image takes the film's memory back as it is made
     // (hdrfilter's peak: the film, not the film and its image).
     const bool ok = report ? m_ff.take_image(img, m_tool.colors(), m_p.to, source,
-                                             m_tool.threads(), err, &zero_weight)
+                                             m_tool.threads(), err, &zero_weight, &stabilized)
                            : m_ff.image(img, m_tool.colors(), m_p.to, source,
-                                        m_tool.threads(), err, &zero_weight);
+                                        m_tool.threads(), err, &zero_weight, &stabilized);
     if (!ok)
         m_tool.fail(m_label, err);
     if (report && !m_ff.warning().empty())
         m_tool.warn(m_label + ": " + m_ff.warning());
     if (report && m_tool.verbose())
         std::fprintf(stderr, "%s: %s%s\n", m_tool.name().c_str(), m_vlabel.c_str(),
-                     m_ff.summary(zero_weight).c_str());
+                     m_ff.summary(zero_weight, stabilized).c_str());
     return img;
 }
 

@@ -276,3 +276,227 @@ TEST(Film, TakeImageIsTheImageAndEmptiesTheFilm)
     film.add_samples(rec.data(), rec.size() / 5, 1);
     expect_same_pixels(film.take_image({"R", "G", "B"}), a);
 }
+
+// ---- --normalize stable (film.h: the positive-lobe fallback)
+
+namespace {
+
+const char* kNegativeLobed[] = {"mitchell", "sinc", "lanczos"};
+
+OIIO::ImageBuf run_norm(const std::vector<float>& rec, int nch, int w, int h, const Filter& f,
+                        Normalize norm, int table, int64_t* treated = nullptr, int alpha = -1,
+                        bool straight = false)
+{
+    FilmParams p;
+    p.xres = w, p.yres = h, p.table = table, p.normalize = norm;
+    p.keep_negative = true, p.straight_alpha = straight;
+    Film film;
+    std::string err;
+    EXPECT_TRUE(film.init(p, f, nch, alpha, err)) << err;
+    film.add_samples(rec.data(), rec.size() / (2 + nch), 2);
+    std::vector<std::string> names;
+    for (int c = 0; c < nch; ++c)
+        names.push_back(c == alpha ? "A" : std::string(1, "RGBXYZ"[c % 6]));
+    return film.image(names, nullptr, treated);
+}
+
+// Jittered: k x k strata in every pixel of the sample extent.
+std::vector<float> jittered(int k, int w, int h, double r, unsigned seed)
+{
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> rec;
+    const int m = int(std::ceil(r)) + 1;
+    for (int y = -m; y < h + m; ++y)
+        for (int x = -m; x < w + m; ++x)
+            for (int b = 0; b < k; ++b)
+                for (int a = 0; a < k; ++a) {
+                    const float sx = x + (a + u(rng)) / k, sy = y + (b + u(rng)) / k;
+                    rec.insert(rec.end(), {sx, sy, 0.1f + 0.9f * hash01(x, y, 0), 0.5f + 0.01f * sx});
+                }
+    return rec;
+}
+
+// The stable normalisation, plainly in double from its definition:
+// r = |sum w| / sum |w|; t = smoothstep((kappa - r) / (kappa / 2)) below
+// kappa; I = (1 - t) sum w L / sum w + t sum w+ L / sum w+.
+std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int w, int h, const Filter& f,
+                                     double kappa, std::vector<double>* ratio)
+{
+    std::vector<double> num(size_t(w) * h * nch, 0.0), pnum(num.size(), 0.0);
+    std::vector<double> den(size_t(w) * h, 0.0), pden(den.size(), 0.0), aden(den.size(), 0.0);
+    for (size_t s = 0; s < rec.size(); s += 2 + nch) {
+        const double dx = rec[s] - 0.5, dy = rec[s + 1] - 0.5;
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i) {
+                if (std::abs(i - dx) > f.xwidth() || std::abs(j - dy) > f.ywidth())
+                    continue;
+                const double wt = f.eval(i - dx, j - dy), wp = std::max(wt, 0.0);
+                const size_t p = size_t(j) * w + i;
+                den[p] += wt, pden[p] += wp, aden[p] += std::abs(wt);
+                for (int c = 0; c < nch; ++c) {
+                    num[p * nch + c] += wt * rec[s + 2 + c];
+                    pnum[p * nch + c] += wp * rec[s + 2 + c];
+                }
+            }
+    }
+    std::vector<double> out(num.size(), 0.0);
+    ratio->assign(den.size(), 1.0);
+    for (size_t p = 0; p < den.size(); ++p) {
+        const double r = aden[p] > 0 ? std::abs(den[p]) / aden[p] : 1.0;
+        (*ratio)[p] = r;
+        double t = 0;
+        if (r < kappa) {
+            const double u = std::min(1.0, (kappa - r) / (kappa / 2));
+            t = u * u * (3 - 2 * u);
+        }
+        for (int c = 0; c < nch; ++c)
+            out[p * nch + c] = (t > 0 ? t * pnum[p * nch + c] / pden[p] : 0.0)
+                               + (t < 1 ? (1 - t) * num[p * nch + c] / den[p] : 0.0);
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST(FilmStable, FollowsItsDefinitionAtOneSamplePerPixel)
+{
+    const int w = 24, h = 20;
+    int64_t total = 0;
+    for (const char* name : kNegativeLobed) {
+        auto f = make(name);
+        auto rec = random_samples(w * h, w, h, 2, 21, [](float x, float, int c) { return c ? 0.3f : 0.1f + x / 24; });
+        int64_t treated = 0;
+        OIIO::ImageBuf img = run_norm(rec, 2, w, h, *f, Normalize::Stable, 0, &treated);
+        std::vector<double> ratio;
+        auto ref = stable_reference(rec, 2, w, h, *f, FilmParams().kappa, &ratio);
+        int64_t want = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const double r = ratio[size_t(y) * w + x];
+                want += r < FilmParams().kappa;
+                if (std::abs(r - FilmParams().kappa) < 1e-3 || r < 1e-3)
+                    continue;  // float sums against double on the edge of a case
+                for (int c = 0; c < 2; ++c) {
+                    const double v = ref[(size_t(y) * w + x) * 2 + c];
+                    ASSERT_NEAR(px(img, x, y, c), v, 2e-3 * std::abs(v) + 1e-4) << name << " " << x << "," << y;
+                }
+            }
+        EXPECT_NEAR(double(treated), double(want), 2.0) << name;
+        total += treated;
+    }
+    EXPECT_GT(total, 20);  // the case arises at 1 spp: the test tests it
+}
+
+TEST(FilmStable, IsPbrtBitForBitWhereWellConditioned)
+{
+    // Jittered 2x2 and 4x4 per pixel, table and exact: no pixel treated,
+    // the image pbrt's.
+    for (const char* name : kNegativeLobed)
+        for (int k : {2, 4})
+            for (int N : {16, 0}) {
+                auto f = make(name);
+                auto rec = jittered(k, 40, 30, f->xwidth(), 5 + k);
+                int64_t treated = -1;
+                OIIO::ImageBuf s = run_norm(rec, 2, 40, 30, *f, Normalize::Stable, N, &treated);
+                OIIO::ImageBuf p = run_norm(rec, 2, 40, 30, *f, Normalize::Pbrt, N);
+                EXPECT_EQ(treated, 0) << name << " " << k * k << " spp, table " << N;
+                expect_same_pixels(s, p);
+            }
+}
+
+TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
+{
+    // Resampling to 24 x 18 from 96 x 72 (4x down) .. 12 x 9 (2x up).
+    std::vector<std::string> filters(std::begin(kFilters), std::end(kFilters));
+    for (const char* o : {"oiio:catmull-rom", "oiio:lanczos3", "oiio:sinc", "oiio:mitchell"})
+        filters.push_back(o);
+    for (const auto& name : filters)
+        for (int sw : {96, 48, 36, 32, 24, 16, 12}) {
+            const int sh = sw * 3 / 4;
+            OIIO::ImageBuf src = make_image(sw, sh, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
+            auto f = make(name);
+            OIIO::ImageBuf out[2];
+            int64_t treated = -1;
+            for (int m = 0; m < 2; ++m) {
+                FilmParams p;
+                p.xres = 24, p.yres = 18;
+                p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
+                Film film;
+                std::string err;
+                ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+                film.add_image(src, 2);
+                out[m] = film.image({"R", "G", "B"}, nullptr, m ? nullptr : &treated);
+            }
+            EXPECT_EQ(treated, 0) << name << " from " << sw;
+            expect_same_pixels(out[0], out[1]);
+        }
+}
+
+TEST(FilmStable, IsContinuousAsASampleMoves)
+{
+    // A 1 x 1 film (the pixel's centre 0.5, 0.5; exact mitchell): a weak
+    // sample near a corner, one on the negative lobe, and a third moving
+    // out along x from the centre through the lobe, so that sum w crosses
+    // 0.  Halving the step halves the stable pixel's largest change from
+    // step to step (it is continuous); pbrt's division jumps whatever the
+    // step.
+    auto f = make("mitchell");
+    auto worst = [&](Normalize m, int steps, int64_t* treated_steps) {
+        double w = 0, last = 0;
+        for (int k = 0; k <= steps; ++k) {
+            const float d = 0.4f + 1.5f * float(k) / steps;
+            const std::vector<float> rec = {0.5f + 0.95f, 0.5f + 0.95f, 0.2f, 0.5f - 1.5f, 0.5f, 0.9f,
+                                            0.5f + d, 0.5f, 0.6f};
+            int64_t treated = 0;
+            const double v = px(run_norm(rec, 1, 1, 1, *f, m, 0, &treated), 0, 0, 0);
+            if (k > 0)
+                w = std::max(w, std::abs(v - last));
+            last = v;
+            if (treated_steps)
+                *treated_steps += treated;
+        }
+        return w;
+    };
+    int64_t treated_steps = 0;
+    const double s1 = worst(Normalize::Stable, 16000, &treated_steps), s2 = worst(Normalize::Stable, 32000, nullptr);
+    const double p1 = worst(Normalize::Pbrt, 16000, nullptr), p2 = worst(Normalize::Pbrt, 32000, nullptr);
+    EXPECT_GT(treated_steps, 40);  // the path goes through treated states
+    EXPECT_LT(s1, 0.02);           // values 0.2 .. 0.9
+    EXPECT_LT(s2, 0.6 * s1);       // and the jump shrinks with the step
+    EXPECT_GT(p1, 1.0);            // pbrt's sum w crossing 0
+    EXPECT_GT(p2, 1.0);
+}
+
+TEST(FilmStable, AlphaAndColourTakeTheSameEstimator)
+{
+    // R equal to A in every sample: the straight results are equal
+    // wherever treated, so premultiplied colour is A^2, consistent.
+    auto f = make("sinc");
+    auto rec = random_samples(16 * 16, 16, 16, 2, 3, [](float x, float y, int) { return hash01(int(x * 7), int(y * 5), 0); });
+    for (size_t s = 0; s < rec.size(); s += 4)
+        rec[s + 3] = rec[s + 2];
+    int64_t treated = 0;
+    OIIO::ImageBuf st = run_norm(rec, 2, 16, 16, *f, Normalize::Stable, 16, &treated, 1, true);
+    OIIO::ImageBuf pre = run_norm(rec, 2, 16, 16, *f, Normalize::Stable, 16, nullptr, 1, false);
+    EXPECT_GT(treated, 0);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) {
+            const float a = std::clamp(px(st, x, y, 0), 0.0f, 1.0f);
+            ASSERT_EQ(std::clamp(px(st, x, y, 0), 0.0f, 1.0f), px(st, x, y, 1)) << x << "," << y;
+            ASSERT_FLOAT_EQ(px(pre, x, y, 0), px(st, x, y, 0) * a) << x << "," << y;
+        }
+}
+
+TEST(FilmStable, KeepsThePositivePartOnlyWhereItCanDiffer)
+{
+    FilmParams p;
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("box"), 3), 16);
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("gaussian"), 3), 16);
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 32);
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("lanczos"), 4), 40);
+    p.normalize = Normalize::Pbrt;
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 16);
+    EXPECT_TRUE(Film::has_negative_lobes(*make("sinc"), 16));
+    EXPECT_FALSE(Film::has_negative_lobes(*make("triangle"), 0));
+}

@@ -1,18 +1,34 @@
 // pbrt's ImageFilm (hdrfilter): samples reconstructed into pixels,
 //   I(x, y) = sum f(x - xi, y - yi) L(xi, yi) / sum f(x - xi, y - yi),
-// with pbrt's filter table, footprint, crop window and sample extent.
+// with pbrt's filter table, footprint, crop window and sample extent; and,
+// by default, a stable normalisation where a negative-lobed filter's weight
+// sum is ill-conditioned (Film::image, docs/samples.md).
 #pragma once
 
 #include "hdrfilm/color.h"
 #include "hdrfilm/filters.h"
+#include "hdrfilm/names.h"
 
 #include <OpenImageIO/imagebuf.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace hdrfilm {
+
+/// How a pixel's weighted sum becomes its value (--normalize).
+enum class Normalize {
+    /// pbrt's sum w L / sum w, except where |sum w| < kappa sum |w| (a
+    /// negative-lobed filter's weights cancelling): there the pixel blends
+    /// towards the filter's positive part, sum w+ L / sum w+ (Film::image).
+    Stable,
+    Pbrt,  ///< pbrt's plain division everywhere
+};
+inline constexpr Name<Normalize> kNormalizeModes[] = {{Normalize::Stable, "stable"},
+                                                     {Normalize::Pbrt, "pbrt"}};
 
 struct FilmParams {
     int xres = 0, yres = 0;
@@ -20,6 +36,10 @@ struct FilmParams {
     int table = 16;                 ///< pbrt's N x N table over a quadrant; 0 = exact
     bool keep_negative = false;     ///< pbrt clamps negative pixels to 0
     bool straight_alpha = false;    ///< pbrt premultiplies by alpha
+    Normalize normalize = Normalize::Stable;
+    /// Stable: a pixel is ill-conditioned where |sum w| < kappa sum |w|
+    /// (chosen by measurement: bench_film's conditioning table, docs/samples.md).
+    double kappa = 0.2;
 };
 
 /// The sample extent a renderer must cover (pbrt-v2's GetSampleExtent):
@@ -57,18 +77,36 @@ public:
     /// The image: sum w L / sum w per pixel; data window the crop, display
     /// window the full resolution.  Channel names as given.  `zero_weight`,
     /// if given, receives the number of pixels whose |sum w| was below the
-    /// threshold (set to 0).
-    OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr) const;
+    /// threshold (set to 0); `stabilized` the number that Normalize::Stable
+    /// treated (blended towards the positive part).
+    ///
+    /// Normalize::Stable ("positive-lobe fallback"): with r = |sum w| / sum |w|
+    /// (1 where every weight is >= 0, near 0 where the lobes cancel),
+    ///   I = (1 - t) sum w L / sum w + t sum w+ L / sum w+,
+    ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2),
+    /// w+ = max(w, 0).  Continuous in the samples; where r >= kappa the
+    /// pixel is computed as Normalize::Pbrt computes it, bit for bit.
+    OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,
+                         int64_t* stabilized = nullptr) const;
     /// The same, the last time: the film's memory is given back as its
     /// rows are converted (peak: the film, not the film and its image), and
     /// the film is empty after (init() starts it again).
-    OIIO::ImageBuf take_image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr);
+    OIIO::ImageBuf take_image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,
+                              int64_t* stabilized = nullptr);
 
     int64_t samples() const { return m_samples; }
     int64_t outside() const { return m_outside; }     ///< footprint misses the film
     int64_t nonfinite() const { return m_nonfinite; } ///< NaN/Inf position or value
     /// |sum w| below this (times the filter's peak) gives a 0 pixel.
     static constexpr double kMinWeight = 1e-6;
+    /// Whether the film keeps the positive part's sums (Normalize::Stable
+    /// and a filter with negative values): 2 (nch + 1) floats per pixel
+    /// instead of nch + 1.
+    bool stable() const { return m_stable; }
+    /// Bytes per pixel of the accumulation for this normalisation and filter.
+    static double bytes_per_pixel(const FilmParams& p, const Filter& f, int nch);
+    /// Whether `f` (as tabulated by `table`, or exactly for 0) has negative values.
+    static bool has_negative_lobes(const Filter& f, int table);
 
 private:
     int bands(int nthreads) const;  // bands of rows, one per thread
@@ -76,7 +114,8 @@ private:
     // `validate`: skip NaN/Inf (add_samples drops and counts them while
     // binning).  add_records picks add_band's instance for the channel count.
     void add_records(const float* rec, size_t n, int yb0, int yb1, bool validate);
-    template<int NCH> void add_band(const float* rec, size_t n, int yb0, int yb1, bool validate);
+    template<int NCH, bool POS>
+    void add_band(const float* rec, size_t n, int yb0, int yb1, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;
@@ -86,16 +125,23 @@ private:
     std::vector<float> m_table;  // N x N, entry (x, y) = f((x+.5) xw/N, (y+.5) yw/N)
     // image(); with `give_back` (take_image), its blocks freed as converted.
     OIIO::ImageBuf make_image(const std::vector<std::string>& names, int64_t* zero_weight,
-                              std::vector<std::vector<float>>* give_back) const;
-    // Per pixel: nch values, then the weight sum; in blocks of kBlockRows rows.
+                              int64_t* stabilized, std::vector<std::vector<float>>* give_back) const;
+    // Per pixel: nch values, then the weight sum; when m_stable, then the
+    // same sums over the positive weights (sum w+ L, sum w+, w+ = max(w, 0)):
+    // m_ps floats a pixel, in blocks of kBlockRows rows.
     static constexpr int kBlockRows = 64;
+    bool m_stable = false;
+    int m_ps = 0;
     std::vector<std::vector<float>> m_acc;
-    float* acc_row(int y) { return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * (m_nch + 1)]; }
-    const float* acc_row(int y) const
-    {
-        return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * (m_nch + 1)];
-    }
+    float* acc_row(int y) { return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * m_ps]; }
+    const float* acc_row(int y) const { return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * m_ps]; }
     int64_t m_samples = 0, m_outside = 0, m_nonfinite = 0;
+    // add_samples' binning buffers, kept from batch to batch; released by
+    // take_image (and init).
+    std::vector<uint32_t> m_key;
+    std::unique_ptr<float[]> m_sorted;
+    size_t m_sorted_size = 0;
+    void release_batch();
 };
 
 /// Parses --crop's "X0,X1,Y0,Y1" (NDC, 0 <= X0 < X1 <= 1, likewise Y)
@@ -121,18 +167,19 @@ public:
     /// if given (image input), travels.  `zero_weight`: see Film::image.
     bool image(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
                const OIIO::ImageSpec* source, int nthreads, std::string& err,
-               int64_t* zero_weight = nullptr) const;
+               int64_t* zero_weight = nullptr, int64_t* stabilized = nullptr) const;
     /// The same for the frame's last image (after its last sample):
     /// Film::take_image, so the film's memory is given back as its image is
     /// made (hdrfilter's peak: about the film, not the film and its image).
     bool take_image(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,
                     const OIIO::ImageSpec* source, int nthreads, std::string& err,
-                    int64_t* zero_weight = nullptr);
+                    int64_t* zero_weight = nullptr, int64_t* stabilized = nullptr);
     /// The warning a frame's samples deserve ("" for none): NaN/Inf
     /// samples, or every sample outside the film.
     std::string warning() const;
-    /// The -v line: samples, skipped ones, the filter and table, empty pixels.
-    std::string summary(int64_t zero_weight) const;
+    /// The -v line: samples, skipped ones, the filter and table, empty
+    /// pixels, the pixels Normalize::Stable treated.
+    std::string summary(int64_t zero_weight, int64_t stabilized = 0) const;
 
 private:
     bool finish(OIIO::ImageBuf& out, const ColorConfig& cfg, const std::string& to,

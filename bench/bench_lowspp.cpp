@@ -1,0 +1,269 @@
+// hdrfilter at low sample counts (docs/samples.md, "Low sample counts"):
+// negative-lobed filters against a known answer, --normalize stable
+// against pbrt.  Three scenes on a 256 x 256 film, their samples covering
+// the film's sample extent (as a renderer following --extent does):
+//   gradient  L = 0.1 + 0.9 x / 256
+//   checker   squares of 16 pixels, 0.1 and 1.0
+//   sun       the gradient with a disc of radius 2 and L = 10^4 at (128.3, 128.7)
+// The answer a pixel should converge to: the gradient at the pixel's centre
+// (a linear function under a symmetric filter); for the sun, the gradient,
+// at pixels whose footprint cannot reach the disc.  For the checker, the
+// range of the scene over the pixel's footprint, [lo, hi] (its square's
+// value inside a square, [0.1, 1] across an edge): the error is how far
+// the pixel falls outside it, relative to the bound it passes, (lo - I) / lo
+// or (I - hi) / hi -- a firefly or a hole, not the blur an edge gets (at an
+// edge even gaussian is off its converged value by more than 50 % at 1 spp:
+// which side the few samples fall on decides).
+//   bench_lowspp kappa                   where kappa puts the line (treated pixels, errors)
+//   bench_lowspp stream SCENE SPP random|jittered FILTER [SEED] > stream
+//   bench_lowspp error SCENE FILTER IMAGE   median, 99.9th pct, max relative error, pixels > 0.5
+#include "hdrfilm/film.h"
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace hdrfilm;
+
+static const int W = 256, H = 256;
+
+static std::unique_ptr<Filter> make_filter(const std::string& name)
+{
+    FilterParams fp;
+    fp.name = name;
+    std::string err;
+    auto f = Filter::create(fp, err);
+    if (!f) {
+        std::fprintf(stderr, "bench_lowspp: %s\n", err.c_str());
+        std::exit(2);
+    }
+    return f;
+}
+
+static double gradient(double x) { return 0.1 + 0.9 * x / W; }
+static int square(double v) { return int(std::floor(v / 16)) & 1; }
+static bool in_sun(double x, double y) { return std::hypot(x - 128.3, y - 128.7) <= 2; }
+
+static float radiance(const std::string& scene, double x, double y)
+{
+    if (scene == "checker")
+        return square(x) == square(y) ? 1.0f : 0.1f;
+    if (scene == "sun" && in_sun(x, y))
+        return 1e4f;
+    return float(gradient(x));
+}
+
+struct Reference {
+    std::vector<double> lo, hi;  // lo < 0: not scored
+};
+
+static Reference reference(const std::string& scene, const Filter& f)
+{
+    Reference r;
+    r.lo.assign(size_t(W) * H, -1), r.hi.assign(size_t(W) * H, -1);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            double v = gradient(i + 0.5);
+            const double cx = i + 0.5, cy = j + 0.5, R = std::max(f.xwidth(), f.ywidth());
+            if (scene == "checker") {
+                const bool inside = int(std::floor((cx - R) / 16)) == int(std::floor((cx + R) / 16))
+                                    && int(std::floor((cy - R) / 16)) == int(std::floor((cy + R) / 16));
+                const double L = radiance(scene, cx, cy);
+                r.lo[size_t(j) * W + i] = inside ? L : 0.1, r.hi[size_t(j) * W + i] = inside ? L : 1.0;
+                continue;
+            } else if (scene == "sun") {
+                // The footprint is the square within the radius of the pixel's
+                // centre: it misses the disc when farther than radius + 2.
+                const double cheb = std::max(std::abs(i + 0.5 - 128.3), std::abs(j + 0.5 - 128.7));
+                if (!(cheb - std::max(f.xwidth(), f.ywidth()) > 2 + 1e-9))
+                    v = -1;
+            }
+            r.lo[size_t(j) * W + i] = r.hi[size_t(j) * W + i] = v;
+        }
+    return r;
+}
+
+// Records x y R G B (the value in each channel) over the film's sample extent.
+static std::vector<float> samples(const std::string& scene, double spp, bool jittered, const Filter& f,
+                                  unsigned seed)
+{
+    FilmParams p;
+    p.xres = W, p.yres = H;
+    Film film;
+    std::string err;
+    film.init(p, f, 3, -1, err);
+    const SampleExtent e = film.sample_extent();
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> rec;
+    auto add = [&](float x, float y) {
+        const float L = radiance(scene, x, y);
+        rec.insert(rec.end(), {x, y, L, L, L});
+    };
+    if (jittered) {  // sqrt(spp) x sqrt(spp) strata per pixel
+        const int k = std::max(1, int(std::lround(std::sqrt(spp))));
+        for (int y = e.y0; y < e.y1; ++y)
+            for (int x = e.x0; x < e.x1; ++x)
+                for (int b = 0; b < k; ++b)
+                    for (int a = 0; a < k; ++a)
+                        add(x + (a + u(rng)) / k, y + (b + u(rng)) / k);
+    } else {
+        const size_t n = size_t(std::llround(spp * double(e.x1 - e.x0) * (e.y1 - e.y0)));
+        for (size_t i = 0; i < n; ++i) {
+            const float x = e.x0 + u(rng) * (e.x1 - e.x0), y = e.y0 + u(rng) * (e.y1 - e.y0);
+            add(x, y);
+        }
+    }
+    return rec;
+}
+
+struct Stats {
+    double median = 0, p999 = 0, max = 0;
+    int64_t over = 0;  // pixels with relative error > 0.5
+};
+
+static Stats error_of(const float* img, int stride, const Reference& ref)
+{
+    std::vector<double> e;
+    Stats s;
+    for (size_t i = 0; i < ref.lo.size(); ++i) {
+        if (ref.lo[i] < 0)
+            continue;
+        const double v = img[i * stride];
+        const double d = v < ref.lo[i] ? (ref.lo[i] - v) / ref.lo[i] : v > ref.hi[i] ? (v - ref.hi[i]) / ref.hi[i] : 0.0;
+        e.push_back(std::isfinite(d) ? d : 1e30);
+        s.over += e.back() > 0.5;
+    }
+    std::sort(e.begin(), e.end());
+    s.median = e[e.size() / 2];
+    s.p999 = e[std::min(e.size() - 1, size_t(0.999 * e.size()))];
+    s.max = e.back();
+    return s;
+}
+
+static OIIO::ImageBuf film_image(const std::vector<float>& rec, const Filter& f, FilmParams p,
+                                 int64_t* treated)
+{
+    p.xres = W, p.yres = H;
+    Film film;
+    std::string err;
+    film.init(p, f, 3, -1, err);
+    film.add_samples(rec.data(), rec.size() / 5, 1);
+    return film.image({"R", "G", "B"}, nullptr, treated);
+}
+
+// Where kappa puts the line: pixels it treats in the patterns that must
+// stay pbrt's (jittered 4 and 16 spp, image-mode resampling by several
+// factors), against the worst error it leaves at 1 and 2 random spp.
+static int kappa_table()
+{
+    const double kappas[] = {0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4};
+    const char* filters[] = {"mitchell", "sinc", "lanczos"};
+    const char* scored[] = {"gaussian", "mitchell", "sinc", "lanczos"};
+    std::printf("pixels treated (of %d), by kappa; table 16\n", W * H);
+    std::printf("%-34s", "pattern");
+    for (double k : kappas)
+        std::printf(" %7g", k);
+    std::printf("\n");
+    for (const char* fn : filters) {
+        auto f = make_filter(fn);
+        for (int spp : {4, 16}) {
+            auto rec = samples("gradient", spp, true, *f, 7);
+            std::printf("%-34s", (std::string(fn) + ", jittered " + std::to_string(spp) + " spp").c_str());
+            for (double k : kappas) {
+                FilmParams p;
+                p.kappa = k;
+                int64_t t = 0;
+                film_image(rec, *f, p, &t);
+                std::printf(" %7lld", (long long)t);
+            }
+            std::printf("\n");
+        }
+        // Image mode: a src x src image resampled to 256 x 256, each pixel a
+        // sample at its centre.
+        for (int src : {1024, 512, 384, 341, 256, 192, 171, 128, 100, 85, 64}) {
+            std::vector<float> img(size_t(src) * src * 3);
+            for (int j = 0; j < src; ++j)
+                for (int i = 0; i < src; ++i)
+                    for (int c = 0; c < 3; ++c)
+                        img[(size_t(j) * src + i) * 3 + c] = float(gradient((i + 0.5) * W / src));
+            std::printf("%-34s", (std::string(fn) + ", image " + std::to_string(src) + " -> 256").c_str());
+            for (double k : kappas) {
+                FilmParams p;
+                p.kappa = k, p.xres = W, p.yres = H;
+                Film film;
+                std::string err;
+                film.init(p, *f, 3, -1, err);
+                film.add_image(img.data(), src, src, double(W) / src, double(H) / src, 1);
+                int64_t t = 0;
+                film.image({"R", "G", "B"}, nullptr, &t);
+                std::printf(" %7lld", (long long)t);
+            }
+            std::printf("\n");
+        }
+    }
+    std::printf("\nmax relative error (random positions; pbrt's division at the right)\n");
+    std::printf("%-34s", "scene, filter, spp");
+    for (double k : kappas)
+        std::printf(" %7g", k);
+    std::printf(" %7s\n", "pbrt");
+    for (const char* scene : {"gradient", "checker", "sun"})
+        for (const char* fn : scored) {
+            auto f = make_filter(fn);
+            const Reference ref = reference(scene, *f);
+            for (int spp : {1, 2}) {
+                auto rec = samples(scene, spp, false, *f, 11 + spp);
+                std::printf("%-34s", (std::string(scene) + ", " + fn + ", " + std::to_string(spp)).c_str());
+                for (double k : kappas) {
+                    FilmParams p;
+                    p.kappa = k;
+                    OIIO::ImageBuf img = film_image(rec, *f, p, nullptr);
+                    std::printf(" %7.3g", error_of(static_cast<const float*>(img.localpixels()), 3, ref).max);
+                }
+                FilmParams p;
+                p.normalize = Normalize::Pbrt;
+                OIIO::ImageBuf img = film_image(rec, *f, p, nullptr);
+                std::printf(" %7.3g\n", error_of(static_cast<const float*>(img.localpixels()), 3, ref).max);
+            }
+        }
+    return 0;
+}
+
+int main(int argc, char** argv)
+{
+    const std::string cmd = argc > 1 ? argv[1] : "";
+    if (cmd == "kappa")
+        return kappa_table();
+    if (cmd == "stream" && argc >= 6) {
+        auto f = make_filter(argv[5]);
+        auto rec = samples(argv[2], std::atof(argv[3]), !std::strcmp(argv[4], "jittered"), *f,
+                           argc > 6 ? unsigned(std::atoi(argv[6])) : 1);
+        std::printf("HDRSAMPLES 1\nresolution %d %d\nchannels R G B\nformat binary\nsamples %zu\nend\n", W,
+                    H, rec.size() / 5);
+        std::fwrite(rec.data(), sizeof(float), rec.size(), stdout);  // little-endian on x86 and ARM
+        return std::fflush(stdout) == 0 ? 0 : 1;
+    }
+    if (cmd == "error" && argc == 5) {
+        auto f = make_filter(argv[3]);
+        OIIO::ImageBuf img(argv[4]);
+        if (!img.read(0, 0, true, OIIO::TypeFloat) || img.spec().width != W || img.spec().height != H) {
+            std::fprintf(stderr, "bench_lowspp: %s: not a %dx%d image\n", argv[4], W, H);
+            return 1;
+        }
+        const Stats s = error_of(static_cast<const float*>(img.localpixels()), img.nchannels(),
+                                 reference(argv[2], *f));
+        std::printf("%.2g %.2g %.3g %lld\n", s.median, s.p999, s.max, (long long)s.over);
+        return 0;
+    }
+    std::fprintf(stderr, "usage: bench_lowspp kappa | stream SCENE SPP random|jittered FILTER [SEED] | "
+                         "error SCENE FILTER IMAGE\n");
+    return 2;
+}

@@ -19,7 +19,8 @@
 using namespace hdrfilm;
 
 static const int W = 1920, H = 1080;
-static const int kThreads = std::getenv("BENCH_THREADS") ? std::atoi(std::getenv("BENCH_THREADS")) : 2;
+// The stable-against-pbrt table's threads (BENCH_THREADS, default 2).
+static const int kThreads = std::getenv("BENCH_THREADS") ? std::max(1, std::atoi(std::getenv("BENCH_THREADS"))) : 2;
 
 static double run(const std::vector<float>& rec, size_t n, const Filter& f, int table, int threads,
                   OIIO::ImageBuf* out = nullptr, Normalize norm = Normalize::Stable)
@@ -71,7 +72,8 @@ int main(int argc, char** argv)
     }
     // Stable against pbrt, alternated (the machine is shared): RUNS pairs,
     // the median of the ratios.
-    std::printf("\n--normalize stable against pbrt (table 16, 2 threads; 5 alternating pairs, median)\n");
+    std::printf("\n--normalize stable against pbrt (table 16, %d thread%s, BENCH_THREADS; 5 alternating pairs, median)\n",
+                kThreads, kThreads == 1 ? "" : "s");
     std::printf("%-10s %12s %12s %12s %14s\n", "filter", "pbrt M/s", "stable M/s", "ratio", "film B/pixel");
     for (const char* name : {"box", "mitchell", "sinc", "lanczos"}) {
         FilterParams fp;

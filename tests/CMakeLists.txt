@@ -23,6 +23,9 @@ add_test(NAME cli_scale
 add_test(NAME cli_samples
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_samples.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_lowspp
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_lowspp.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
 add_test(NAME ocio_config_valid
          COMMAND bash -c "out=$(ociocheck --iconfig '${PROJECT_SOURCE_DIR}/ocio/config.ocio' 2>&1) && echo \"$out\" | tail -3 && echo \"$out\" | grep -q '^passed' && ! echo \"$out\" | grep -q ERROR")
 add_test(NAME install_and_find_package

@@ -438,9 +438,10 @@ std::string default_compression(const std::string& format, bool to_stream, TypeD
     if (format == "tiff")
         return kDefaultTiffCompression;
     if (format == "png")
-        // zlib level 1 (docs/formats.md): the fastest level, for a file
-        // about 10% larger than level 6.
-        return "zip:1";
+        // zlib's Z_RLE strategy after the "sub" filter (docs/formats.md):
+        // on the shared HDRIs' frames, dithered or not, files smaller than
+        // level 3's in level 1's time.
+        return "rle";
     return "";
 }
 

@@ -349,7 +349,7 @@ TEST(WriteOptions, DefaultCompressions)
     EXPECT_EQ(default_compression("exr", false), "none");  // float files
     EXPECT_EQ(default_compression("exr", false, OIIO::TypeHalf), "piz");
     EXPECT_EQ(default_compression("tiff", false), kDefaultTiffCompression);
-    EXPECT_EQ(default_compression("png", false), "zip:1");
+    EXPECT_EQ(default_compression("png", false), "rle");
     EXPECT_EQ(default_compression("dpx", false), "");
 }
 

@@ -526,8 +526,7 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
     }
     const std::string fake = std::string("stdin.")
                              + extension_for(fmt == "openexr" ? "exr" : fmt);
-    if ((fmt == "tiff" && !check_tiff_extent(proxy, err))
-        || (fmt == "png" && !check_png_extent(proxy, err)))
+    if (!check_extent(fmt, proxy, err))
         return false;
     LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, fake, &proxy, err);
@@ -613,9 +612,9 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
-    if (fmt == "tiff" || fmt == "png") {
+    if (fmt == "tiff" || fmt == "png" || fmt == "openexr") {
         Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
-        if (!(fmt == "tiff" ? check_tiff_extent(file, err) : check_png_extent(file, err)))
+        if (!check_extent(fmt, file, err))
             return false;
     }
     LibpngStderr quiet(fmt == "png");

@@ -21,6 +21,21 @@ bool check_tiff_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 /// refuses the file first ("truncated PNG file ...").
 bool check_png_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 
+/// OpenEXR: the header's attributes, every part's chunk offset table and
+/// every chunk (its leader and its data) lie inside the input; a corrupt
+/// one is refused ("damaged OpenEXR offset table ...", "truncated OpenEXR
+/// file ...").  OIIO 2.4.7's OpenEXR reader gives OpenEXRCore the proxy's
+/// position (0), not its size, as the file's size, so none of the core
+/// library's checks against the file size apply: an offset of 2^64 - 1 in
+/// the table becomes a read at -1, which IOMemReader::pread does not bound
+/// (a heap overflow), and an attribute claiming 1.7 GB is allocated before
+/// the read fails.  Multi-part and deep files are walked too.
+bool check_exr_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
+
+/// The check above for `format` (detect_format()'s name: "tiff", "png",
+/// "openexr"); true for the others.
+bool check_extent(const std::string& format, OIIO::Filesystem::IOProxy& in, std::string& err);
+
 /// While alive, whatever is written on stderr (fd 2) goes to a memory file;
 /// on destruction stderr is restored and what was written meanwhile is
 /// passed on, except libpng's own "libpng error: ..." / "libpng warning:"

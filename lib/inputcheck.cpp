@@ -446,6 +446,15 @@ bool check_exr_extent(IOProxy& in, std::string& err)
                 }
             raw = sat_mul(sat_mul(p.bytes_per_pixel, std::min(p.tile_w, p.width)),
                           std::min(p.tile_h, p.height));
+            // OpenEXR's readers allocate whole tiles, also where a tile
+            // reaches past the data window: a 745-byte 16x12 file with
+            // 16000x16000 tiles took 3.1 GB.  A tile may outgrow the
+            // image, but not past 64 MiB and twice the image's own size.
+            const uint64_t tile = sat_mul(sat_mul(p.bytes_per_pixel, p.tile_w), p.tile_h);
+            const uint64_t image = sat_mul(sat_mul(p.bytes_per_pixel, p.width), p.height);
+            if (tile > std::max<uint64_t>(uint64_t(64) << 20, sat_mul(image, 2)))
+                return fail(format("OpenEXR header: tiles of {}x{} pixels for a {}x{} image",
+                                   p.tile_w, p.tile_h, p.width, p.height));
         }
         if (!p.deep)
             p.max_chunk = sat_add(sat_mul(raw, 2), 4096);

@@ -1,10 +1,15 @@
 // Runs a fuzz target's LLVMFuzzerTestOneInput on files, as libFuzzer would
 // replay them: every file named, and every file in every folder named
 // (sorted).  The corpus and each regression input become a ctest test of
-// the ordinary (and the sanitizer) build without libFuzzer.
+// the ordinary (and the sanitizer) build without libFuzzer.  As libFuzzer's
+// -rss_limit_mb in `make fuzz`, an input after which the peak memory is
+// over HDRFILM_REPLAY_RSS_MB (default 1024) is a finding.
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -31,11 +36,20 @@ int main(int argc, char** argv)
         }
     }
     std::sort(files.begin(), files.end());
+    const char* limit_env = std::getenv("HDRFILM_REPLAY_RSS_MB");
+    const long limit_mb = limit_env ? std::atol(limit_env) : 1024;
     for (const auto& f : files) {
         std::ifstream in(f, std::ios::binary);
         std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                    std::istreambuf_iterator<char>());
         LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+        rusage use{};
+        getrusage(RUSAGE_SELF, &use);  // ru_maxrss: the peak, in KiB
+        if (use.ru_maxrss / 1024 > limit_mb) {
+            std::fprintf(stderr, "replay: %s: peak memory %ld MiB, over %ld MiB\n",
+                         f.c_str(), long(use.ru_maxrss / 1024), limit_mb);
+            return 1;
+        }
     }
     std::printf("replay: %zu inputs, no finding\n", files.size());
     return files.empty() ? 1 : 0;

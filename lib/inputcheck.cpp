@@ -413,6 +413,11 @@ bool check_exr_extent(IOProxy& in, std::string& err)
                 return fail(format("OpenEXR header has no '{}' attribute", attr));
         if (p.tiled && !p.have_tiles)
             return fail("tiled OpenEXR header has no 'tiles' attribute");
+        // OpenEXRCore 3.1 counts the chunks of any part with a 'tiles'
+        // attribute as tiles but reads a scanline part by lines per chunk,
+        // which it then leaves 0: OIIO 2.4.7 divides by it (SIGFPE).
+        if (!p.tiled && p.have_tiles)
+            return fail("OpenEXR header: a scanline image with a 'tiles' attribute");
         if (p.win[2] < p.win[0] || p.win[3] < p.win[1])
             return fail(format("OpenEXR data window [{} {} {} {}] is empty", p.win[0], p.win[1],
                                p.win[2], p.win[3]));

@@ -257,13 +257,18 @@ bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string
     }
     frames.reserve(size_t(total));
     for (const Range& r : ranges) {
+        // By the step; a complement ("y") one by one, which picks at least
+        // half of its range (none when the step is 1), so every loop stays
+        // within 2 kMaxFrames turns ("21-1952991100x3302" walked 2e9 before).
         const int64_t dir = r.step > 0 ? 1 : -1, every = std::abs(int64_t(r.step));
-        for (int64_t i = r.first;; i += dir) {
-            if (((std::abs(i - r.first) % every) == 0) != r.complement)
-                frames.push_back(int(i));
-            if (i == r.last)
-                break;
-        }
+        const int64_t n = std::abs(int64_t(r.last) - r.first) + 1;
+        if (!r.complement)
+            for (int64_t k = 0; k < n; k += every)
+                frames.push_back(int(r.first + dir * k));
+        else if (every > 1)
+            for (int64_t k = 0; k < n; ++k)
+                if (k % every != 0)
+                    frames.push_back(int(r.first + dir * k));
     }
     return true;
 }

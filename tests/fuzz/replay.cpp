@@ -2,11 +2,13 @@
 // replay them: every file named, and every file in every folder named
 // (sorted).  The corpus and each regression input become a ctest test of
 // the ordinary (and the sanitizer) build without libFuzzer.  As libFuzzer's
-// -rss_limit_mb in `make fuzz`, an input after which the peak memory is
-// over HDRFILM_REPLAY_RSS_MB (default 1024) is a finding.
+// -rss_limit_mb and -timeout in `make fuzz`, an input after which the peak
+// memory is over HDRFILM_REPLAY_RSS_MB (default 1024), or that takes over
+// 10 s, is a finding.
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -42,7 +44,14 @@ int main(int argc, char** argv)
         std::ifstream in(f, std::ios::binary);
         std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                    std::istreambuf_iterator<char>());
+        const auto t0 = std::chrono::steady_clock::now();
         LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+        const double seconds
+            = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (seconds > 10) {
+            std::fprintf(stderr, "replay: %s: took %.1f s, over 10 s (a hang)\n", f.c_str(), seconds);
+            return 1;
+        }
         rusage use{};
         getrusage(RUSAGE_SELF, &use);  // ru_maxrss: the peak, in KiB
         if (use.ru_maxrss / 1024 > limit_mb) {

@@ -24,7 +24,7 @@ mkdir -p "$O"
 # WANT: the exit code wanted (1 or 2), or "sig:N" (killed by signal N, or
 # exit 1).  HAD: OUT held $T/ref before.
 judge() {
-    local tool=$1 what=$2 want=$3 rc=$4 errf=$5 out=$6 had=$7
+    local tool=$1 what=$2 want=$3 rc=$4 errf=$5 out=$6 had=$7 pat=${8:-}
     local lines; lines=$(grep -c . "$errf")
     tried=$((tried + 1))
     # A crash: a signal we did not send, a sanitizer's exit (86), a timeout.
@@ -35,9 +35,10 @@ judge() {
         if [ "$rc" -ne $((128 + ${want#sig:})) ] && { [ "$rc" -ne 1 ] || [ "$lines" -ne 1 ]; }; then
             wrong=$((wrong + 1)); echo "FAIL: $tool, $what: exit $rc, $lines lines: $(cat "$errf")" >&2
         fi
-    elif [ "$rc" -ne "$want" ] || [ "$lines" -ne 1 ] || ! grep -q "^$tool: " "$errf"; then
+    elif [ "$rc" -ne "$want" ] || [ "$lines" -ne 1 ] || ! grep -q "^$tool: " "$errf" \
+         || { [ -n "$pat" ] && ! grep -qE -- "$pat" "$errf"; }; then
         wrong=$((wrong + 1))
-        echo "FAIL: $tool, $what: exit $rc (want $want), $lines stderr lines: $(head -c 600 "$errf")" >&2
+        echo "FAIL: $tool, $what: exit $rc (want $want${pat:+, /$pat/}), $lines stderr lines: $(head -c 600 "$errf")" >&2
     fi
     # No partial file: the output as it was, and no temporary left beside it.
     local dir; dir=$(dirname "$out")
@@ -51,22 +52,23 @@ judge() {
     [ -d "$O" ] && rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
 }
 
-# attempt TOOL WHAT WANT OUT COMMAND: runs COMMAND (bash, stdout to
-# /dev/null unless it says otherwise); every second attempt finds an
-# existing OUT that must survive.
+# attempt TOOL WHAT WANT OUT COMMAND [PATTERN]: runs COMMAND (bash, stdout
+# to /dev/null unless it says otherwise); every second attempt finds an
+# existing OUT that must survive.  PATTERN: what the error line must say.
 attempt() {
-    local tool=$1 what=$2 want=$3 out=$4 cmd=$5 had=0
+    local tool=$1 what=$2 want=$3 out=$4 cmd=$5 pat=${6:-} had=0
     if [ $((tried % 2)) -eq 1 ] && [ -d "$(dirname "$out")" ] && [ "$out" != /dev/full ]; then
         printf 'precious output %d\n' "$tried" > "$T/ref"
         cp "$T/ref" "$out" 2>/dev/null && had=1
     fi
     timeout -s KILL 120 bash -c "$cmd" > /dev/null 2> "$T/err"
-    judge "$tool" "$what" "$want" $? "$T/err" "$out" "$had"
+    judge "$tool" "$what" "$want" $? "$T/err" "$out" "$had" "$pat"
 }
 
 # --- the inputs -------------------------------------------------------------
 oiiotool "$SRC/data/courtyard.exr" --resize 64x32 -d float -o "$T/in.exr"
 oiiotool "$T/in.exr" -o "$T/in.hdr"
+oiiotool "$T/in.exr" --tile 16 16 -o "$T/in-tiled.exr"
 oiiotool "$T/in.exr" -d float -o "$T/in.tif"
 oiiotool "$T/in.exr" -d uint8 -o "$T/in.png"
 hdrgamma --to lin_rec709 --format pfm "$T/in.exr" > "$T/in.pfm"
@@ -115,6 +117,41 @@ big = (1 << 31) - 1
 w("huge.png", b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", big, big, 8, 2, 0, 0, 0))
    + chunk(b"IDAT", zlib.compress(bytes(4096))) + chunk(b"IEND", b""))
 w("huge.samples", b"HDRSAMPLES 1\nresolution 2147483647 2147483647\nchannels R G B\nend\n0.5 0.5 1 1 1\n")
+# EXRs whose offset table, chunks or header lie about the bytes present
+# (docs/reliability.md: OIIO 2.4.7's reader does not bound them).  The
+# header ends at the first empty attribute name; the offset table follows.
+def header_end(d):
+    p = 8
+    while d[p] != 0:
+        for _ in range(2):
+            p = d.index(b"\0", p) + 1
+        p += 4 + struct.unpack_from("<i", d, p)[0]
+    return p + 1
+def chunks(d, p, n):
+    return [struct.unpack_from("<Q", d, p + 8 * i)[0] for i in range(n)]
+for name in ("in", "in-tiled"):
+    d = open(f"{t}/{name}.exr", "rb").read()
+    p = header_end(d)
+    n = (struct.unpack_from("<Q", d, p)[0] - p) // 8  # the first chunk follows the table
+    offs = chunks(d, p, n)
+    assert n >= 1 and min(offs) == p + 8 * n and max(offs) < len(d), (name, offs)
+    leader = 8 if name == "in" else 20
+    def put(at, fmt, v, src=d):
+        b = bytearray(src); struct.pack_into(fmt, b, at, v); return bytes(b)
+    w(f"{name}-offset-minus-one.exr", put(p + 8 * (n - 1), "<Q", (1 << 64) - 1))
+    w(f"{name}-offset-past-end.exr", put(p + 8 * (n - 1), "<Q", len(d) + 4096))
+    w(f"{name}-offset-in-table.exr", put(p, "<Q", p))
+    w(f"{name}-chunk-size-past-end.exr", put(offs[-1] + leader - 4, "<i", len(d)))
+    w(f"{name}-cut-in-table.exr", d[:p + 8 * n - 3])
+# A 'Software' string attribute claiming 1.7 GB in a file of a few KB.
+d = open(f"{t}/in.exr", "rb").read()
+p = d.index(b"Software\0string\0") + len(b"Software\0string\0")
+b = bytearray(d); struct.pack_into("<i", b, p, 1728053349); w("in-attribute-1.7GB.exr", bytes(b))
+# Tiles of 16000 x 16000 pixels for the 64x32 image: OpenEXR allocates whole
+# tiles (3.1 GB for a 16x12 image; tests/fuzz/regressions/image).
+d = open(f"{t}/in-tiled.exr", "rb").read()
+p = d.index(b"tiles\0tiledesc\0") + len(b"tiles\0tiledesc\0") + 4
+b = bytearray(d); struct.pack_into("<II", b, p, 16000, 16000); w("huge-tiles.exr", bytes(b))
 PY
 mkdir "$T/a-folder"
 formats="exr hdr pfm tif png"
@@ -142,6 +179,21 @@ for tool in $tools; do
     for f in $fmts; do
         attempt "$tool" "2^31 x 2^31 $f" 1 "$O/o.$x" "$tool '$T/huge.$f' -o '$O/o.$x'"
     done
+    # EXRs whose chunk offsets, chunk sizes or attributes point past the
+    # bytes present, named and on standard input: refused before OIIO
+    # reads them (lib/inputcheck.cpp; lib/framestream.cpp for a stream).
+    for f in "$T"/in-offset-*.exr "$T"/in-tiled-*.exr "$T"/in-chunk-*.exr "$T"/in-cut-in-table.exr \
+             "$T"/in-attribute-1.7GB.exr; do
+        b=$(basename "$f" .exr)
+        attempt "$tool" "$b (file)" 1 "$O/o.$x" "$tool '$f' -o '$O/o.$x'" \
+            "(damaged|truncated) OpenEXR (file|offset table)"
+        attempt "$tool" "$b (stdin)" 1 "$O/o.$x" "$tool - -o '$O/o.$x' < '$f'" \
+            "(damaged|truncated) OpenEXR (file|offset table)|OpenEXR header over"
+    done
+    attempt "$tool" "16000x16000 tiles (file)" 1 "$O/o.$x" "$tool '$T/huge-tiles.exr' -o '$O/o.$x'" \
+        "OpenEXR header: tiles of 16000x16000 pixels for a 64x32 image"
+    attempt "$tool" "16000x16000 tiles (stdin)" 1 "$O/o.$x" "$tool - -o '$O/o.$x' < '$T/huge-tiles.exr'" \
+        "OpenEXR header: tiles of 16000x16000 pixels for a 64x32 image"
     # A folder as input.
     attempt "$tool" "a folder as input" 1 "$O/o.$x" "$tool '$T/a-folder' -o '$O/o.$x'"
     # An output in a folder that does not exist, or cannot be written (as
@@ -172,12 +224,14 @@ for tool in $tools; do
         if [ $((tried % 2)) -eq 1 ]; then printf 'precious output %d\n' "$tried" > "$T/ref"; cp "$T/ref" "$out"; had=1; fi
         "$tool" "$T/big.exr" -o "$out" 2> "$T/err" &
         pid=$!
-        for i in $(seq 4000); do
-            ls -A "$O" | grep -q '^\.' && break
-            kill -0 "$pid" 2>/dev/null || break
-            sleep 0.005
+        # Polled without a fork (the file lives for a few tens of ms): up
+        # to 60 s, while the tool runs.
+        seen=0 until=$(( ${EPOCHREALTIME/./} + 60000000 ))
+        while [ "${EPOCHREALTIME/./}" -lt "$until" ] && kill -0 "$pid" 2>/dev/null; do
+            for f in "$O"/.[!.]*; do [ -e "$f" ] && seen=1; done
+            [ "$seen" = 1 ] && break
         done
-        if ! ls -A "$O" | grep -q '^\.'; then
+        if [ "$seen" = 0 ]; then
             wait "$pid"; wrong=$((wrong + 1)); tried=$((tried + 1))
             echo "FAIL: $tool, SIG$1: never saw the temporary file to interrupt" >&2
             rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null

@@ -90,23 +90,75 @@ bool check_tiff_extent(IOProxy& in, std::string& err)
     if (!t.read(ifd + count_bytes, dir.data(), dir.size()))
         return true;
     std::vector<uint64_t> offsets, counts;
-    bool have_offsets = false, have_counts = false;
+    bool have_offsets = false, have_counts = false, tiled = false;
+    // The fields an uncompressed block's size follows from (TIFF 6.0,
+    // sections 3, 8 and 15), with the standard's defaults where absent.
+    uint64_t width = 0, height = 0, bits = 1, compression = 1, spp = 1, rows_per_strip = 0,
+             planar = 1, tile_w = 0, tile_h = 0;
     for (uint64_t i = 0; i < entries; ++i) {
         const unsigned char* e = dir.data() + i * entry_bytes;
         const int tag = int(t.uint(e, 2));
-        if (tag == 273 || tag == 324)  // StripOffsets, TileOffsets
+        std::vector<uint64_t> v;
+        if (tag == 273 || tag == 324) {  // StripOffsets, TileOffsets
             have_offsets = t.values(e, offsets);
-        else if (tag == 279 || tag == 325)  // StripByteCounts, TileByteCounts
+            tiled = tag == 324;
+        } else if (tag == 279 || tag == 325) {  // StripByteCounts, TileByteCounts
             have_counts = t.values(e, counts);
+        } else if (t.values(e, v)) {
+            uint64_t* field = tag == 256   ? &width
+                              : tag == 257 ? &height
+                              : tag == 258 ? &bits  // per sample: the first
+                              : tag == 259 ? &compression
+                              : tag == 277 ? &spp
+                              : tag == 278 ? &rows_per_strip
+                              : tag == 284 ? &planar
+                              : tag == 322 ? &tile_w
+                              : tag == 323 ? &tile_h
+                                           : nullptr;
+            if (field)
+                *field = v[0];
+        }
     }
-    if (!have_offsets || !have_counts || offsets.size() != counts.size())
+    if (!have_offsets || !have_counts)
         return true;  // the decoder's to judge
+    if (offsets.size() != counts.size()) {
+        err = "damaged TIFF file (" + std::to_string(offsets.size()) + " block offsets but "
+              + std::to_string(counts.size()) + " block sizes)";
+        return false;
+    }
     for (size_t i = 0; i < offsets.size(); ++i)
         if (offsets[i] > t.size || counts[i] > t.size - offsets[i]) {
             err = "truncated TIFF file (block " + std::to_string(i + 1) + " of "
                   + std::to_string(offsets.size()) + " ends past the end of the file)";
             return false;
         }
+    // An uncompressed block holds all its rows: a shorter one would be read
+    // as black (OIIO 2.4 fills what libtiff could not read), after
+    // allocating the whole image the header claims.
+    if (compression == 1 && width > 0 && height > 0 && bits > 0 && bits <= 64 && spp > 0
+        && spp <= 65535 && width <= (uint64_t(1) << 32) && height <= (uint64_t(1) << 32)) {
+        const uint64_t per_px = planar == 2 ? 1 : spp;  // samples of a block's pixel
+        for (size_t i = 0; i < counts.size(); ++i) {
+            uint64_t need;
+            if (tiled) {
+                if (tile_w == 0 || tile_h == 0 || tile_w > (1u << 20) || tile_h > (1u << 20))
+                    break;
+                need = (tile_w * per_px * bits + 7) / 8 * tile_h;
+            } else {
+                const uint64_t rps = rows_per_strip == 0 || rows_per_strip > height ? height : rows_per_strip;
+                const uint64_t strips = (height + rps - 1) / rps;
+                const uint64_t k = i % strips;  // the strip within its plane
+                const uint64_t rows = std::min(rps, height - k * rps);
+                need = (width * per_px * bits + 7) / 8 * rows;
+            }
+            if (counts[i] < need) {
+                err = "truncated TIFF file (block " + std::to_string(i + 1) + " of "
+                      + std::to_string(counts.size()) + " holds " + std::to_string(counts[i])
+                      + " bytes, its pixels need " + std::to_string(need) + ")";
+                return false;
+            }
+        }
+    }
     return true;
 }
 

@@ -251,6 +251,50 @@ TEST(Read, BadDataGivesOneLineErrors)
     EXPECT_EQ(err.find('\n'), std::string::npos) << err;
 }
 
+// An uncompressed TIFF whose blocks are shorter than their pixels, or whose
+// block offsets and sizes disagree in number, is refused before OIIO reads
+// it (OIIO 2.4 would give black pixels after allocating what the header
+// claims): lib/inputcheck.cpp.  The same file, whole, reads.
+TEST(Read, TiffBlocksShorterThanTheirPixelsAreRefused)
+{
+    ImageBuf src = make_image(64, 37, 3, [](int x, int y, int c) { return hash01(x, y, c); });
+    const std::string path = temp_dir() + "/strips.tif";
+    src.specmod().attribute("tiff:RowsPerStrip", 8);
+    WriteOptions wo;  // uncompressed: hdrfilm's TIFF default
+    wo.dtype = OIIO::TypeUInt8;
+    std::string err;
+    ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+    std::vector<unsigned char> f = slurp(path);
+    ASSERT_EQ(f[0], 'I');  // little-endian, as OIIO writes on this machine
+    auto u16 = [&](size_t at) { return unsigned(f[at]) | (unsigned(f[at + 1]) << 8); };
+    auto u32 = [&](size_t at) { return uint32_t(u16(at)) | (uint32_t(u16(at + 2)) << 16); };
+    const size_t ifd = u32(4);
+    size_t counts_entry = 0;
+    for (unsigned i = 0; i < u16(ifd); ++i)
+        if (u16(ifd + 2 + 12 * i) == 279)
+            counts_entry = ifd + 2 + 12 * i;
+    ASSERT_NE(counts_entry, 0u);
+    ASSERT_EQ(u32(counts_entry + 4), 5u);  // 37 rows in strips of 8
+    ImageBuf img;
+    ASSERT_TRUE(read_image_from_memory(f, img, err)) << err;
+
+    // The first strip's size one byte short of its 8 rows of 64 x 3 bytes.
+    std::vector<unsigned char> shorter = f;
+    const unsigned type = u16(counts_entry + 2);  // SHORT or LONG
+    ASSERT_TRUE(type == 3 || type == 4);
+    const size_t first = u32(counts_entry + 8);
+    ASSERT_EQ(type == 3 ? u16(first) : u32(first), 8u * 64 * 3);
+    shorter[first] = 0xff;  // 1535, little-endian
+    shorter[first + 1] = 0x05;
+    EXPECT_FALSE(read_image_from_memory(shorter, img, err));
+    EXPECT_EQ(err, "truncated TIFF file (block 1 of 5 holds 1535 bytes, its pixels need 1536)");
+    // Five offsets, one size.
+    std::vector<unsigned char> one = f;
+    one[counts_entry + 4] = 1;
+    EXPECT_FALSE(read_image_from_memory(one, img, err));
+    EXPECT_EQ(err, "damaged TIFF file (5 block offsets but 1 block sizes)");
+}
+
 TEST(Write, FailureLeavesExistingFileUntouched)
 {
     std::string path = temp_dir() + "/keep.pfm";

@@ -30,6 +30,9 @@ int main(int argc, const char** argv)
         .help("Linear space with the display's primaries, where the gamut rule acts (default: "
               "found from the display's colour space)");
     tool.num_arg("--peak-nits", "N", &p.peak_nits, 1, 10000).help("PQ/HLG displays: nits of 1.0 (default 100)");
+    ap.arg("--grey", &p.grey)
+        .help("A luminance image (one Y channel), encoded as grey R = G = B: write one channel, not "
+              "three");
     tool.list_values("--gamut", kGamuts);
     tool.parse(argc, argv);
     if (!p.to.empty() && tool.given("--gamma"))

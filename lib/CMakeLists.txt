@@ -16,6 +16,7 @@ add_library(hdrfilm SHARED
   bloom/fast.cpp
   bloom/fft.cpp
   blue_noise.cpp
+  channels.cpp
   color.cpp
   display.cpp
   dither.cpp

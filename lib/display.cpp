@@ -1,7 +1,9 @@
 #include "hdrfilm/display.h"
 
 #include "hdrfilm/algo.h"
+#include "hdrfilm/channels.h"
 
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imagebufalgo_util.h>
 #include <OpenImageIO/strutil.h>
 
@@ -395,12 +397,61 @@ void DisplayPipeline::apply_rows(float* rows, int width, int nrows, int nch,
     }
 }
 
+namespace {
+
+// A luminance image (channels.h) as the grey of its luminance, R = G = B =
+// Y (in an RGB space whose white has luminance 1, (Y, Y, Y) has luminance
+// Y), through the same pipeline; with p.grey back to one channel.  A grey
+// stays grey through a display whose white is the source's, so the three
+// agree to rounding: G, whose weight in the luminance is largest, is kept.
+bool encode_grey(ImageBuf& img, const ColorConfig& cfg, const std::string& src_cs,
+                 const DisplayParams& p, ROI roi, int nthreads, std::string* warning)
+{
+    const ImageSpec& s = img.spec();
+    const std::string yname = s.channel_name(0);
+    const size_t dot = yname.rfind('.');
+    const std::string prefix = dot == std::string::npos ? "" : yname.substr(0, dot + 1);
+    std::vector<int> order = {0, 0, 0};
+    std::vector<std::string> names = {prefix + "R", prefix + "G", prefix + "B"};
+    for (int c = 1; c < s.nchannels; ++c)
+        order.push_back(c), names.push_back(s.channel_name(c));
+    const int alpha = s.alpha_channel;
+    ImageBuf rgb;
+    if (!ImageBufAlgo::channels(rgb, img, int(order.size()), order, {}, names, false, nthreads)) {
+        img.errorfmt("display_encode: {}", rgb.geterror());
+        return false;
+    }
+    rgb.specmod().alpha_channel = alpha >= 1 ? alpha + 2 : -1;
+    roi.chend = rgb.nchannels();
+    if (!display_encode(rgb, rgb, cfg, src_cs, p, roi, nthreads, warning)) {
+        img.errorfmt("{}", rgb.geterror());
+        return false;
+    }
+    if (!p.grey) {
+        img = std::move(rgb);
+        return true;
+    }
+    order.assign(1, 1);
+    names.assign(1, yname);
+    for (int c = 3; c < rgb.nchannels(); ++c)
+        order.push_back(c), names.push_back(rgb.spec().channel_name(c));
+    ImageBuf grey;
+    ImageBufAlgo::channels(grey, rgb, int(order.size()), order, {}, names, false, nthreads);
+    grey.specmod().alpha_channel = alpha;
+    img = std::move(grey);
+    return true;
+}
+
+}  // namespace
+
 bool display_encode(ImageBuf& dst, const ImageBuf& src, const ColorConfig& cfg,
                     const std::string& src_cs, const DisplayParams& p, ROI roi, int nthreads,
                     std::string* warning)
 {
-    if (!prep(dst, src, roi, 3, "display_encode"))
+    if (!prep(dst, src, roi, 1, "display_encode"))
         return false;
+    if (colour_channels(dst.spec()) == 1)
+        return encode_grey(dst, cfg, src_cs, p, roi, nthreads, warning);
     DisplayPipeline pipe;
     std::string err;
     if (!pipe.build(cfg, src_cs, p, err)) {

@@ -2,6 +2,7 @@
 #include "hdrfilm/dither.h"
 
 #include "hdrfilm/algo.h"
+#include "hdrfilm/channels.h"
 
 #include <OpenImageIO/imagebufalgo_util.h>
 
@@ -82,11 +83,12 @@ inline float quantize(float v, float maxv)
     return q >= 0.0f ? std::min(q, maxv) : 0.0f;
 }
 
-void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, ROI roi, float maxv, int nthreads)
+void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, ROI roi, float maxv, int nq,
+                     int nthreads)
 {
-    const int w = roi.width(), h = roi.height(), nch = src.nchannels();
+    const int w = roi.width(), h = roi.height();
     // Channels are independent: one thread per channel.
-    parallel_rows(0, nch, nthreads, [&](int64_t c) {
+    parallel_rows(0, nq, nthreads, [&](int64_t c) {
         std::vector<float> cur(w + 2, 0.0f), next(w + 2, 0.0f);  // error, 1-padded
         for (int j = 0; j < h; ++j) {
             const int y = roi.ybegin + j;
@@ -130,15 +132,17 @@ void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, ROI roi, float maxv, in
 bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, ROI roi, int nthreads)
 {
     const bool in_place = &dst == &src;
-    if (!prep(dst, src, roi, 1, "dither", kPrepWritesAll))
+    // Colour and alpha are quantized; data channels (channels.h) are kept.
+    const int nq = src.initialized() ? display_channels(src.spec()) : 0;
+    if (!prep(dst, src, roi, 1, "dither", nq == src.nchannels() ? kPrepWritesAll : kPrepDefault))
         return false;
     const float maxv = float(p.max_value);
     if (p.method == DitherMethod::FloydSteinberg) {
         if (in_place) {  // error diffusion reads ahead of where it writes
             ImageBuf copy = src.copy(TypeFloat);
-            floyd_steinberg(dst, copy, roi, maxv, nthreads);
+            floyd_steinberg(dst, copy, roi, maxv, nq, nthreads);
         } else {
-            floyd_steinberg(dst, src, roi, maxv, nthreads);
+            floyd_steinberg(dst, src, roi, maxv, nq, nthreads);
         }
         return true;
     }
@@ -160,7 +164,7 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, ROI roi, 
             const float* in = static_cast<const float*>(src.pixeladdr(r.xbegin, y));
             float* out = static_cast<float*>(dst.pixeladdr(r.xbegin, y));
             for (int x = r.xbegin; x < r.xend; ++x, in += nch, out += nch) {
-                for (int c = 0; c < nch; ++c) {
+                for (int c = 0; c < nq; ++c) {
                     float noise = 0;
                     switch (p.method) {
                     case DitherMethod::None: break;

@@ -11,6 +11,7 @@
 // on a two-core machine decoding, the tool's work and encoding overlap.
 // pfstools streams frames through its pipes the same way, one process per
 // stage; here each process's stages also overlap.
+#include "hdrfilm/channels.h"
 #include "hdrfilm/framestream.h"
 #include "hdrfilm/samples.h"
 #include "hdrfilm/sequence.h"
@@ -319,6 +320,9 @@ private:
             std::string fmt = f.wopt.format.empty()
                                   ? (f.output == "-" ? "exr" : format_from_extension(f.output))
                                   : f.wopt.format;
+            ImageBuf kept;  // a display format: colour and alpha only
+            if (tool.fit_channels(f.image, kept, fmt, f.wopt, f.output))
+                f.image = std::move(kept);
             if (fmt == "pfm" && f.image.nchannels() > 3 && !m_pfm_warned) {
                 tool.warn(format("PFM holds 1 or 3 channels: writing the first 3 of {}",
                                  f.image.nchannels()));
@@ -533,9 +537,20 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         // is written.
         if (stream && single_file_out && f.index == 1 && loop.frame_follows())
             usage_error(several_frames(m_output));
+        // The tool sees the frame in working order (channels.h): colour
+        // first, then alpha, then data; the output has the input's order.
+        ChannelRoles roles;
+        std::string err;
+        if (!channel_roles(f.image.spec(), m_layer, roles, err))
+            fail(f.label, err);
+        describe_roles(f.image.spec(), roles);
+        const ImageSpec original = f.image.spec();
+        to_working(f.image, roles);
         fn(f);
-        if (f.write)
+        if (f.write) {
+            from_working(f.image, original, roles);
             loop.emit(std::move(f));
+        }
         ++n;
     }
     loop.join_reader();

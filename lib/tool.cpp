@@ -1,4 +1,5 @@
 #include "hdrfilm/tool.h"
+#include "hdrfilm/channels.h"
 #include "hdrfilm/options.h"
 
 #include "hdrfilm/memory.h"
@@ -78,6 +79,13 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("--colorspace %s:NAME", &m_colorspace)
         .help("Colour space of the input (name, alias or role), overriding its tag (untagged: the "
               "config's scene_linear role)");
+    m_ap.arg("--layer %s:NAME", &m_layer)
+        .help("Colour is the layer's NAME.R, NAME.G, NAME.B (or NAME.Y), alpha its NAME.A, e.g. "
+              "diffuse (default: the unprefixed R, G, B or Y, and A); every other channel is data, "
+              "passed through untouched");
+    m_ap.arg("--keep-channels", &m_keep_channels)
+        .help("Write the data channels into an 8- or 16-bit TIFF too (PNG, JPEG, DPX and integer "
+              "TIFF keep colour and alpha only; EXR and float TIFF keep every channel)");
     m_ap.arg("--nonfinite %s:MODE", &m_nonfinite_text)
         .help("NaN/Inf pixels: fix (3x3 finite mean, the default), black, error, keep");
     m_ap.arg("--max-pixels %s:N", &m_max_pixels_text)
@@ -317,6 +325,22 @@ void Tool::describe(const std::string& label, const ImageBuf& img) const
                      st.max[c]);
 }
 
+void Tool::describe_roles(const ImageSpec& spec, const ChannelRoles& roles) const
+{
+    if (!m_verbose)
+        return;
+    auto names = [&](const std::vector<int>& idx) {
+        std::vector<std::string> out;
+        for (int c : idx)
+            out.push_back(spec.channel_name(c));
+        return out.empty() ? std::string("none") : Strutil::join(out, ",");
+    };
+    std::fprintf(stderr, "%s:   channels: colour %s%s, alpha %s, data %s\n", m_name.c_str(),
+                 names(roles.colour).c_str(), roles.luminance() ? " (luminance)" : "",
+                 roles.alpha >= 0 ? spec.channel_name(roles.alpha).c_str() : "none",
+                 names(roles.data).c_str());
+}
+
 const ColorConfig& Tool::colors()
 {
     if (!m_colors_loaded) {
@@ -438,11 +462,36 @@ bool Tool::fit_half(ImageBuf& img, const WriteOptions& opt, const std::string& l
     return true;
 }
 
-void Tool::write_output(const ImageBuf& img, WriteOptions opt)
+bool Tool::fit_channels(const ImageBuf& img, ImageBuf& kept, const std::string& fmt,
+                        const WriteOptions& opt, const std::string& output) const
+{
+    std::vector<std::string> dropped;
+    if (holds_data_channels(fmt, opt.dtype, m_keep_channels)
+        || !keep_display_channels(img, kept, m_layer, dropped))
+        return false;
+    std::string f = fmt == "tiff" ? "an integer TIFF" : Strutil::upper(fmt);
+    std::string names = Strutil::join(dropped, ", ");
+    if (m_verbose)
+        std::fprintf(stderr, "%s: %s: data channels dropped: %s\n", m_name.c_str(), output.c_str(),
+                     names.c_str());
+    if (m_channels_warned.exchange(true))
+        return true;
+    if (dropped.size() > 4)
+        names = Strutil::join(std::vector<std::string>(dropped.begin(), dropped.begin() + 3), ", ")
+                + Strutil::fmt::format(" and {} more (-v lists them)", dropped.size() - 3);
+    warn(Strutil::fmt::format("{}: {} keeps colour and alpha only: dropped {} (EXR keeps every "
+                              "channel{})", output, f, names,
+                              fmt == "tiff" ? ", and TIFF with --keep-channels" : ""));
+    return true;
+}
+
+void Tool::write_output(const ImageBuf& input, WriteOptions opt)
 {
     opt = write_options(std::move(opt), m_output);
     std::string fmt = opt.format.empty() ? (m_output == "-" ? "exr" : format_from_extension(m_output))
                                          : opt.format;
+    ImageBuf kept;
+    const ImageBuf& img = fit_channels(input, kept, fmt, opt, m_output) ? kept : input;
     if (fmt == "pfm" && img.nchannels() > 3)
         warn(Strutil::fmt::format("PFM holds 1 or 3 channels: writing the first 3 of {}",
                                   img.nchannels()));

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 set(HDRFILM_TEST_CONFIG ${PROJECT_BINARY_DIR}/${HDRFILM_DATADIR}/ocio/config.ocio)
 
-foreach(t algo color imageio nonfinite display dither tonemap bloom film samples filters
+foreach(t algo channels color imageio nonfinite display dither tonemap bloom film samples filters
           framestream sequence)
   add_executable(test_${t} test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE hdrfilm GTest::gtest_main)

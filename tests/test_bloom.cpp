@@ -408,13 +408,35 @@ TEST(Bloom, ErrorsNameTheFunction)
 {
     BloomParams p;
     OIIO::ImageBuf out;
-    EXPECT_FALSE(bloom(out, make_image(8, 8, 1, [](int, int, int) { return 1.0f; }), p));
-    EXPECT_EQ(out.geterror(), "bloom: needs 3 colour channels, has 1");
     OIIO::ImageBuf half(OIIO::ImageSpec(8, 8, 3, OIIO::TypeHalf));
     EXPECT_FALSE(bloom(out, half, p));
     EXPECT_EQ(out.geterror().rfind("bloom: needs float pixels in memory", 0), 0u);
     EXPECT_FALSE(bloom_glow(out, OIIO::ImageBuf(), p, BloomMethod::Direct));
     EXPECT_EQ(out.geterror(), "bloom_glow: no source image");
+}
+
+// A luminance image (channels.h) glows as its grey R = G = B = Y does, bit
+// for bit; the channels after it are untouched.
+TEST(Bloom, LuminanceImageGlowsAsItsGrey)
+{
+    auto v = [](int x, int y) { return (x == 5 && y == 3) ? 40.0f : 0.1f * ((x + y) % 3); };
+    OIIO::ImageBuf y = make_image(24, 12, 2, [&](int x, int yy, int c) { return c ? -2.0f : v(x, yy); });
+    y.specmod().channelnames = {"Y", "Z"};
+    OIIO::ImageBuf grey = make_image(24, 12, 3, [&](int x, int yy, int) { return v(x, yy); });
+    for (BloomMethod m : {BloomMethod::Direct, BloomMethod::FFT}) {
+        BloomParams p;
+        p.method = m;
+        p.radius_px = 5;
+        OIIO::ImageBuf a, b;
+        ASSERT_TRUE(bloom(a, y, p)) << a.geterror();
+        ASSERT_TRUE(bloom(b, grey, p)) << b.geterror();
+        for (int j = 0; j < 12; ++j)
+            for (int i = 0; i < 24; ++i) {
+                EXPECT_EQ(px(a, i, j, 0), px(b, i, j, 0));
+                EXPECT_EQ(px(a, i, j, 1), -2.0f);
+            }
+        EXPECT_GT(px(a, 7, 3, 0), v(7, 3) * 0.8f + 0.01f);  // the glow reached it
+    }
 }
 
 namespace {

@@ -227,13 +227,48 @@ TEST(Display, UnknownNamesAreErrors)
     EXPECT_FALSE(display_encode(out, img, test_config(), "not_a_space", p));
     err = out.geterror();
     EXPECT_NE(err.find("not_a_space"), std::string::npos) << err;
-    // Not float, or too few channels: refused before any pixel is read.
+    // Not float: refused before any pixel is read.
     OIIO::ImageBuf half(OIIO::ImageSpec(2, 2, 3, OIIO::TypeHalf));
     EXPECT_FALSE(display_encode(out, half, test_config(), "lin_rec709", {}));
     EXPECT_NE(out.geterror().find("float"), std::string::npos) << out.geterror();
-    OIIO::ImageBuf grey(OIIO::ImageSpec(2, 2, 1, OIIO::TypeFloat));
-    EXPECT_FALSE(display_encode(out, grey, test_config(), "lin_rec709", {}));
-    EXPECT_NE(out.geterror().find("3 colour channels, has 1"), std::string::npos) << out.geterror();
+}
+
+// A luminance image (channels.h) is the grey R = G = B = Y through the same
+// pipeline: three channels, or one with p.grey; its alpha and data after.
+TEST(Display, LuminanceIsEncodedAsGrey)
+{
+    auto f = [](int x, int y, int c) { return c == 0 ? 0.05f * (x + 3 * y) : c == 1 ? 0.5f : 7.0f; };
+    OIIO::ImageBuf y = make_image(8, 4, 3, f);
+    y.specmod().channelnames = {"Y", "A", "Z"};
+    y.specmod().alpha_channel = 1;
+    OIIO::ImageBuf rgb = make_image(8, 4, 5, [&](int x, int yy, int c) {
+        return c < 3 ? f(x, yy, 0) : f(x, yy, c - 2);
+    });
+    rgb.specmod().channelnames = {"R", "G", "B", "A", "Z"};
+    rgb.specmod().alpha_channel = 3;
+    DisplayParams p;
+    OIIO::ImageBuf out, want;
+    ASSERT_TRUE(display_encode(out, y, test_config(), "lin_rec709", p)) << out.geterror();
+    ASSERT_TRUE(display_encode(want, rgb, test_config(), "lin_rec709", p)) << want.geterror();
+    ASSERT_EQ(out.nchannels(), 5);
+    EXPECT_EQ(out.spec().channelnames, rgb.spec().channelnames);
+    EXPECT_EQ(out.spec().alpha_channel, 3);
+    expect_same_pixels(out, want);
+    p.grey = true;
+    ASSERT_TRUE(display_encode(out, y, test_config(), "lin_rec709", p)) << out.geterror();
+    ASSERT_EQ(out.nchannels(), 3);
+    EXPECT_EQ(out.spec().channelnames, y.spec().channelnames);
+    EXPECT_EQ(out.spec().alpha_channel, 1);
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 8; ++i) {
+            EXPECT_EQ(px(out, i, j, 0), px(want, i, j, 1));
+            // Grey stays grey to the 1.4e-4 at which pbrt's Rec.709 matrix
+            // meets the builtin sRGB display's own (README, "Measured").
+            EXPECT_NEAR(px(want, i, j, 0), px(want, i, j, 1), 2e-4);
+            EXPECT_NEAR(px(want, i, j, 2), px(want, i, j, 1), 2e-4);
+            EXPECT_EQ(px(out, i, j, 1), 0.5f);  // alpha and data untouched
+            EXPECT_EQ(px(out, i, j, 2), 7.0f);
+        }
 }
 
 namespace {

@@ -56,6 +56,36 @@ TEST(Dither, OutputIsIntegerCodeValuesInRange)
         }
 }
 
+// Colour and alpha are quantized, data channels (channels.h) kept bit for
+// bit, by every method; a luminance image's Y is colour.
+TEST(Dither, DataChannelsAreUntouched)
+{
+    for (auto m : {DitherMethod::BlueNoise, DitherMethod::FloydSteinberg, DitherMethod::None}) {
+        OIIO::ImageBuf img = make_image(16, 8, 4, [](int x, int y, int c) {
+            return c == 3 ? 0.123456f * (x + y) : 0.01f * (x + c) + 0.3f;
+        });
+        img.specmod().channelnames = {"Y", "A", "Z", "depth.V"};
+        img.specmod().alpha_channel = 1;
+        const OIIO::ImageBuf in = img.copy(OIIO::TypeFloat);
+        DitherParams p;
+        p.method = m;
+        ASSERT_TRUE(dither(img, img, p)) << img.geterror();
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 16; ++x) {
+                for (int c = 0; c < 2; ++c) {
+                    const float q = px(img, x, y, c) * 255.0f;
+                    EXPECT_EQ(q, std::round(q));
+                }
+                EXPECT_EQ(px(img, x, y, 2), px(in, x, y, 2));
+                EXPECT_EQ(px(img, x, y, 3), px(in, x, y, 3));
+            }
+        OIIO::ImageBuf out;  // not in place: the same
+        ASSERT_TRUE(dither(out, in, p)) << out.geterror();
+        EXPECT_EQ(px(out, 5, 3, 3), px(in, 5, 3, 3));
+        EXPECT_EQ(px(out, 5, 3, 0), px(img, 5, 3, 0));
+    }
+}
+
 TEST(Dither, MeanOfConstantFieldIsPreserved)
 {
     for (float code : {100.3f, 37.77f, 200.5f, 128.0f, 12.1f}) {

@@ -571,10 +571,35 @@ TEST(ToneIBA, RegionOfInterest)
 
 TEST(ToneIBA, RefusesWhatItCannotMap)
 {
-    OIIO::ImageBuf two = make_image(4, 4, 2, [](int, int, int) { return 1.0f; });
+    OIIO::ImageBuf half(OIIO::ImageSpec(4, 4, 3, OIIO::TypeHalf));
     OIIO::ImageBuf out;
-    EXPECT_FALSE(tonemap(out, two, ToneParams{}, kW709));
+    EXPECT_FALSE(tonemap(out, half, ToneParams{}, kW709));
     EXPECT_TRUE(out.has_error());
+}
+
+// A luminance image (channels.h): its Y is Yr, mapped by the operator's
+// scale, so it comes out as the grey R = G = B = Y of the same luminance
+// does (the weights add up to 1 to float precision); data after it untouched.
+TEST(ToneIBA, LuminanceImageMapsAsItsGrey)
+{
+    auto v = [](int x, int y) { return 0.01f * float((x * 7 + y * 13) % 50) + 0.001f * x; };
+    OIIO::ImageBuf y = make_image(16, 8, 2, [&](int x, int yy, int c) { return c ? 3.0f : v(x, yy); });
+    y.specmod().channelnames = {"Y", "Z"};
+    OIIO::ImageBuf grey = make_image(16, 8, 3, [&](int x, int yy, int) { return v(x, yy); });
+    for (ToneOp op : {ToneOp::Reinhard02, ToneOp::MaxWhite, ToneOp::Drago03, ToneOp::Durand02}) {
+        ToneParams p;
+        p.op = op;
+        OIIO::ImageBuf a = run(y, p), b = run(grey, p);
+        ASSERT_EQ(a.nchannels(), 2);
+        for (int j = 0; j < 8; ++j)
+            for (int i = 0; i < 16; ++i) {
+                EXPECT_NEAR(px(a, i, j, 0), px(b, i, j, 1), 2e-5 * (1 + px(b, i, j, 1)))
+                    << tone_op_name(op) << " at " << i << "," << j;
+                EXPECT_EQ(px(a, i, j, 1), 3.0f);
+            }
+    }
+    Luminance L = luminance(y, kW709);
+    EXPECT_EQ(L.at(5, 3), v(5, 3));  // Yr is Y itself
 }
 
 // ---- temporal adaptation (--adapt-frames) ------------------------------

@@ -4,6 +4,7 @@
 #include "bloom_pvt.h"
 
 #include "hdrfilm/algo.h"
+#include "hdrfilm/channels.h"
 #include "hdrfilm/memory.h"
 
 #include <OpenImageIO/strutil.h>
@@ -30,16 +31,19 @@ Source make_source(const ImageBuf& src, const BloomParams& p, int nthreads)
     for (auto& v : s.c)
         v.resize(size_t(s.w) * s.h);
     const int nch = src.nchannels();
+    // A luminance image (channels.h): its Y in the three planes, glowing as
+    // a grey would (one plane is written back).
+    const bool grey = colour_channels(src.spec()) == 1;
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
         const float* px = static_cast<const float*>(src.pixeladdr(roi.xbegin, roi.ybegin + int(y)));
         for (int x = 0; x < s.w; ++x, px += nch) {
             double k = 1;
             if (p.threshold >= 0) {  // the excess above T feeds the glow
-                double Y = luminance(p.luma, px[0], px[1], px[2]);
+                double Y = grey ? px[0] : luminance(p.luma, px[0], px[1], px[2]);
                 k = Y > p.threshold ? (Y - p.threshold) / Y : 0.0;
             }
             for (int c = 0; c < 3; ++c)
-                s.c[c][size_t(y) * s.w + x] = float(px[c] * k);
+                s.c[c][size_t(y) * s.w + x] = float(px[grey ? 0 : c] * k);
         }
     });
     return s;
@@ -122,18 +126,19 @@ bool compute_glow(Source& s, const BloomParams& p, BloomMethod method, int facto
 
 // roi's pixels of `dst` (src's pixels, or src itself): the blend
 // out = (1 - w) in + w bloom, or with a threshold out = in + w bloom, or
-// the glow alone.  Channels past the third are left as they are.
+// the glow alone.  Channels past the colour (three, or a luminance image's
+// one) are left as they are.
 void write_result(ImageBuf& dst, const ROI& roi, const Source& s, const std::vector<float> g[3],
                   const BloomParams& p, bool blend, int nthreads)
 {
     const ROI all = dst.roi();  // S's pixel (0, 0) is dst's (xbegin, ybegin)
-    const int nch = dst.nchannels();
+    const int nch = dst.nchannels(), ncolour = colour_channels(dst.spec());
     const double w = p.weight;
     parallel_rows(roi.ybegin, roi.yend, nthreads, [&](int64_t y) {
         float* o = static_cast<float*>(dst.pixeladdr(roi.xbegin, int(y)));
         for (int x = roi.xbegin; x < roi.xend; ++x, o += nch) {
             const size_t i = size_t(y - all.ybegin) * s.w + (x - all.xbegin);
-            for (int c = 0; c < 3; ++c) {
+            for (int c = 0; c < ncolour; ++c) {
                 if (!blend) {
                     o[c] = g[c][i];
                 } else {
@@ -151,7 +156,7 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
          bool blend, BloomReport* report, ROI roi, int nthreads, const char* name)
 {
     if (!src.initialized() || src.spec().format != OIIO::TypeFloat)
-        return prep(dst, src, roi, 3, name);  // its error
+        return prep(dst, src, roi, 1, name);  // its error
     // --max-memory (memory.h), before anything is allocated: the frames
     // (dst a copy unless it is src) and the method's own (auto: fast's; fft's
     // is weighed if the check sends it there).
@@ -165,7 +170,7 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
         dst.errorfmt("{}: {}", name, err);
         return false;
     }
-    if (!prep(dst, src, roi, 3, name))
+    if (!prep(dst, src, roi, 1, name))
         return false;
     Source s = make_source(src, p, nthreads);  // before dst is written: it may be src
     BloomReport rep;

@@ -1,6 +1,7 @@
 // The common model of tone reproduction: luminance, shot statistics, the
 // operator table, and applying a scale.  See tonemap.h and docs/tonemap.md.
 #include "hdrfilm/algo.h"
+#include "hdrfilm/channels.h"
 #include "hdrfilm/imageio.h"
 #include "hdrfilm/parallel.h"
 #include "operators.h"
@@ -29,13 +30,15 @@ Luminance luminance(const ImageBuf& img, const float w[3], int nthreads)
     L.height = roi.height();
     L.Yr.resize(size_t(L.width) * L.height);
     const int nch = img.nchannels();
+    const bool grey = colour_channels(img.spec()) == 1;  // a luminance image: Yr is its Y
     ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
         for (int y = r.ybegin; y < r.yend; ++y) {
             const float* p = static_cast<const float*>(img.pixeladdr(r.xbegin, y));
             float* out = &L.Yr[size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin)];
             for (int x = r.xbegin; x < r.xend; ++x, p += nch) {
                 // In double: rgb near FLT_MAX must not overflow to Inf.
-                double Y = double(w[0]) * p[0] + double(w[1]) * p[1] + double(w[2]) * p[2];
+                double Y = grey ? double(p[0])
+                                : double(w[0]) * p[0] + double(w[1]) * p[1] + double(w[2]) * p[2];
                 *out++ = Y > 0 ? float(std::min(Y, 3.0e38)) : 0.0f;  // NaN, negatives -> 0
             }
         }
@@ -417,7 +420,7 @@ bool write_stats(const std::string& path, const ToneStats& s, std::string& err)
 bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const float w[3],
              const ToneStats* stats, ROI roi, int nthreads, const Luminance* given)
 {
-    if (!prep(dst, src, roi, 3, "tonemap"))
+    if (!prep(dst, src, roi, 1, "tonemap"))
         return false;
     // The region alone: its luminance, its statistics (unless given).  A
     // region that is the whole image is mapped where it lies.
@@ -446,7 +449,7 @@ void apply_tone_scale(ImageBuf& img, const Luminance& L, const std::vector<float
                       double saturation, int nthreads)
 {
     const ROI roi = img.roi();
-    const int nch = img.nchannels();
+    const int nch = img.nchannels(), ncolour = colour_channels(img.spec());
     const float sat = float(saturation);
     ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
         for (int y = r.ybegin; y < r.yend; ++y) {
@@ -454,7 +457,7 @@ void apply_tone_scale(ImageBuf& img, const Luminance& L, const std::vector<float
             size_t i = size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin);
             for (int x = r.xbegin; x < r.xend; ++x, px += nch, ++i) {
                 const double k = scale[i];
-                for (int c = 0; c < 3; ++c) {
+                for (int c = 0; c < ncolour; ++c) {
                     double v;
                     if (sat == 1.0f || !(L.Yr[i] > 0)) {
                         v = px[c] * k;

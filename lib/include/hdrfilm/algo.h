@@ -11,8 +11,11 @@
 //   outside it are those of `src`.
 // - In place: `dst` may be `src`.  Otherwise `dst` becomes a float copy of
 //   `src` (size, channels, metadata) before the region is written.
-// - Channels: the first three are colour; the others (alpha, AOVs) are
-//   copied untouched unless the function says otherwise.
+// - Channels: in working order (channels.h): the colour first -- three,
+//   or one for a luminance image (its first channel Y, or its only one) --
+//   then alpha, then data.  Colour is what the function changes; alpha
+//   only where it says so (dither quantizes it); data channels are copied
+//   untouched.
 // - nthreads: 0 = all cores (OIIO's "threads" attribute), 1 = the calling
 //   thread only.  Results never depend on it.
 // - Errors: false, with dst.geterror() = "name: what" (one line).
@@ -34,7 +37,7 @@ enum PrepFlags { kPrepDefault = 0, kPrepWritesAll = 1 };
 
 /// The checks and set-up every algorithm starts with (OIIO's IBAprep):
 /// `src` initialised, float, in memory, with at least `min_channels`
-/// channels; `roi` made concrete (all of `src` when undefined, else clipped
+/// channels (1 for the algorithms that take luminance images); `roi` made concrete (all of `src` when undefined, else clipped
 /// to it, always all channels); `dst` made a float copy of `src` unless it
 /// is `src`.  On failure returns false with "name: what" on `dst`.
 bool prep(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, OIIO::ROI& roi, int min_channels,

@@ -38,6 +38,9 @@ struct DisplayParams {
     /// "" = found from the display colour space (factor_display()).
     std::string display_linear;
     float peak_nits = 100;  ///< nits of display-relative 1.0 on HDR displays
+    /// A luminance image (channels.h) is encoded as grey, R = G = B; true:
+    /// written back as one channel (named as its Y), else as R, G, B.
+    bool grey = false;
     OCIO::OptimizationFlags optimization = OCIO::OPTIMIZATION_DEFAULT;
 };
 
@@ -107,6 +110,7 @@ private:
 /// `roi`, tagged with the output colour space; `src_colorspace` is `src`'s.
 /// Errors ("display_encode: unknown display ...", or view, or colour
 /// space) on `dst`.  The pipeline's warning(), if any, in `*warning`.
+/// A luminance image becomes R, G, B (or one grey channel, p.grey).
 bool display_encode(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ColorConfig& cfg,
                     const std::string& src_colorspace, const DisplayParams& p,
                     OIIO::ROI roi = {}, int nthreads = 0, std::string* warning = nullptr);

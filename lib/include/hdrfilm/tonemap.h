@@ -2,7 +2,8 @@
 // known peers.  The common model (docs/tonemap.md):
 //
 //  - relative luminance Yr = w . rgb, w the Y row of the image colour
-//    space's RGB -> XYZ matrix (from the OCIO config); negative Yr counts as 0;
+//    space's RGB -> XYZ matrix (from the OCIO config), or a luminance
+//    image's Y itself (channels.h); negative Yr counts as 0;
 //  - absolute luminance Y = K Yr cd/m^2, K = scene_nits (683, pbrt's
 //    luminous efficacy); the display's maximum Ldmax = display_nits (100);
 //  - log-average exp(mean(ln(delta + Y))) over all pixels, delta = 1e-4 cd/m^2;
@@ -28,7 +29,8 @@ struct Luminance {
     float at(int x, int y) const { return Yr[size_t(y) * width + x]; }
 };
 
-/// Yr = w . rgb of the first three channels of float `img` (NaN -> 0).
+/// Yr = w . rgb of the first three channels of float `img` (NaN -> 0), or
+/// of a luminance image (channels.h) its Y.
 Luminance luminance(const OIIO::ImageBuf& img, const float w[3], int nthreads = 0);
 
 /// The statistics the operators use, mergeable across frames (a shot).

@@ -4,7 +4,7 @@
 //
 // --help, --version, -v, --threads, --colorconfig, --colorspace,
 // --nonfinite, --max-pixels, --max-memory, --format, -d, --compression,
-// --quality, --frames, --progress; exit codes 0
+// --quality, --frames, --progress, --layer, --keep-channels; exit codes 0
 // (success), 1 (bad input or I/O), 2 (usage); errors are one line:
 // "tool: file: what is wrong".
 //
@@ -17,6 +17,7 @@
 // k-1: at most three frames in memory, whatever their number.
 #pragma once
 
+#include "hdrfilm/channels.h"
 #include "hdrfilm/color.h"
 #include "hdrfilm/imageio.h"
 #include "hdrfilm/names.h"
@@ -26,6 +27,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/timer.h>
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -197,6 +199,9 @@ public:
     int data_bits() const { return m_dtype_bits; }
     /// --nonfinite.
     Nonfinite nonfinite() const { return m_nonfinite; }
+    /// --layer: the layer whose R, G, B (or Y) and A are colour and alpha
+    /// ("" = the unprefixed channels; channels.h).
+    const std::string& layer() const { return m_layer; }
 
     /// The colour config (--colorconfig, else default_config_path(); a
     /// path or an ocio:// name), loaded once, on first use.  Exits 1 if it
@@ -217,6 +222,8 @@ public:
     void mark(const std::string& stage);
     /// Under -v: size, channels, colour space and per-channel min/mean/max.
     void describe(const std::string& label, const OIIO::ImageBuf& img) const;
+    /// Under -v: which channels are colour, alpha and data (channels.h).
+    void describe_roles(const OIIO::ImageSpec& spec, const ChannelRoles& roles) const;
 
     const std::string& name() const { return m_name; }
     bool verbose() const { return m_verbose; }
@@ -274,6 +281,15 @@ private:
     int m_dtype_bits = 0, m_quality = 0;
     bool fit_half(OIIO::ImageBuf& img, const WriteOptions& opt, const std::string& label,
                   std::string& err) const;
+    // --layer, --keep-channels; fit_channels() puts `img`'s colour and
+    // alpha only into `kept` (true) for a format that cannot hold data
+    // channels (channels.h), with one warning per run naming what it
+    // dropped (-v: every frame's, in full).
+    std::string m_layer;
+    bool m_keep_channels = false;
+    mutable std::atomic<bool> m_channels_warned{false};
+    bool fit_channels(const OIIO::ImageBuf& img, OIIO::ImageBuf& kept, const std::string& fmt,
+                      const WriteOptions& opt, const std::string& output) const;
     bool m_verbose = false, m_version = false, m_help = false, m_colorconfig_info = false;
     int m_threads = 0;
     Nonfinite m_nonfinite = Nonfinite::Fix;

@@ -46,6 +46,9 @@ set_tests_properties(cli_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli_formats
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_formats.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_channels
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_channels.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bad_input.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})

@@ -466,9 +466,17 @@ bool Tool::fit_channels(const ImageBuf& img, ImageBuf& kept, const std::string& 
                         const WriteOptions& opt, const std::string& output) const
 {
     std::vector<std::string> dropped;
-    if (holds_data_channels(fmt, opt.dtype, m_keep_channels)
-        || !keep_display_channels(img, kept, m_layer, dropped))
-        return false;
+    bool made = !holds_data_channels(fmt, opt.dtype, m_keep_channels)
+                && keep_display_channels(img, kept, m_layer, dropped);
+    if (fmt == "hdr" && (made ? kept : img).nchannels() < 3) {
+        // Radiance HDR holds RGB only: a luminance image goes as its grey.
+        ImageBuf rgb;
+        ImageBufAlgo::channels(rgb, made ? kept : img, 3, {0, 0, 0}, {}, {"R", "G", "B"});
+        kept = std::move(rgb);
+        made = true;
+    }
+    if (dropped.empty())
+        return made;
     std::string f = fmt == "tiff" ? "an integer TIFF" : Strutil::upper(fmt);
     std::string names = Strutil::join(dropped, ", ");
     if (m_verbose)

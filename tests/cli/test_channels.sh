@@ -57,6 +57,8 @@ check "Y image: R = G = B, to one code" near "$T/a/r.exr" "$T/a/g.exr" 0.0040
 check "Y image: B = G, to one code" near "$T/a/b.exr" "$T/a/g.exr" 0.0040
 check "Y image --grey: a one-channel PNG" chain "$T/y.exr" "$T/c/o.png" --grey
 check "--grey: one channel" test "$(iinfo "$T/c/o.png" | grep -c '1 channel')" = 1
+hdrgamma --grey "$T/y.exr" -o "$T/g.hdr"
+check "--grey to HDR (RGB only): three channels" test "$(chans "$T/g.hdr")" = "R,G,B"
 pick "$T/b/o.png" G "$T/b/g.exr"
 check "--grey: the grey's G" near "$T/c/o.png" "$T/b/g.exr" 0.0040
 # Tone mapping: the same statistics and operator as its grey.

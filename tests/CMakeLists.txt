@@ -3,7 +3,7 @@ include(GoogleTest)
 
 set(HDRFILM_TEST_CONFIG ${PROJECT_BINARY_DIR}/${HDRFILM_DATADIR}/ocio/config.ocio)
 
-foreach(t algo color imageio nonfinite display dither tonemap bloom film samples filters
+foreach(t algo channels color imageio nonfinite display dither tonemap bloom film samples filters
           framestream sequence)
   add_executable(test_${t} test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE hdrfilm GTest::gtest_main)
@@ -51,6 +51,9 @@ add_test(NAME cli_slurm
 set_tests_properties(cli_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli_formats
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_formats.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_channels
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_channels.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_bad_input.sh ${PROJECT_BINARY_DIR}/bin

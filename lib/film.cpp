@@ -2,6 +2,7 @@
 // filter-table lookup, GetSampleExtent, WriteImage's normalisation, clamp
 // and alpha; the stable normalisation of negative-lobed filters (film.h,
 // Film::image).  See film.h.
+#include "hdrfilm/channels.h"
 #include "hdrfilm/film.h"
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
@@ -33,6 +34,8 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
     m_f = &f;
     m_nch = nch;
     m_alpha = alpha;
+    m_data.assign(size_t(nch), 0);
+    m_premultiplied = false;
     // pbrt: xPixelStart = Ceil2Int(xResolution * cropWindow[0]),
     // xPixelCount = max(1, Ceil2Int(xResolution * cropWindow[1]) - xPixelStart).
     m_x0 = int(std::ceil(p.xres * p.crop[0]));
@@ -390,13 +393,13 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                                   : t * (pos[c] / Wp) + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
                     v = std::clamp(v, 0.0, 1.0);
-                else if (!m_p.keep_negative)
+                else if (!m_p.keep_negative && !m_data[size_t(c)])
                     v = std::max(0.0, v);  // pbrt clamps negative pixels
                 out[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
             }
-            if (m_alpha >= 0 && !m_p.straight_alpha)  // pbrt's premultiplyalpha
+            if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
                 for (int c = 0; c < m_nch; ++c)
-                    if (c != m_alpha)
+                    if (c != m_alpha && !m_data[size_t(c)])
                         out[c] *= out[m_alpha];
         }
         // The last row of a block converted: the block is given back (a
@@ -430,6 +433,14 @@ bool parse_crop(const std::string& text, double crop[4], std::string& err)
     return true;
 }
 
+void Film::set_data_channels(const std::vector<int>& data)
+{
+    m_data.assign(size_t(m_nch), 0);
+    for (int c : data)
+        if (c >= 0 && c < m_nch)
+            m_data[size_t(c)] = 1;
+}
+
 // ---- FrameFilm
 
 bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
@@ -452,7 +463,16 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
                        Strutil::fmt::format("a {}x{} film of {} channels", xres, yres, channels.size()),
                        err))
         return false;
-    return m_film.init(m_p, *m_f, int(channels.size()), alpha, err);
+    if (!m_film.init(m_p, *m_f, int(channels.size()), alpha, err))
+        return false;
+    // Data channels by the tools' rule (channels.h); a frame without colour
+    // channels (a stream of Z alone) is filmed as before, every channel alike.
+    ImageSpec names(1, 1, int(channels.size()), TypeFloat);
+    names.channelnames = channels;
+    ChannelRoles roles;
+    std::string why;
+    m_film.set_data_channels(channel_roles(names, m_layer, roles, why) ? roles.data : std::vector<int>{});
+    return true;
 }
 
 bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& to,

@@ -16,6 +16,7 @@ void FilmFrames::start(int xres, int yres, const std::vector<std::string>& chann
                        const std::string& colorspace)
 {
     std::string err;
+    m_ff.set_layer(m_tool.layer());
     if (!m_ff.start(xres, yres, channels, alpha, colorspace, m_tool.max_pixels(), err))
         m_tool.fail(m_label, err);
     if (m_p.extent) {
@@ -58,6 +59,9 @@ void FilmFrames::image_frame(Frame& fr)
     m_label = fr.label;
     start(m_p.xres ? m_p.xres : s.width, m_p.yres ? m_p.yres : s.height, s.channelnames,
           s.alpha_channel, s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace));
+    // An image's colour is premultiplied already (OIIO associates alpha
+    // on reading): filtered with its alpha, it stays so.
+    m_ff.film().set_premultiplied_samples(true);
     m_ff.film().add_image(fr.image, m_tool.threads());
     m_tool.mark(format("{} samples", m_ff.film().samples()));
     fr.image = result(&fr.image.spec(), true);

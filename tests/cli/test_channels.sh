@@ -151,6 +151,24 @@ hdrtonemap --layer diffuse "$T/aov.exr" | hdrgamma --layer diffuse | hdrdither -
 hdrtonemap "$T/diffuse_rgb.exr" | hdrgamma | hdrdither -o "$T/lb/o.png"
 check "--layer diffuse to PNG: the layer's picture" same "$T/la/o.png" "$T/lb/o.png"
 
+# ---- hdrfilter: data channels filtered as any channel, but neither clamped
+# at 0 nor premultiplied by alpha; an image's colour, premultiplied already,
+# is not multiplied again.  Constant R, G, B, A, Z with a negative depth:
+oiiotool --pattern constant:color=0.4,0.3,0.2,0.5,-7.25 40x20 5 --chnames R,G,B,A,Z -d float \
+    --compression none -o "$T/const5.exr"
+hdrfilter --filter box "$T/const5.exr" -o "$T/f1.exr"
+check "hdrfilter image, same size, box: every channel as it was" same "$T/f1.exr" "$T/const5.exr"
+hdrfilter --filter mitchell --resolution 20x10 "$T/const5.exr" -o "$T/f2.exr"
+oiiotool --pattern constant:color=0.4,0.3,0.2,0.5,-7.25 20x10 5 --chnames R,G,B,A,Z -d float -o "$T/const5h.exr"
+check "hdrfilter image 2:1: colour, alpha and depth kept" near "$T/f2.exr" "$T/const5h.exr" 1e-5
+# A sample stream (the renderer's colour, not premultiplied): the colour is
+# premultiplied by alpha (pbrt), the depth neither clamped nor scaled.
+{ printf 'HDRSAMPLES 1\nresolution 4 2\nchannels R G B A Z\nend\n'
+  for y in 0.5 1.5; do for x in 0.5 1.5 2.5 3.5; do echo "$x $y 0.4 0.3 0.2 0.5 -7.25"; done; done; } > "$T/s5.txt"
+hdrfilter --filter box "$T/s5.txt" -o "$T/fs.exr"
+oiiotool --pattern constant:color=0.2,0.15,0.1,0.5,-7.25 4x2 5 --chnames R,G,B,A,Z -d float -o "$T/fs_want.exr"
+check "hdrfilter samples: colour premultiplied, depth kept" near "$T/fs.exr" "$T/fs_want.exr" 1e-6
+
 # ---- no colour channels: one clear error, exit 1, nothing written
 for t in hdrtonemap hdrbloom hdrgamma hdrdither hdrfilter; do
     expect_error 1 "^$t: .*z.exr: no colour channels \(R, G, B or Y\): it has Z$" "$T/zo.png" \

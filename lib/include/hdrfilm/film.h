@@ -107,6 +107,14 @@ public:
     static double bytes_per_pixel(const FilmParams& p, const Filter& f, int nch);
     /// Whether `f` (as tabulated by `table`, or exactly for 0) has negative values.
     static bool has_negative_lobes(const Filter& f, int table);
+    /// The data channels (channels.h: neither colour nor alpha): filtered
+    /// as every channel, but neither clamped at 0 nor premultiplied by
+    /// alpha, so a depth or a normal stays what it was.  After init().
+    void set_data_channels(const std::vector<int>& data);
+    /// Samples whose colour is already premultiplied by their alpha (the
+    /// pixels of an image, as OIIO reads them): the image's colour is not
+    /// multiplied by alpha again.  Until the next init().
+    void set_premultiplied_samples(bool on) { m_premultiplied = on; }
 
 private:
     int bands(int nthreads) const;  // bands of rows, one per thread
@@ -119,6 +127,8 @@ private:
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;
+    std::vector<char> m_data;  // per channel: a data channel
+    bool m_premultiplied = false;
     int m_x0 = 0, m_y0 = 0, m_nx = 0, m_ny = 0;
     float m_xw = 0, m_yw = 0;
     double m_peak = 1;
@@ -161,6 +171,9 @@ public:
     bool start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
                const std::string& colorspace, int64_t max_pixels, std::string& err);
     Film& film() { return m_film; }
+    /// --layer: the layer whose channels are colour and alpha (channels.h);
+    /// the others are data (Film::set_data_channels).  For later start()s.
+    void set_layer(const std::string& layer) { m_layer = layer; }
 
     /// The film's image tagged with its colour space, converted to `to` (a
     /// colour space of `cfg`) unless `to` is empty; the metadata of `source`,
@@ -189,6 +202,7 @@ private:
     Film m_film;
     std::vector<std::string> m_channels;
     std::string m_colorspace;
+    std::string m_layer;
 };
 
 }  // namespace hdrfilm

@@ -89,6 +89,9 @@ void FilmFrames::sample_frame(Frame& fr, SampleReader& reader)
 
 void FilmFrames::run()
 {
+    // -d, --compression and --quality against the output's format: a usage
+    // error before the input is read (a renderer's stream may take hours).
+    m_tool.write_options({}, m_tool.output());
     SniffedInput input;
     if (!m_tool.sample_input(input)) {
         m_tool.run([&](Frame& fr) { image_frame(fr); });

@@ -122,6 +122,11 @@ expect_error 2 "^hdrgamma: -d half: DPX holds" "$X.dpx" -- pass "$T/lin.exr" -d 
 expect_error 2 "^hdrgamma: -d uint16: PNM holds uint8" "$X.ppm" -- pass "$T/disp.exr" -d uint16 -o "$X.ppm"
 expect_error 2 "^hdrgamma: -d half: TIFF holds uint8, uint16, uint10, uint12 or float" "$X.tif" -- pass "$T/lin.exr" -d half -o "$X.tif"
 expect_error 2 "^hdrgamma: -d float: PNG holds" "" -- pass "$T/lin.exr" -d float --format png
+# hdrfilter refuses them before it reads its input (a renderer's stream that
+# has not started yet; timeout's 124 if it waited for it).
+for o in "-d float -o $X.png" "--compression piz -o $X.png" "-d uint10 -o $T/o.#.png"; do
+    expect_error 2 "^hdrfilter: (-d|--compression)" "$X.png" -- bash -c "timeout 20 hdrfilter $o < <(sleep 60)"
+done
 expect_error 2 "^hdrgamma: -d: 'int7' is not half, float, uint8, uint16, uint10 or uint12" "$X.exr" -- pass "$T/lin.exr" -d int7 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'lz4' is not one of OpenEXR's: none, rle, zip\[:1-9\], zips\[:1-9\], piz, pxr24, b44, b44a, dwaa\[:1-100000\] or dwab\[:1-100000\]" "$X.exr" -- pass "$T/lin.exr" --compression lz4 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'zip:12' is not one of OpenEXR's" "$X.exr" -- pass "$T/lin.exr" --compression zip:12 -o "$X.exr"

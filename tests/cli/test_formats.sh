@@ -125,7 +125,7 @@ expect_error 2 "^hdrgamma: -d float: PNG holds" "" -- pass "$T/lin.exr" -d float
 # hdrfilter refuses them before it reads its input (a renderer's stream that
 # has not started yet; timeout's 124 if it waited for it).
 for o in "-d float -o $X.png" "--compression piz -o $X.png" "-d uint10 -o $T/o.#.png"; do
-    expect_error 2 "^hdrfilter: (-d|--compression)" "$X.png" -- bash -c "timeout 20 hdrfilter $o < <(sleep 60)"
+    expect_error 2 "^hdrfilter: (-d|--compression)" "$X.png" -- bash -c "timeout 20 hdrfilter $o < <(sleep 60 2> /dev/null)"
 done
 expect_error 2 "^hdrgamma: -d: 'int7' is not half, float, uint8, uint16, uint10 or uint12" "$X.exr" -- pass "$T/lin.exr" -d int7 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'lz4' is not one of OpenEXR's: none, rle, zip\[:1-9\], zips\[:1-9\], piz, pxr24, b44, b44a, dwaa\[:1-100000\] or dwab\[:1-100000\]" "$X.exr" -- pass "$T/lin.exr" --compression lz4 -o "$X.exr"

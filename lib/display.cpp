@@ -458,8 +458,13 @@ bool display_encode(ImageBuf& dst, const ImageBuf& src, const ColorConfig& cfg,
         dst.errorfmt("display_encode: {}", err);
         return false;
     }
-    if (warning)
+    if (warning) {
         *warning = pipe.warning();
+        if (p.grey)  // asked of a colour image: said, not silently ignored
+            *warning += std::string(warning->empty() ? "" : "; ")
+                        + "--grey is for luminance images (one Y channel): this one has colour "
+                          "channels, written as colour";
+    }
     ImageBufAlgo::parallel_image(roi, nthreads, [&](ROI r) {
         float* px = static_cast<float*>(dst.pixeladdr(r.xbegin, r.ybegin, r.zbegin));
         pipe.apply_rows(px, r.width(), r.height(), dst.nchannels(), dst.spec().width);

@@ -169,6 +169,12 @@ hdrfilter --filter box "$T/s5.txt" -o "$T/fs.exr"
 oiiotool --pattern constant:color=0.2,0.15,0.1,0.5,-7.25 4x2 5 --chnames R,G,B,A,Z -d float -o "$T/fs_want.exr"
 check "hdrfilter samples: colour premultiplied, depth kept" near "$T/fs.exr" "$T/fs_want.exr" 1e-6
 
+# --grey on a colour image: one warning, and the colour image as without it.
+hdrgamma "$T/rgb.exr" -o "$T/g_plain.exr"
+hdrgamma --grey "$T/rgb.exr" -o "$T/g_grey.exr" 2> "$T/grey_warn.txt"
+check "--grey on a colour image: one warning" test "$(grep -c 'grey is for luminance images' "$T/grey_warn.txt")" = 1
+check "--grey on a colour image: written as colour" same "$T/g_plain.exr" "$T/g_grey.exr"
+
 # ---- no colour channels: one clear error, exit 1, nothing written
 for t in hdrtonemap hdrbloom hdrgamma hdrdither hdrfilter; do
     expect_error 1 "^$t: .*z.exr: no colour channels \(R, G, B or Y\): it has Z$" "$T/zo.png" \

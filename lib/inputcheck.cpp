@@ -590,8 +590,44 @@ bool check_exr_extent(IOProxy& in, std::string& err)
     return true;
 }
 
+// SMPTE 268M (DPX): the magic ("SDPX" big-endian, "XPDS" little-endian),
+// then uint32 fields: the image data's offset (byte 4), the file's size
+// (16), the generic and industry headers' sizes (24, 28) and the user
+// data's size (32), 2048 bytes of headers in all.  OIIO 2.4.7's DPX reader
+// allocates the user data at the size the header gives (a 2,136-byte file
+// claiming 775 MB of it peaked at 2.7 GB, found by fuzz_image), so that
+// size, and the image's offset, must lie inside the file.
+bool check_dpx_extent(IOProxy& in, std::string& err)
+{
+    const uint64_t size = in.size();
+    unsigned char h[36];
+    if (size < 2048 || in.pread(h, sizeof h, 0) != sizeof h) {
+        err = "truncated DPX file (" + std::to_string(size) + " bytes, less than its 2048-byte header)";
+        return false;
+    }
+    const bool big = h[0] == 'S';
+    auto u32 = [&](int at) {
+        return big ? (uint32_t(h[at]) << 24) | (uint32_t(h[at + 1]) << 16) | (uint32_t(h[at + 2]) << 8) | h[at + 3]
+                   : (uint32_t(h[at + 3]) << 24) | (uint32_t(h[at + 2]) << 16) | (uint32_t(h[at + 1]) << 8) | h[at];
+    };
+    const uint32_t offset = u32(4), user = u32(32);
+    if (user != 0 && user != 0xffffffffu && user > size - 2048) {
+        err = "damaged DPX file (its header claims " + std::to_string(user) + " bytes of user data in a file of "
+              + std::to_string(size) + ")";
+        return false;
+    }
+    if (offset != 0xffffffffu && offset > size) {
+        err = "truncated DPX file (its image data starts at byte " + std::to_string(offset) + ", past its end at "
+              + std::to_string(size) + ")";
+        return false;
+    }
+    return true;
+}
+
 bool check_extent(const std::string& fmt, IOProxy& in, std::string& err)
 {
+    if (fmt == "dpx")
+        return check_dpx_extent(in, err);
     if (fmt == "tiff")
         return check_tiff_extent(in, err);
     if (fmt == "png")

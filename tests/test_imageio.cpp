@@ -295,6 +295,36 @@ TEST(Read, TiffBlocksShorterThanTheirPixelsAreRefused)
     EXPECT_EQ(err, "damaged TIFF file (5 block offsets but 1 block sizes)");
 }
 
+// A DPX header claiming user data or an image offset past the file's end is
+// refused before OIIO's reader allocates them (lib/inputcheck.cpp; OIIO
+// 2.4.7 allocates the user data at the size the header claims).
+TEST(Read, DpxHeaderPointingPastTheFileIsRefused)
+{
+    ImageBuf src = make_image(16, 8, 3, [](int x, int y, int c) { return hash01(x, y, c); });
+    WriteOptions wo;
+    wo.dtype = OIIO::TypeUInt16;
+    wo.bits = 10;
+    std::string err, path = temp_dir() + "/u.dpx";
+    ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+    const std::vector<unsigned char> f = slurp(path);
+    ImageBuf img;
+    ASSERT_TRUE(read_image_from_memory(f, img, err)) << err;
+    const bool big = f[0] == 'S';  // "SDPX" big-endian, "XPDS" little-endian
+    auto put = [big](std::vector<unsigned char>& b, int at, uint32_t v) {
+        for (int i = 0; i < 4; ++i)
+            b[size_t(at + i)] = (unsigned char)(v >> (big ? 24 - 8 * i : 8 * i));
+    };
+    std::vector<unsigned char> user = f;
+    put(user, 32, 875442720u);
+    EXPECT_FALSE(read_image_from_memory(user, img, err));
+    EXPECT_EQ(err, "damaged DPX file (its header claims 875442720 bytes of user data in a file of "
+                       + std::to_string(f.size()) + ")");
+    std::vector<unsigned char> offset = f;
+    put(offset, 4, uint32_t(f.size() + 1));
+    EXPECT_FALSE(read_image_from_memory(offset, img, err));
+    EXPECT_NE(err.find("truncated DPX file (its image data starts at byte"), std::string::npos) << err;
+}
+
 TEST(Write, FailureLeavesExistingFileUntouched)
 {
     std::string path = temp_dir() + "/keep.pfm";

@@ -21,6 +21,10 @@ bool check_tiff_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 /// refuses the file first ("truncated PNG file ...").
 bool check_png_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 
+/// A DPX file whose header claims user data or an image offset beyond the
+/// file is refused before OIIO's reader allocates them.
+bool check_dpx_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
+
 /// OpenEXR: the header's attributes, every part's chunk offset table and
 /// every chunk (its leader and its data) lie inside the input; a corrupt
 /// one is refused ("damaged OpenEXR offset table ...", "truncated OpenEXR

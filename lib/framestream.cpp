@@ -1,6 +1,8 @@
 // Frames of a multi-frame stream.  See framestream.h.
 #include "hdrfilm/framestream.h"
 
+#include "exr_layout.h"
+
 #include <OpenImageIO/strutil.h>
 
 #include <algorithm>
@@ -21,17 +23,9 @@ namespace {
 constexpr size_t kScratch = size_t(256) << 10;  // bytes per read(2) at most
 constexpr size_t kMinGrowth = size_t(64) << 10;
 constexpr size_t kMaxPfmHeader = 4096;
-constexpr uint64_t kNoLimit = std::numeric_limits<uint64_t>::max();
 
-// Saturating arithmetic for sizes that come from untrusted headers.
-uint64_t sat_add(uint64_t a, uint64_t b)
-{
-    return a > kNoLimit - b ? kNoLimit : a + b;
-}
-uint64_t sat_mul(uint64_t a, uint64_t b)
-{
-    return (a != 0 && b > kNoLimit / a) ? kNoLimit : a * b;
-}
+using exr::sat_add;
+using exr::sat_mul;
 
 uint32_t get_u32(const unsigned char* p)
 {
@@ -66,28 +60,6 @@ std::string printable(const std::string& s)
 bool is_space(unsigned char c)
 {
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
-}
-
-// Scan lines per chunk of each compression, as OpenEXR stores them.
-const int kLinesPerChunk[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
-
-// floor(log2(x)), or ceil(log2(x)) if `up`, for x >= 1 (OpenEXR's
-// roundLog2 for the number of levels).
-int round_log2(uint64_t x, bool up)
-{
-    int f = 0;
-    while ((x >> f) > 1)
-        ++f;
-    return (up && (uint64_t(1) << f) < x) ? f + 1 : f;
-}
-
-// The size of level `l` of a dimension of `size` pixels (OpenEXR's rule).
-uint64_t level_size(uint64_t size, int l, bool up)
-{
-    uint64_t s = size >> l;
-    if (up && (s << l) < size)
-        ++s;
-    return std::max<uint64_t>(s, 1);
 }
 
 }  // namespace
@@ -287,7 +259,7 @@ int FrameParse::read_exr()
             if (type != "compression" || size != 1)
                 return bad("not one byte");
             compression = v[0];
-            if (compression >= int(sizeof(kLinesPerChunk) / sizeof(kLinesPerChunk[0])))
+            if (compression >= exr::kCompressions)
                 return fail(format("unknown OpenEXR compression {}", compression));
             have_compression = true;
         } else if (name == "dataWindow") {
@@ -346,33 +318,12 @@ int FrameParse::read_exr()
     // one chunk can need.  OpenEXR stores a chunk uncompressed when
     // compression would not make it smaller, so the uncompressed size
     // bounds the data; twice that, plus a little, is a margin.
-    uint64_t chunks = 0, raw_max = 0;
-    int nx = 1, ny = 1;
-    uint64_t chunk_header;
-    if (!tiled) {
-        const uint64_t lines = uint64_t(kLinesPerChunk[compression]);
-        chunks = (height + lines - 1) / lines;
-        raw_max = sat_mul(sat_mul(bytes_per_pixel, width), std::min(lines, height));
-        chunk_header = 8;
-    } else {
-        chunk_header = 20;
-        if (level_mode == 1)
-            nx = ny = round_log2(std::max(width, height), round_up) + 1;
-        else if (level_mode == 2) {
-            nx = round_log2(width, round_up) + 1;
-            ny = round_log2(height, round_up) + 1;
-        }
-        for (int ly = 0; ly < ny; ++ly)
-            for (int lx = 0; lx < nx; ++lx) {
-                if (level_mode == 1 && lx != ly)
-                    continue;
-                const uint64_t lw = level_size(width, lx, round_up);
-                const uint64_t lh = level_size(height, ly, round_up);
-                chunks += ((lw + tile_w - 1) / tile_w) * ((lh + tile_h - 1) / tile_h);
-            }
-        raw_max = sat_mul(sat_mul(bytes_per_pixel, std::min<uint64_t>(tile_w, width)),
-                          std::min<uint64_t>(tile_h, height));
-    }
+    const exr::Chunks layout = exr::chunks(width, height, bytes_per_pixel, compression, tiled, tile_w,
+                                           tile_h, level_mode, round_up);
+    uint64_t chunks = layout.count;
+    const uint64_t raw_max = layout.raw_max;
+    const int nx = layout.levels_x, ny = layout.levels_y;
+    const uint64_t chunk_header = tiled ? 20 : 8;
     const uint64_t max_chunk = sat_add(sat_mul(raw_max, 2), 4096);
     if (have_count) {
         // What OpenEXR itself reads as the table's length when present; a

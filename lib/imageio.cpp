@@ -618,7 +618,8 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
-    if (fmt == "tiff" || fmt == "png" || fmt == "openexr" || fmt == "dpx") {
+    {
+        // check_extent() knows which formats it checks (others pass).
         Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
         if (!check_extent(fmt, file, err))
             return false;

@@ -1,6 +1,8 @@
 // Input checks made before OIIO's decoders (inputcheck.h).
 #include "hdrfilm/inputcheck.h"
 
+#include "exr_layout.h"
+
 #include <OpenImageIO/strutil.h>
 
 #include <sys/mman.h>
@@ -201,8 +203,8 @@ namespace {
 
 using OIIO::Strutil::fmt::format;
 
-uint64_t sat_add(uint64_t a, uint64_t b) { return a > UINT64_MAX - b ? UINT64_MAX : a + b; }
-uint64_t sat_mul(uint64_t a, uint64_t b) { return a && b > UINT64_MAX / a ? UINT64_MAX : a * b; }
+using exr::sat_add;
+using exr::sat_mul;
 uint64_t le(const unsigned char* p, int n)
 {
     uint64_t v = 0;
@@ -253,29 +255,6 @@ private:
     std::vector<unsigned char> m_win;
     bool m_failed = false;
 };
-
-// Scan lines per chunk of each compression: NO, RLE, ZIPS, ZIP, PIZ, PXR24,
-// B44, B44A, DWAA, DWAB (OpenEXR's compression enum, in order).
-const int kExrLinesPerChunk[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
-
-// floor(log2(x)), or ceil(log2(x)) if `up`, for x >= 1 (OpenEXR's roundLog2,
-// the number of mipmap/ripmap levels).
-int round_log2(uint64_t x, bool up)
-{
-    int f = 0;
-    while ((x >> f) > 1)
-        ++f;
-    return (up && (uint64_t(1) << f) < x) ? f + 1 : f;
-}
-
-// The size of level `l` of a dimension of `size` pixels (OpenEXR's rule).
-uint64_t level_size(uint64_t size, int l, bool up)
-{
-    uint64_t s = size >> l;
-    if (up && (s << l) < size)
-        ++s;
-    return std::max<uint64_t>(s, 1);
-}
 
 // What a part's header says of its chunks.
 struct ExrPart {
@@ -406,7 +385,7 @@ bool check_exr_extent(IOProxy& in, std::string& err)
                 if (!fixed(1))
                     return bad("not one byte");
                 p.compression = v[0];
-                if (p.compression >= int(sizeof(kExrLinesPerChunk) / sizeof(int)))
+                if (p.compression >= exr::kCompressions)
                     return fail(format("unknown OpenEXR compression {}", p.compression));
             } else if (name == "dataWindow" && type == "box2i") {
                 if (!fixed(16))
@@ -479,30 +458,11 @@ bool check_exr_extent(IOProxy& in, std::string& err)
         // uncompressed when compression would not make it smaller, so its raw
         // size bounds it; twice that, plus a little, is a margin (as in
         // lib/framestream.cpp).  Deep data has no such bound.
-        uint64_t raw = 0;
-        if (!p.tiled) {
-            const uint64_t lines = uint64_t(kExrLinesPerChunk[p.compression]);
-            p.chunks = (p.height + lines - 1) / lines;
-            raw = sat_mul(sat_mul(p.bytes_per_pixel, p.width), std::min(lines, p.height));
-        } else {
-            int nx = 1, ny = 1;
-            if (p.level_mode == 1)
-                nx = ny = round_log2(std::max(p.width, p.height), p.round_up) + 1;
-            else if (p.level_mode == 2) {
-                nx = round_log2(p.width, p.round_up) + 1;
-                ny = round_log2(p.height, p.round_up) + 1;
-            }
-            for (int ly = 0; ly < ny; ++ly)
-                for (int lx = 0; lx < nx; ++lx) {
-                    if (p.level_mode == 1 && lx != ly)
-                        continue;
-                    const uint64_t lw = level_size(p.width, lx, p.round_up);
-                    const uint64_t lh = level_size(p.height, ly, p.round_up);
-                    p.chunks = sat_add(p.chunks, sat_mul((lw + p.tile_w - 1) / p.tile_w,
-                                                         (lh + p.tile_h - 1) / p.tile_h));
-                }
-            raw = sat_mul(sat_mul(p.bytes_per_pixel, std::min(p.tile_w, p.width)),
-                          std::min(p.tile_h, p.height));
+        const exr::Chunks layout = exr::chunks(p.width, p.height, p.bytes_per_pixel, p.compression, p.tiled,
+                                               p.tile_w, p.tile_h, p.level_mode, p.round_up);
+        p.chunks = layout.count;
+        const uint64_t raw = layout.raw_max;
+        if (p.tiled) {
             // OpenEXR's readers allocate whole tiles, also where a tile
             // reaches past the data window: a 745-byte 16x12 file with
             // 16000x16000 tiles took 3.1 GB.  A tile may outgrow the

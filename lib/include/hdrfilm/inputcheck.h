@@ -36,7 +36,7 @@ bool check_dpx_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 /// the read fails.  Multi-part and deep files are walked too.
 bool check_exr_extent(OIIO::Filesystem::IOProxy& in, std::string& err);
 
-/// The check above for `format` (detect_format()'s name: "tiff", "png",
+/// The check above for `format` (detect_format()'s name: "tiff", "png", "dpx",
 /// "openexr"); true for the others.
 bool check_extent(const std::string& format, OIIO::Filesystem::IOProxy& in, std::string& err);
 

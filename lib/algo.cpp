@@ -30,7 +30,7 @@ bool prep(ImageBuf& dst, const ImageBuf& src, ROI& roi, int min_channels, const 
         const ImageSpec& d = dst.spec();
         if (!dst.initialized() || !dst.localpixels() || d.format != TypeFloat
             || dst.roi() != src.roi() || d.nchannels != s.nchannels)
-            dst.reset(s);
+            dst.reset(s, InitializePixels::No);  // kPrepWritesAll: the caller writes every pixel
         else
             dst.specmod() = s;  // the metadata; the pixels are all written
     } else {

@@ -164,10 +164,14 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
             spec.width, spec.height, pixels, opt.max_pixels);
         return false;
     }
-    // --max-memory (memory.h): the frame itself, as float, must fit.
-    return memory_allows(pixels * spec.nchannels * 4.0,
-                         Strutil::fmt::format("a {}x{} frame of {} channels as float", spec.width,
-                                              spec.height, spec.nchannels),
+    // --max-memory (memory.h): the frame as float, times the copies the
+    // tool's work holds, must fit.
+    const double copies = std::max(1.0, opt.frame_copies);
+    return memory_allows(pixels * spec.nchannels * 4.0 * copies,
+                         Strutil::fmt::format("{}a {}x{} frame of {} channels as float",
+                                              copies > 1 ? Strutil::fmt::format("{:g} copies of ", copies)
+                                                         : std::string(),
+                                              spec.width, spec.height, spec.nchannels),
                          err);
 }
 
@@ -195,20 +199,41 @@ bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
         cs = kDefaultColorSpace;
     spec.attribute("oiio:ColorSpace", cs);
 
-    dst.reset(spec);
-    // In bands of scanlines: read_image() of a whole EXR allocates a second
-    // full-size buffer inside OIIO; bands keep that scratch small.
+    // Every pixel is read below: OIIO's default zero fill would touch the
+    // whole frame once more before the read does.
+    dst.reset(spec, InitializePixels::No);
     bool ok = true;
+    const ImageSpec& file = in.spec();
     const stride_t ystride = stride_t(spec.width) * spec.nchannels * sizeof(float);
+    char* const pixels = static_cast<char*>(dst.localpixels());
+    // One data type for every channel: OIIO's read_scanlines() converts
+    // through a scratch buffer of up to 64 MB that it allocates afresh on
+    // every call (OIIO 2.4 ImageInput::read_scanlines), so a frame paid for
+    // its pages twice.  Float files (the stream between tools) are read
+    // natively, straight into the frame; other uniform types in bands
+    // through one scratch buffer here, converted by OIIO's convert_image.
+    const bool uniform = std::all_of(file.channelformats.begin(), file.channelformats.end(),
+                                     [&](TypeDesc t) { return t == file.format; });
     if (spec.tile_width > 0 || spec.depth > 1) {
-        ok = in.read_image(0, 0, 0, spec.nchannels, TypeFloat, dst.localpixels());
-    } else {
-        const int band = std::max(16, int((4 << 20) / std::max<stride_t>(ystride, 1)));
+        ok = in.read_image(0, 0, 0, spec.nchannels, TypeFloat, pixels);
+    } else if (uniform && file.format == TypeFloat) {
+        ok = in.read_native_scanlines(0, 0, spec.y, spec.y + spec.height, 0, pixels);
+    } else if (uniform) {
+        const size_t native_row = size_t(spec.width) * spec.nchannels * file.format.size();
+        const int band = std::max(16, int((4 << 20) / std::max<size_t>(native_row, 1)));
+        std::unique_ptr<char[]> scratch(new char[native_row * std::min(band, spec.height)]);
         for (int y = spec.y; ok && y < spec.y + spec.height; y += band) {
             const int yend = std::min(y + band, spec.y + spec.height);
-            char* p = static_cast<char*>(dst.localpixels()) + (y - spec.y) * ystride;
-            ok = in.read_scanlines(0, 0, y, yend, 0, 0, spec.nchannels, TypeFloat, p);
+            ok = in.read_native_scanlines(0, 0, y, yend, 0, scratch.get())
+                 && convert_image(spec.nchannels, spec.width, yend - y, 1, scratch.get(),
+                                  file.format, AutoStride, AutoStride, AutoStride,
+                                  pixels + (y - spec.y) * ystride, TypeFloat, AutoStride,
+                                  AutoStride, AutoStride);
         }
+    } else {
+        // Mixed channel types: OIIO converts, in one call (one scratch).
+        ok = in.read_scanlines(0, 0, spec.y, spec.y + spec.height, 0, 0, spec.nchannels,
+                               TypeFloat, pixels);
     }
     if (!ok) {
         err = tidy_error(in.geterror(), "cannot read the pixels");

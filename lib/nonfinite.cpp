@@ -5,10 +5,30 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace hdrfilm {
 
 using namespace OIIO;
+
+namespace {
+
+// A float is NaN or Inf exactly when its exponent bits are all ones (IEEE
+// 754 binary32).  Tested on the bits, the row's test is a branch-free OR
+// the compiler vectorises; std::isfinite per value is not.
+inline uint32_t nonfinite_bits(const float* p, size_t n)
+{
+    uint32_t any = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t u;
+        std::memcpy(&u, p + i, 4);
+        any |= uint32_t((u & 0x7f800000u) == 0x7f800000u);
+    }
+    return any;
+}
+
+}  // namespace
 
 int64_t count_nonfinite(const ImageBuf& img, int nthreads)
 {
@@ -16,14 +36,15 @@ int64_t count_nonfinite(const ImageBuf& img, int nthreads)
     const int nch = img.nchannels();
     ImageBufAlgo::parallel_image(img.roi(), nthreads, [&](ROI roi) {
         int64_t n = 0;
+        const size_t w = size_t(roi.width());
         for (int y = roi.ybegin; y < roi.yend; ++y) {
             const float* p = static_cast<const float*>(img.pixeladdr(roi.xbegin, y, roi.zbegin));
-            for (int x = roi.xbegin; x < roi.xend; ++x, p += nch) {
-                bool bad = false;
-                for (int c = 0; c < nch; ++c)
-                    bad |= !std::isfinite(p[c]);
-                n += bad;
-            }
+            // The common row has no NaN or Inf at all: one pass over its
+            // values, and pixel by pixel only where that finds one.
+            if (!nonfinite_bits(p, w * nch))
+                continue;
+            for (size_t x = 0; x < w; ++x, p += nch)
+                n += nonfinite_bits(p, nch) != 0;
         }
         total += n;
     });

@@ -208,6 +208,59 @@ TEST(Read, OpenExrCorePathIsIdentical)
     }
 }
 
+// read_opened reads float files natively into the frame, other uniform
+// types in bands through its own scratch, mixed channel types through
+// OIIO: each gives the floats OIIO's own converting read gives.  The image
+// is taller than one band (4 MiB of native rows) so the bands' seams are
+// crossed, with a data window away from the origin.
+TEST(Read, EveryPixelTypeMatchesOIIOsConvertingRead)
+{
+    std::string err;
+    OIIO::ImageSpec spec(1500, 1200, 4, OIIO::TypeFloat);
+    spec.x = 7, spec.y = -3;
+    spec.channelnames = {"R", "G", "B", "A"};
+    spec.alpha_channel = 3;
+    ImageBuf src(spec);
+    for (int y = 0; y < spec.height; ++y)
+        for (int x = 0; x < spec.width; ++x) {
+            float* p = static_cast<float*>(src.pixeladdr(spec.x + x, spec.y + y));
+            p[0] = 0.25f + 3.0f * float(x) / spec.width;   // > 1: half and float keep it
+            p[1] = float((x * 7 + y * 13) % 1000) / 999.0f;
+            p[2] = float(y) / spec.height;
+            p[3] = 1.0f;  // opaque: PNG's alpha association changes nothing
+        }
+    struct Case {
+        const char* file;
+        OIIO::TypeDesc type;
+        std::vector<OIIO::TypeDesc> channel_types;
+    };
+    const Case cases[] = {
+        {"float.exr", OIIO::TypeFloat, {}},
+        {"half.exr", OIIO::TypeHalf, {}},
+        {"mixed.exr", OIIO::TypeHalf, {OIIO::TypeHalf, OIIO::TypeFloat, OIIO::TypeHalf, OIIO::TypeFloat}},
+        {"u16.tif", OIIO::TypeUInt16, {}},
+        {"u8.png", OIIO::TypeUInt8, {}},
+    };
+    for (const Case& c : cases) {
+        const std::string path = temp_dir() + "/types_" + c.file;
+        OIIO::ImageSpec out = spec;
+        out.set_format(c.type);
+        out.channelformats = c.channel_types;
+        auto o = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(o && o->open(path, out)) << c.file;
+        ASSERT_TRUE(o->write_image(OIIO::TypeFloat, src.localpixels())) << c.file;
+        o->close();
+        ImageBuf ref(path);
+        ASSERT_TRUE(ref.read(0, 0, true, OIIO::TypeFloat)) << c.file << ": " << ref.geterror();
+        ImageBuf ours;
+        ASSERT_TRUE(read_image(path, ours, err)) << c.file << ": " << err;
+        EXPECT_EQ(ours.spec().format, OIIO::TypeFloat) << c.file;
+        EXPECT_EQ(ours.roi(), ref.roi()) << c.file;
+        SCOPED_TRACE(c.file);
+        expect_same_pixels(ref, ours, 4);
+    }
+}
+
 TEST(Read, AbsurdHeaderIsRefusedBeforeAllocating)
 {
     std::string s = "PF\n100000 100000\n-1.0\n";

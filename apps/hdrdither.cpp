@@ -27,6 +27,7 @@ int main(int argc, const char** argv)
         .help("Noise amplitude in code values: adds 2*A*(U-0.5) (default 0.5)");
     ap.arg("--seed %s:N", &seed).help("Noise seed (default: derived from the output name)");
     tool.parse(argc, argv);
+    tool.set_frame_copies(2);  // the peak measured at 2K and 8K (docs/scale.md)
     if (bits && maxval)
         tool.usage_error("--bits and --max-value are alternatives; give one");
     if (bits && bits != 8 && bits != 10 && bits != 12 && bits != 16)

@@ -35,6 +35,7 @@ int main(int argc, const char** argv)
               "three");
     tool.list_values("--gamut", kGamuts);
     tool.parse(argc, argv);
+    tool.set_frame_copies(2);  // the peak measured at 2K and 8K (docs/scale.md)
     if (!p.to.empty() && tool.given("--gamma"))
         tool.usage_error("--to and --gamma are alternatives; give one");
     p.gamut = p.to.empty() ? Gamut::Scale : Gamut::None;

@@ -54,6 +54,7 @@ int main(int argc, const char** argv)
     tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot; "
                      "FILE may be a pattern, st.#.json)", &stats_in);
     tool.parse(argc, argv);
+    tool.set_frame_copies(tone_frame_copies(p.op));
     p.nonlinear.white = p.reinhard02.white;  // one option, two operators' parameters
     p.reinhard02_local.key = p.reinhard02.key;
 

@@ -232,6 +232,7 @@ private:
     {
         ReadOptions ro;
         ro.max_pixels = tool.max_pixels();
+        ro.frame_copies = tool.frame_copies();
         return ro;
     }
     void give(ReadItem it)

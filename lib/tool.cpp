@@ -15,6 +15,7 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
+#include <malloc.h>
 #include <cstdio>
 #include <cstdlib>
 
@@ -48,6 +49,13 @@ extern "C" void on_fatal_signal(int sig)
 Tool::Tool(std::string name, std::string summary, std::string example)
     : m_name(std::move(name)), m_summary(std::move(summary)), m_example(std::move(example))
 {
+    // A stream's frames come one after another at the same size.  glibc
+    // would map each frame-sized buffer afresh and unmap it when freed, so
+    // every frame paid its page faults again.  Buffers up to 32 MB (glibc's largest
+    // mmap threshold: a 2K float RGBA frame) come from the heap instead,
+    // and the heap keeps what was freed for the next frame.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     m_ap.prog(m_name)
         .intro(m_name + " -- " + m_summary)
         .usage(m_name + " [options] [INPUT] [-o OUTPUT]")
@@ -382,6 +390,7 @@ ImageBuf Tool::read_input()
     std::string err;
     ReadOptions ro;
     ro.max_pixels = m_max_pixels;
+    ro.frame_copies = m_frame_copies;
     if (!read_image(m_input, img, err, ro))
         fail(m_input, err);
     mark("read " + m_input);

@@ -342,18 +342,22 @@ struct OpInfo {
     ToneOp op;
     bool global;
     void (*fn)(const Luminance&, const ToneStats&, const ToneParams&, std::vector<float>&, int);
+    // Peak memory of `hdrtonemap --op` above the start-up, in float RGB
+    // copies of its frame (the input included), measured on 2048x1024
+    // (docs/scale.md) and rounded up: what --max-memory weighs.
+    double frame_copies;
 };
 const OpInfo kOps[] = {
-    {ToneOp::Linear, true, tmo::linear},
-    {ToneOp::MaxWhite, true, tmo::maxwhite},
-    {ToneOp::Contrast, true, tmo::contrast},
-    {ToneOp::HighContrast, false, tmo::highcontrast},
-    {ToneOp::Nonlinear, true, tmo::nonlinear},
-    {ToneOp::Reinhard02, true, tmo::reinhard02},
-    {ToneOp::Reinhard02Local, false, tmo::reinhard02_local},
-    {ToneOp::Drago03, true, tmo::drago03},
-    {ToneOp::Durand02, false, tmo::durand02},
-    {ToneOp::Ward97, true, tmo::ward97},
+    {ToneOp::Linear, true, tmo::linear, 2},
+    {ToneOp::MaxWhite, true, tmo::maxwhite, 2},
+    {ToneOp::Contrast, true, tmo::contrast, 2},
+    {ToneOp::HighContrast, false, tmo::highcontrast, 4},
+    {ToneOp::Nonlinear, true, tmo::nonlinear, 2},
+    {ToneOp::Reinhard02, true, tmo::reinhard02, 2},
+    {ToneOp::Reinhard02Local, false, tmo::reinhard02_local, 4},
+    {ToneOp::Drago03, true, tmo::drago03, 2},
+    {ToneOp::Durand02, false, tmo::durand02, 3},
+    {ToneOp::Ward97, true, tmo::ward97, 2},
 };
 const OpInfo& info(ToneOp op)
 {
@@ -365,6 +369,8 @@ const OpInfo& info(ToneOp op)
 }  // namespace
 
 bool tone_op_is_global(ToneOp op) { return info(op).global; }
+
+double tone_frame_copies(ToneOp op) { return info(op).frame_copies; }
 
 std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const ToneParams& p,
                               int nthreads)

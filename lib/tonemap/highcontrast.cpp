@@ -43,26 +43,31 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
     const double Crange = Cmax - Cmin;
 
     const float kMaxContrast = 0.5f;
-    std::vector<float> Ya(n, -1.0f), prev_lc(n, 0.0f), prev_b(Y), b0(n), b1(n);
+    // A pixel's adaptation luminance, once found, goes where its previous
+    // blur was kept (no longer needed), and prev_lc < 0 marks it found:
+    // one plane fewer than a separate Ya (lc itself is never negative).
+    std::vector<float> prev_lc(n, 0.0f), prev_b(Y), b0(n), b1(n);
+    auto found = [&](size_t i) { return prev_lc[i] < 0; };
     size_t remaining = n;
     for (int width = 1; width <= 32 && remaining > 0; ++width) {
         gaussian_blur(Y.data(), b0.data(), w, h, 0.5 * width, p.common.accuracy, nthreads);
         if (width == 32) {
             for (size_t i = 0; i < n; ++i)
-                if (Ya[i] < 0)
-                    Ya[i] = b0[i];
+                if (!found(i))
+                    prev_b[i] = b0[i], prev_lc[i] = -1;
             break;
         }
         gaussian_blur(Y.data(), b1.data(), w, h, 0.5 * 2 * width, p.common.accuracy, nthreads);
         size_t done = 0;
         for (size_t i = 0; i < n; ++i) {
-            if (Ya[i] >= 0)
+            if (found(i))
                 continue;
             const float bw = b0[i];
             const float lc = bw > 0 ? std::abs((bw - b1[i]) / bw) : 0.0f;
             if (lc > kMaxContrast) {
                 const float t = (kMaxContrast - prev_lc[i]) / (lc - prev_lc[i]);
-                Ya[i] = std::max(0.0f, prev_b[i] + t * (bw - prev_b[i]));
+                prev_b[i] = std::max(0.0f, prev_b[i] + t * (bw - prev_b[i]));
+                prev_lc[i] = -1;
                 ++done;
             } else {
                 prev_lc[i] = lc;
@@ -71,6 +76,8 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
         }
         remaining -= done;
     }
+    const std::vector<float>& Ya = prev_b;
+    b0 = {}, b1 = {}, Y = {};
     scale.resize(n);
     for (size_t i = 0; i < n; ++i) {
         const double ya = std::max(double(Ya[i]), kTiny);

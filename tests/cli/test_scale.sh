@@ -22,11 +22,23 @@ for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
 done
 
 # --- the frame itself over the limit: every tool, before reading its pixels --
-for tool in hdrgamma hdrdither hdrtonemap hdrbloom; do
-    expect_error 1 "^$tool: $IMG: needs 6 MiB for a 1024x512 frame of 3 channels as float, more than --max-memory 4 MiB$" \
-        "$T/o.exr" -- $tool --max-memory 4M "$IMG" -o "$T/o.exr"
+# Each weighs the frame times the copies its work holds (docs/scale.md).
+expect_error 1 "^hdrbloom: $IMG: needs 6 MiB for a 1024x512 frame of 3 channels as float, more than --max-memory 4 MiB$" \
+    "$T/o.exr" -- hdrbloom --max-memory 4M "$IMG" -o "$T/o.exr"
+for tool in hdrgamma hdrdither hdrtonemap; do
+    expect_error 1 "^$tool: $IMG: needs 12 MiB for 2 copies of a 1024x512 frame of 3 channels as float, more than --max-memory 8 MiB$" \
+        "$T/o.exr" -- $tool --max-memory 8M "$IMG" -o "$T/o.exr"
+    check "$tool completes within --max-memory 12M" bash -c "$tool --max-memory 12M '$IMG' > /dev/null"
 done
-expect_error 1 "^hdrgamma: -: frame 1 \\(byte 0\\): needs 6 MiB for a 1024x512 frame" "" -- bash -c "hdrgamma --max-memory 4M < '$IMG' > /dev/null"
+expect_error 1 "^hdrgamma: -: frame 1 \\(byte 0\\): needs 12 MiB for 2 copies of a 1024x512 frame" "" -- bash -c "hdrgamma --max-memory 4M < '$IMG' > /dev/null"
+# The local operators hold more than the global ones.
+for op in highcontrast reinhard02-local; do
+    expect_error 1 "^hdrtonemap: $IMG: needs 24 MiB for 4 copies of a 1024x512 frame" "$T/o.exr" -- \
+        hdrtonemap --op $op --max-memory 20M "$IMG" -o "$T/o.exr"
+done
+expect_error 1 "^hdrtonemap: $IMG: needs 18 MiB for 3 copies of a 1024x512 frame" "$T/o.exr" -- \
+    hdrtonemap --op durand02 --max-memory 16M "$IMG" -o "$T/o.exr"
+check "hdrtonemap reinhard02 completes within --max-memory 20M" bash -c "hdrtonemap --max-memory 20M '$IMG' > /dev/null"
 
 # --- hdrbloom's work over the limit: each method weighs its own --------------
 # The frame fits (6 MiB); S and the glow alone are 12 MiB more.

@@ -33,6 +33,9 @@ inline constexpr const char* kFrameAttr = "hdrfilm:Frame";
 struct ReadOptions {
     /// Refuse images with more pixels than this, before allocating.
     int64_t max_pixels = int64_t(1) << 30;
+    /// The float copies of the frame the work holds at once, the frame
+    /// itself included: --max-memory (memory.h) weighs the frame times this.
+    double frame_copies = 1;
 };
 
 /// Detect an image format from its first bytes: "openexr", "hdr", "pfm",

@@ -107,6 +107,9 @@ inline constexpr Name<ToneOp> kToneOps[] = {
 inline const char* tone_op_name(ToneOp op) { return name_of(kToneOps, op); }
 /// Operators whose scale depends only on the pixel's own Yr (and stats).
 bool tone_op_is_global(ToneOp op);
+/// The float copies of a frame hdrtonemap's work with `op` holds at its
+/// peak (the input included): what --max-memory weighs (Tool::set_frame_copies).
+double tone_frame_copies(ToneOp op);
 
 /// How exactly the local operators evaluate their filters.
 enum class Accuracy { Exact, Fast, Draft };

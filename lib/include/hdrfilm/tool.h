@@ -185,6 +185,11 @@ public:
 
     /// --max-pixels.
     int64_t max_pixels() const { return m_max_pixels; }
+    /// How many float copies of a frame the tool's work holds at its peak,
+    /// the frame included (measured: docs/scale.md); --max-memory weighs
+    /// each frame times this at its header, before its pixels are read.
+    void set_frame_copies(double n) { m_frame_copies = n; }
+    double frame_copies() const { return m_frame_copies; }
 
     /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
     void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
@@ -294,6 +299,7 @@ private:
     int m_threads = 0;
     Nonfinite m_nonfinite = Nonfinite::Fix;
     int64_t m_max_pixels = int64_t(1) << 30;
+    double m_frame_copies = 1;
     ColorConfig m_colors;
     bool m_colors_loaded = false;
     OIIO::Timer m_timer;

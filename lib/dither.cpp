@@ -159,51 +159,60 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, ROI roi, 
         ox[c] = int(h % kBlueNoiseSize);
         oy[c] = int((h >> 32) % kBlueNoiseSize);
     }
-    ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
-        for (int y = r.ybegin; y < r.yend; ++y) {
-            const float* in = static_cast<const float*>(src.pixeladdr(r.xbegin, y));
-            float* out = static_cast<float*>(dst.pixeladdr(r.xbegin, y));
-            for (int x = r.xbegin; x < r.xend; ++x, in += nch, out += nch) {
-                for (int c = 0; c < nq; ++c) {
-                    float noise = 0;
-                    switch (p.method) {
-                    case DitherMethod::None: break;
-                    case DitherMethod::Uniform: {
-                        uint64_t h = pixel_hash(p.seed, x, y, c);
-                        noise = a2 * (unit(h) - 0.5f);
-                        break;
+    // One loop per method (the method chosen once, not per value): the
+    // noise function is inlined into each.
+    auto run = [&](auto noise) {
+        ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
+            for (int y = r.ybegin; y < r.yend; ++y) {
+                const float* in = static_cast<const float*>(src.pixeladdr(r.xbegin, y));
+                float* out = static_cast<float*>(dst.pixeladdr(r.xbegin, y));
+                for (int x = r.xbegin; x < r.xend; ++x, in += nch, out += nch) {
+                    for (int c = 0; c < nq; ++c) {
+                        float v = in[c];
+                        v = std::isfinite(v) ? v : (v > 0 ? 1.0f : 0.0f);
+                        // Clamp before scaling so huge values cannot overflow.
+                        v = std::clamp(v, -1.0f, 2.0f) * maxv;
+                        out[c] = quantize(v + noise(x, y, c), maxv) / maxv;
                     }
-                    case DitherMethod::TPDF: {
-                        uint64_t h = pixel_hash(p.seed, x, y, c);
-                        uint64_t h2 = mix(h);
-                        noise = a2 * (unit(h) - 0.5f) + a2 * (unit(h2) - 0.5f);
-                        break;
-                    }
-                    case DitherMethod::Ordered: {
-                        float t = (bayer.m[y & 7][x & 7] + 0.5f) / 64.0f;
-                        noise = a2 * (t - 0.5f);
-                        break;
-                    }
-                    case DitherMethod::BlueNoise: {
-                        const int cc = c & 15;
-                        const int mx = (x + ox[cc]) & (kBlueNoiseSize - 1);
-                        const int my = (y + oy[cc]) & (kBlueNoiseSize - 1);
-                        float t = ((*mask)[my * kBlueNoiseSize + mx] + 0.5f)
-                                  / float(kBlueNoiseSize * kBlueNoiseSize);
-                        noise = a2 * (t - 0.5f);
-                        break;
-                    }
-                    case DitherMethod::FloydSteinberg: break;
-                    }
-                    float v = in[c];
-                    v = std::isfinite(v) ? v : (v > 0 ? 1.0f : 0.0f);
-                    // Clamp before scaling so huge values cannot overflow.
-                    v = std::clamp(v, -1.0f, 2.0f) * maxv;
-                    out[c] = quantize(v + noise, maxv) / maxv;
                 }
             }
-        }
-    });
+        });
+    };
+    switch (p.method) {
+    case DitherMethod::None:
+    case DitherMethod::FloydSteinberg:  // handled above
+        run([](int, int, int) { return 0.0f; });
+        break;
+    case DitherMethod::Uniform:
+        run([&](int x, int y, int c) {
+            uint64_t h = pixel_hash(p.seed, x, y, c);
+            return a2 * (unit(h) - 0.5f);
+        });
+        break;
+    case DitherMethod::TPDF:
+        run([&](int x, int y, int c) {
+            uint64_t h = pixel_hash(p.seed, x, y, c);
+            uint64_t h2 = mix(h);
+            return a2 * (unit(h) - 0.5f) + a2 * (unit(h2) - 0.5f);
+        });
+        break;
+    case DitherMethod::Ordered:
+        run([&](int x, int y, int) {
+            float t = (bayer.m[y & 7][x & 7] + 0.5f) / 64.0f;
+            return a2 * (t - 0.5f);
+        });
+        break;
+    case DitherMethod::BlueNoise:
+        run([&](int x, int y, int c) {
+            const int cc = c & 15;
+            const int mx = (x + ox[cc]) & (kBlueNoiseSize - 1);
+            const int my = (y + oy[cc]) & (kBlueNoiseSize - 1);
+            float t = ((*mask)[my * kBlueNoiseSize + mx] + 0.5f)
+                      / float(kBlueNoiseSize * kBlueNoiseSize);
+            return a2 * (t - 0.5f);
+        });
+        break;
+    }
     return true;
 }
 

@@ -20,6 +20,7 @@ add_library(hdrfilm SHARED
   color.cpp
   display.cpp
   exr_pipe.cpp
+  exr_zip.cpp
   dither.cpp
   film.cpp
   film_frames.cpp
@@ -75,6 +76,11 @@ target_link_libraries(hdrfilm PRIVATE nlohmann_json::nlohmann_json)
 # (png_encode.cpp): OIIO and libpng deflate on one thread.
 find_package(ZLIB REQUIRED)
 target_link_libraries(hdrfilm PRIVATE ZLIB::ZLIB)
+# libdeflate (MIT, Debian's libdeflate-dev) inflates ZIP-compressed OpenEXR
+# twice as fast as the zlib OpenEXR 3.1 uses (exr_zip.h).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+target_link_libraries(hdrfilm PRIVATE PkgConfig::LIBDEFLATE)
 target_compile_definitions(hdrfilm PRIVATE
   HDRFILM_VERSION="${PROJECT_VERSION}"
   HDRFILM_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/hdrfilm")

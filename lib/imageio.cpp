@@ -4,6 +4,7 @@
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
 #include "exr_pipe.h"
+#include "exr_zip.h"
 #include "png_encode.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -175,9 +176,22 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
                          err);
 }
 
+// Whether the opened file is an OpenEXR whose pixels exr::decode_zip may
+// decode (it says for certain).
+bool zip_exr(const ImageInput& in, const std::string& fmt)
+{
+    if (fmt != "openexr" || in.spec().tile_width > 0)
+        return false;
+    const std::string comp = in.spec().get_string_attribute("compression");
+    return comp == "zip" || comp == "zips";
+}
+
 // Reads the first subimage of an opened ImageInput as float pixels.
+// `file_bytes`, when given, is the whole file (`file_size` bytes): ZIP-compressed
+// OpenEXR is then decoded by exr::decode_zip where it can.
 bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
-                 std::string& err, const ReadOptions& opt)
+                 std::string& err, const ReadOptions& opt,
+                 const unsigned char* file_bytes = nullptr, size_t file_size = 0)
 {
     ImageSpec spec = in.spec();
     if (!check_spec(spec, opt, err))
@@ -214,7 +228,10 @@ bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
     // through one scratch buffer here, converted by OIIO's convert_image.
     const bool uniform = std::all_of(file.channelformats.begin(), file.channelformats.end(),
                                      [&](TypeDesc t) { return t == file.format; });
-    if (spec.tile_width > 0 || spec.depth > 1) {
+    if (file_bytes && zip_exr(in, fmt)
+        && exr::decode_zip(file_bytes, file_size, file, reinterpret_cast<float*>(pixels), 0)) {
+        // decoded (exr_zip.h); else OIIO reads it below
+    } else if (spec.tile_width > 0 || spec.depth > 1) {
         ok = in.read_image(0, 0, 0, spec.nchannels, TypeFloat, pixels);
     } else if (uniform && file.format == TypeFloat) {
         ok = in.read_native_scanlines(0, 0, spec.y, spec.y + spec.height, 0, pixels);
@@ -546,8 +563,9 @@ int64_t fit_half_range(ImageBuf& img, Nonfinite policy, int nthreads)
 
 namespace {
 
+// `head` is the data's first `head_size` bytes; all of it if `whole`.
 bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_size,
-            ImageBuf& dst, std::string& err, const ReadOptions& opt)
+            ImageBuf& dst, std::string& err, const ReadOptions& opt, bool whole = false)
 {
     std::string fmt = detect_format(head, head_size);
     if (fmt.empty()) {
@@ -561,7 +579,7 @@ bool decode(Filesystem::IOProxy& proxy, const unsigned char* head, size_t head_s
         return false;
     LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, fake, &proxy, err);
-    bool ok = in && read_opened(*in, fmt, dst, err, opt);
+    bool ok = in && read_opened(*in, fmt, dst, err, opt, whole ? head : nullptr, head_size);
     if (in)
         in->close();
     // OIIO's messages name the placeholder file; say what it stands for.
@@ -595,7 +613,7 @@ bool read_image_from_memory(const std::vector<unsigned char>& bytes,
         return false;
     }
     Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-    return decode(proxy, bytes.data(), bytes.size(), dst, err, opt);
+    return decode(proxy, bytes.data(), bytes.size(), dst, err, opt, true);
 }
 
 bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
@@ -653,7 +671,19 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
     auto in = open_input(fmt, path, nullptr, err);
     if (!in)
         return false;
-    bool ok = read_opened(*in, fmt, dst, err, opt);
+    // ZIP-compressed OpenEXR: the whole file for exr::decode_zip (it
+    // reads the chunks from memory; a short read leaves it to OIIO).
+    std::vector<unsigned char> bytes;
+    if (zip_exr(*in, fmt) && S_ISREG(st.st_mode)) {
+        if (FILE* f = fopen(path.c_str(), "rb")) {
+            bytes.resize(size_t(st.st_size));
+            if (fread(bytes.data(), 1, bytes.size(), f) != bytes.size())
+                bytes.clear();
+            fclose(f);
+        }
+    }
+    bool ok = read_opened(*in, fmt, dst, err, opt, bytes.empty() ? nullptr : bytes.data(),
+                          bytes.size());
     in->close();
     return ok;
 }

@@ -12,9 +12,11 @@ foreach(t algo channels color imageio nonfinite display dither tonemap bloom fil
     HDRFILM_TEST_CONFIG="${HDRFILM_TEST_CONFIG}")
   gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60)
 endforeach()
-# test_imageio inflates PNG data itself, with zlib.
+# test_imageio inflates PNG data itself, with zlib, and calls the library's
+# own ZIP decoder for OpenEXR (lib/exr_zip.h) directly.
 find_package(ZLIB REQUIRED)
 target_link_libraries(test_imageio PRIVATE ZLIB::ZLIB)
+target_include_directories(test_imageio PRIVATE ${PROJECT_SOURCE_DIR}/lib)
 
 # The tools as a user runs them: pipes, files, bad input, exit codes.
 add_test(NAME cli_tools

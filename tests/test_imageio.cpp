@@ -1,5 +1,6 @@
 // Image I/O: formats, PFM writer, stream round trips, atomic writes, limits.
 #include "hdrfilm/imageio.h"
+#include "exr_zip.h"
 #include "util.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -259,6 +260,94 @@ TEST(Read, EveryPixelTypeMatchesOIIOsConvertingRead)
         SCOPED_TRACE(c.file);
         expect_same_pixels(ref, ours, 4);
     }
+}
+
+// exr::decode_zip against OpenEXR's own decoder (OIIO's read): ZIP and
+// ZIPS, half, float and mixed channels, layers whose names sort apart from
+// OIIO's channel order, a data window off the origin, a height that is not
+// a whole number of chunks, and a chunk of noise that packing does not
+// shrink (stored raw).  decode_zip is called directly, so a file it
+// declined could not pass unnoticed; then read_image, which uses it.
+TEST(Read, ZipExrDecodedAsOpenExrDecodesIt)
+{
+    std::string err;
+    OIIO::ImageSpec spec(333, 77, 5, OIIO::TypeFloat);
+    spec.x = -5, spec.y = 12;
+    spec.channelnames = {"R", "G", "B", "A", "diffuse.Z"};
+    spec.alpha_channel = 3;
+    ImageBuf src(spec);
+    uint32_t rng = 12345;
+    for (int y = 0; y < spec.height; ++y)
+        for (int x = 0; x < spec.width; ++x) {
+            float* p = static_cast<float*>(src.pixeladdr(spec.x + x, spec.y + y));
+            rng = rng * 1664525u + 1013904223u;
+            const bool noise = y < 16;  // the first ZIP chunk: incompressible
+            p[0] = noise ? float(rng >> 8) * 1e-3f : 0.5f + float(x) / 100;
+            p[1] = -float(y) * 0.25f;
+            p[2] = noise ? float(rng & 0xffff) : 1e-6f * float(x * y);
+            p[3] = 0.75f;
+            p[4] = 1000.0f + float(x);
+        }
+    struct Case {
+        const char* name;
+        const char* compression;
+        OIIO::TypeDesc type;
+        std::vector<OIIO::TypeDesc> channel_types;
+    };
+    const Case cases[] = {
+        {"zip_float", "zip", OIIO::TypeFloat, {}},
+        {"zips_float", "zips", OIIO::TypeFloat, {}},
+        {"zip_half", "zip", OIIO::TypeHalf, {}},
+        {"zips_mixed", "zips", OIIO::TypeHalf,
+         {OIIO::TypeHalf, OIIO::TypeFloat, OIIO::TypeHalf, OIIO::TypeHalf, OIIO::TypeFloat}},
+    };
+    for (const Case& c : cases) {
+        SCOPED_TRACE(c.name);
+        const std::string path = temp_dir() + "/zipdec_" + c.name + ".exr";
+        OIIO::ImageSpec out = spec;
+        out.set_format(c.type);
+        out.channelformats = c.channel_types;
+        out.attribute("compression", c.compression);
+        auto o = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(o && o->open(path, out));
+        ASSERT_TRUE(o->write_image(OIIO::TypeFloat, src.localpixels()));
+        o->close();
+        ImageBuf ref(path);
+        ASSERT_TRUE(ref.read(0, 0, true, OIIO::TypeFloat)) << ref.geterror();
+        const std::vector<unsigned char> bytes = slurp(path);
+        std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels, -1.0f);
+        ASSERT_TRUE(exr::decode_zip(bytes.data(), bytes.size(), ref.nativespec(), px.data(), 0));
+        ImageBuf ours_direct(ref.spec(), px.data());
+        expect_same_pixels(ref, ours_direct, spec.nchannels);
+        ImageBuf ours;
+        ASSERT_TRUE(read_image(path, ours, err)) << err;
+        expect_same_pixels(ref, ours, spec.nchannels);
+        // From memory, as a stream's frame is read.
+        ImageBuf mem;
+        ASSERT_TRUE(read_image_from_memory(bytes, mem, err)) << err;
+        expect_same_pixels(ref, mem, spec.nchannels);
+
+        // A damaged chunk: decode_zip declines, and the read fails in
+        // one line (OpenEXR's message) instead of returning garbage.
+        std::vector<unsigned char> bad = bytes;
+        bad[bad.size() - 20] ^= 0x5a;
+        EXPECT_FALSE(exr::decode_zip(bad.data(), bad.size(), ref.nativespec(), px.data(), 0));
+        ImageBuf damaged;
+        EXPECT_FALSE(read_image_from_memory(bad, damaged, err));
+        EXPECT_FALSE(err.empty());
+        EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+        // Truncated inside the offset table or a chunk: declined too.
+        for (size_t cut : {size_t(400), bytes.size() / 2, bytes.size() - 1})
+            EXPECT_FALSE(exr::decode_zip(bytes.data(), cut, ref.nativespec(), px.data(), 0)) << cut;
+    }
+    // Not its kind: uncompressed, or a spec that is not the file's.
+    const std::string plain = temp_dir() + "/zipdec_none.exr";
+    WriteOptions wo;
+    wo.compression = "none";
+    ASSERT_TRUE(write_image(src, plain, wo, err)) << err;
+    const std::vector<unsigned char> pb = slurp(plain);
+    std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
+    EXPECT_FALSE(exr::decode_zip(pb.data(), pb.size(), spec, px.data(), 0));
 }
 
 TEST(Read, AbsurdHeaderIsRefusedBeforeAllocating)

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace hdrfilm {
 
@@ -77,10 +78,16 @@ namespace {
 
 inline float quantize(float v, float maxv)
 {
-    // Round to nearest, clamp to [0, max]; NaN (not produced from finite
-    // input) becomes 0.
-    float q = std::floor(v + 0.5f);
-    return q >= 0.0f ? std::min(q, maxv) : 0.0f;
+    // Round to nearest (floor(v + 0.5)), clamp to [0, max]; NaN (not
+    // produced from finite input) becomes 0.  Below 0 the answer is 0
+    // whatever the floor; at or above it the floor is the truncation, done
+    // by int conversion (std::floor is a libm call without SSE4.1), exact
+    // below 2^31 and past 2^24 a no-op on floats that are integers already.
+    const float t = v + 0.5f;
+    if (!(t >= 0.0f))
+        return 0.0f;
+    const float q = t < 2147483648.0f ? float(int32_t(t)) : std::floor(t);
+    return std::min(q, maxv);
 }
 
 void floyd_steinberg(ImageBuf& dst, const ImageBuf& src, ROI roi, float maxv, int nq,

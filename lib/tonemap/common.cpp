@@ -461,6 +461,16 @@ void apply_tone_scale(ImageBuf& img, const Luminance& L, const std::vector<float
         for (int y = r.ybegin; y < r.yend; ++y) {
             float* px = static_cast<float*>(img.pixeladdr(r.xbegin, y));
             size_t i = size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin);
+            if (sat == 1.0f) {  // out = rgb * scale: the common case, without the branch
+                for (int x = r.xbegin; x < r.xend; ++x, px += nch, ++i) {
+                    const double k = scale[i];
+                    for (int c = 0; c < ncolour; ++c) {
+                        const double v = px[c] * k;
+                        px[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
+                    }
+                }
+                continue;
+            }
             for (int x = r.xbegin; x < r.xend; ++x, px += nch, ++i) {
                 const double k = scale[i];
                 for (int c = 0; c < ncolour; ++c) {

@@ -2,6 +2,7 @@
 // twice its error against the definition is within the tolerance, else fft.
 #include "bloom_pvt.h"
 
+#include <cstring>
 #include <utility>
 
 namespace hdrfilm::bloom_pvt {
@@ -16,25 +17,81 @@ using Points = std::vector<std::pair<int, int>>;
 // --auto-check), so they stay as they are.
 constexpr double kRingStep = 0.785;
 
-// The centre of check_points' rings: the pixel of largest green, first in
-// scan order.  A cheap stand-in for the brightest pixel, not magnitude():
-// taking that instead moves the rings, and the checked error, on some
-// scenes (night.exr, studio.exr, forest.exr).
-size_t largest_green(const Source& s)
+// What check_points and sampled_error need of every pixel, in one pass
+// shared among the threads (each row on its own, then the rows in order,
+// so the result is that of a scan in order): the centre of the rings, the
+// pixel of largest green, first in scan order (a cheap stand-in for the
+// brightest pixel, not magnitude(): taking that instead moves the rings,
+// and the checked error, on some scenes: night.exr, studio.exr,
+// forest.exr); in each of 8x4 blocks the pixel of brightest glow and the
+// brightest pixel, both by magnitude() and first in scan order; and the
+// mean luminance.
+struct Scan {
+    size_t green = 0;
+    int glow[4][8], src[4][8];
+    double meanY = 0;
+};
+
+Scan scan(const Source& s, const BloomParams& p, const std::vector<float> g[3], int nthreads)
 {
-    size_t bi = 0;
-    for (size_t i = 0; i < s.c[1].size(); ++i)
-        if (s.c[1][i] > s.c[1][bi])
-            bi = i;
-    return bi;
+    struct RowScan {
+        int green = 0;
+        float top[8], srctop[8];
+        int best[8], src[8];
+        double sumY = 0;
+    };
+    std::vector<RowScan> rows(s.h);
+    parallel_rows(0, s.h, nthreads, [&](int64_t y) {
+        RowScan& r = rows[y];
+        const size_t o = size_t(y) * s.w;
+        const float* G = &s.c[1][o];
+        for (int x = 1; x < s.w; ++x)
+            if (G[x] > G[r.green])
+                r.green = x;
+        for (int i = 0; i < 8; ++i) {
+            r.top[i] = r.srctop[i] = -1, r.best[i] = r.src[i] = -1;
+            for (int x = i * s.w / 8; x < (i + 1) * s.w / 8; ++x) {
+                const size_t q = o + x;
+                const float v = magnitude(g[0][q], g[1][q], g[2][q]);
+                const float u = magnitude(s, q);
+                if (v > r.top[i])
+                    r.top[i] = v, r.best[i] = x;
+                if (u > r.srctop[i])
+                    r.srctop[i] = u, r.src[i] = x;
+            }
+        }
+        for (int x = 0; x < s.w; ++x)
+            r.sumY += std::abs(luminance(p.luma, s.c[0][o + x], s.c[1][o + x], s.c[2][o + x]));
+    });
+    Scan sc;
+    for (int y = 0; y < s.h; ++y) {
+        if (s.c[1][size_t(y) * s.w + rows[y].green] > s.c[1][sc.green])
+            sc.green = size_t(y) * s.w + rows[y].green;
+        sc.meanY += rows[y].sumY;
+    }
+    sc.meanY /= double(s.c[0].size());
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 8; ++i) {
+            float top = -1, srctop = -1;
+            int best = -1, src = -1;
+            for (int y = j * s.h / 4; y < (j + 1) * s.h / 4; ++y) {
+                const RowScan& r = rows[y];
+                if (r.best[i] >= 0 && r.top[i] > top)
+                    top = r.top[i], best = y * s.w + r.best[i];
+                if (r.src[i] >= 0 && r.srctop[i] > srctop)
+                    srctop = r.srctop[i], src = y * s.w + r.src[i];
+            }
+            sc.glow[j][i] = best, sc.src[j][i] = src;
+        }
+    return sc;
 }
 
 // Where auto checks: a stratified 12x8 grid, the corners, rings around the
-// brightest pixel (largest_green), and in each of 8x4 blocks the pixel of
+// pixel of largest green, and in each of 8x4 blocks the pixel of
 // brightest glow (where an error relative to the glow weighs most against
 // the mean) and the brightest pixel with its neighbours k and 2k away
-// (where fast's near field errs most), both by magnitude().
-Points check_points(const Source& s, double d, int k, const std::vector<float> g[3])
+// (where fast's near field errs most).
+Points check_points(const Source& s, double d, int k, const Scan& sc)
 {
     Points pts;
     for (int j = 0; j < 8; ++j)
@@ -42,8 +99,7 @@ Points check_points(const Source& s, double d, int k, const std::vector<float> g
             pts.emplace_back(int((i + 0.5) * s.w / 12), int((j + 0.5) * s.h / 8));
     pts.emplace_back(0, 0), pts.emplace_back(s.w - 1, s.h - 1);
     pts.emplace_back(s.w - 1, 0), pts.emplace_back(0, s.h - 1);
-    const size_t bi = largest_green(s);
-    const int bx = int(bi % s.w), by = int(bi / s.w);
+    const int bx = int(sc.green % s.w), by = int(sc.green / s.w);
     for (int a = 0; a < 8; ++a)
         for (double rr : {1.0, 0.25 * d, 0.75 * d, 1.1 * d}) {
             int x = std::clamp(int(bx + rr * std::cos(a * kRingStep)), 0, s.w - 1);
@@ -52,19 +108,7 @@ Points check_points(const Source& s, double d, int k, const std::vector<float> g
         }
     for (int j = 0; j < 4; ++j)
         for (int i = 0; i < 8; ++i) {
-            const int x0 = i * s.w / 8, x1 = (i + 1) * s.w / 8, y0 = j * s.h / 4, y1 = (j + 1) * s.h / 4;
-            int best = -1, src = -1;
-            float top = -1, srctop = -1;
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x) {
-                    const size_t q = size_t(y) * s.w + x;
-                    const float v = magnitude(g[0][q], g[1][q], g[2][q]);
-                    const float u = magnitude(s, q);
-                    if (v > top)
-                        top = v, best = int(q);
-                    if (u > srctop)
-                        srctop = u, src = int(q);
-                }
+            const int best = sc.glow[j][i], src = sc.src[j][i];
             if (best >= 0)
                 pts.emplace_back(best % s.w, best / s.w);
             if (src >= 0)
@@ -76,29 +120,73 @@ Points check_points(const Source& s, double d, int k, const std::vector<float> g
     return pts;
 }
 
+// The definition's numerators at (x, y), for the check: direct_at's sums,
+// but each chord's products and sums in float, in 8 lanes (a chord holds at
+// most 2d + 1 terms, some d/4 a lane: within about d/4 float epsilons of
+// its sum, 3e-6 at d = 205, against errors of 1e-4 of the glow that the
+// check looks for), the chords added in double.  Four times the lanes of
+// double arithmetic, and no weight sum: the exact one is W's.
+void numerators_at(const Source& s, const KernelTable& K, int x, int y, double out[3])
+{
+    // GCC's and Clang's vector extension: four floats, unaligned loads by
+    // memcpy (the compiler's own vectorisation of the lanes shuffled them).
+    using f4 = float __attribute__((vector_size(16)));
+    const auto load = [](const float* p) {
+        f4 v;
+        std::memcpy(&v, p, sizeof v);
+        return v;
+    };
+    double n0 = 0, n1 = 0, n2 = 0;
+    for (int yy = std::max(0, y - K.Ry); yy <= std::min(s.h - 1, y + K.Ry); ++yy) {
+        const int half = K.half(yy - y);
+        const int x0 = std::max(-half, -x), x1 = std::min(half, s.w - 1 - x);
+        const float* kr = K.row(yy - y);
+        const float* r0 = &s.c[0][size_t(yy) * s.w + x];
+        const float* r1 = &s.c[1][size_t(yy) * s.w + x];
+        const float* r2 = &s.c[2][size_t(yy) * s.w + x];
+        f4 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {};
+        int dx = x0;
+        for (; dx + 7 <= x1; dx += 8) {
+            const f4 fa = load(kr + dx), fb = load(kr + dx + 4);
+            a0 += fa * load(r0 + dx), b0 += fb * load(r0 + dx + 4);
+            a1 += fa * load(r1 + dx), b1 += fb * load(r1 + dx + 4);
+            a2 += fa * load(r2 + dx), b2 += fb * load(r2 + dx + 4);
+        }
+        float t0 = 0, t1 = 0, t2 = 0;
+        for (; dx <= x1; ++dx) {
+            const float f = kr[dx];
+            t0 += f * r0[dx], t1 += f * r1[dx], t2 += f * r2[dx];
+        }
+        for (int l = 0; l < 4; ++l)
+            t0 += a0[l] + b0[l], t1 += a1[l] + b1[l], t2 += a2[l] + b2[l];
+        n0 += t0, n1 += t1, n2 += t2;
+    }
+    out[0] = n0, out[1] = n1, out[2] = n2;
+}
+
 // Largest error of the result over sampled pixels, relative to the mean
 // luminance: |glow - direct| times the weight, with which the glow enters.
+// The points shared among the threads.
 double sampled_error(const Source& s, const BloomParams& p, double d, const std::vector<float> g[3],
-                     const Points& pts)
+                     const Points& pts, double meanY, int nthreads)
 {
-    double meanY = 0;
-    for (size_t i = 0; i < s.c[0].size(); ++i)
-        meanY += std::abs(luminance(p.luma, s.c[0][i], s.c[1][i], s.c[2][i]));
-    meanY /= double(s.c[0].size());
     if (!(meanY > 0))
         return 0;
     const KernelTable K(d, p.include_center, s.w, s.h);
-    double worst = 0;
-    for (auto [x, y] : pts) {
-        double num[3], den;
-        direct_at(s, d, K, x, y, num, den);
+    const WeightSums W(K, s.w, s.h);
+    std::vector<double> err(pts.size(), 0.0);
+    parallel_rows(0, int64_t(pts.size()), nthreads, [&](int64_t j) {
+        const auto [x, y] = pts[j];
+        double num[3];
+        numerators_at(s, K, x, y, num);
+        const double den = W.at(x, y);
         const size_t i = size_t(y) * s.w + x;
         for (int c = 0; c < 3; ++c) {
             const double want = den > 0 ? num[c] / den : no_glow(s, p, c, i);
-            worst = std::max(worst, p.weight * std::abs(g[c][i] - want) / meanY);
+            err[j] = std::max(err[j], p.weight * std::abs(g[c][i] - want) / meanY);
         }
-    }
-    return worst;
+    });
+    return err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
 }
 
 }  // namespace
@@ -119,7 +207,8 @@ void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3
     const int k = fast_factor_for(d);
     if (k >= 2) {
         glow_fast(s, p, d, k, g, nthreads, report);
-        report.checked_error = sampled_error(s, p, d, g, check_points(s, d, k, g));
+        const Scan sc = scan(s, p, g, nthreads);
+        report.checked_error = sampled_error(s, p, d, g, check_points(s, d, k, sc), sc.meanY, nthreads);
         if (2 * report.checked_error <= p.tolerance) {
             report.used = BloomMethod::Fast;
             report.factor = k;
@@ -131,7 +220,7 @@ void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3
     if (!fft_allowed)
         return;
     for (int c = 0; c < 3; ++c)
-        std::vector<float>().swap(g[c]);  // fft makes its own, from S
+        keep_plane(std::move(g[c]));  // fft makes its own, from S
     glow_fft(s, p, d, g, nthreads, report);
 }
 

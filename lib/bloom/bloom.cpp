@@ -9,6 +9,8 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include <mutex>
+
 namespace hdrfilm {
 
 using namespace OIIO;
@@ -19,6 +21,44 @@ double bloom_radius_px(const BloomParams& p, int w, int h)
 }
 
 namespace bloom_pvt {
+
+namespace {
+std::mutex g_kept_mutex;
+std::vector<std::vector<float>> g_kept;  // planes kept for the next frame
+constexpr size_t kKept = 8;              // S, the glow, select_bright's magnitudes
+}  // namespace
+
+std::vector<float> take_plane(size_t n)
+{
+    std::vector<float> v;
+    {
+        std::lock_guard<std::mutex> lock(g_kept_mutex);
+        auto best = g_kept.end();  // the smallest that holds n
+        for (auto it = g_kept.begin(); it != g_kept.end(); ++it)
+            if (it->capacity() >= n && (best == g_kept.end() || it->capacity() < best->capacity()))
+                best = it;
+        if (best != g_kept.end()) {
+            v = std::move(*best);
+            g_kept.erase(best);
+        }
+    }
+    v.resize(n);
+    return v;
+}
+
+void keep_plane(std::vector<float>&& v)
+{
+    if (v.capacity() == 0)
+        return;
+    std::lock_guard<std::mutex> lock(g_kept_mutex);
+    g_kept.push_back(std::move(v));
+    if (g_kept.size() > kKept)  // the smallest goes
+        g_kept.erase(std::min_element(g_kept.begin(), g_kept.end(), [](const auto& a, const auto& b) {
+            return a.capacity() < b.capacity();
+        }));
+    v = {};
+}
+
 namespace {
 
 // S: the input's colour, or with a threshold T each pixel's excess above T
@@ -29,7 +69,7 @@ Source make_source(const ImageBuf& src, const BloomParams& p, int nthreads)
     const ROI roi = src.roi();
     s.w = roi.width(), s.h = roi.height();
     for (auto& v : s.c)
-        v.resize(size_t(s.w) * s.h);
+        v = take_plane(size_t(s.w) * s.h);
     const int nch = src.nchannels();
     // A luminance image (channels.h): its Y in the three planes, glowing as
     // a grey would (one plane is written back).
@@ -94,15 +134,23 @@ bool compute_glow(Source& s, const BloomParams& p, BloomMethod method, int facto
     if (method == BloomMethod::Fast)
         rep.factor = factor > 0 ? factor : fast_factor_for(d);
     if (!glows(p, d, s.w, s.h)) {  // no weight anywhere: the blend gives the input back
-        for (int c = 0; c < 3; ++c)
-            g[c] = p.threshold >= 0 ? std::vector<float>(s.c[c].size(), 0.0f) : std::move(s.c[c]);
+        for (int c = 0; c < 3; ++c) {
+            if (p.threshold >= 0) {
+                g[c] = take_plane(s.c[c].size());
+                std::fill(g[c].begin(), g[c].end(), 0.0f);
+            } else {
+                g[c] = std::move(s.c[c]);
+            }
+        }
         return true;
     }
     if (method == BloomMethod::Fast && rep.factor <= 1)
         method = BloomMethod::FFT;
     if (method != BloomMethod::FFT)
-        for (int c = 0; c < 3; ++c)
-            g[c].assign(s.c[c].size(), 0.0f);
+        for (int c = 0; c < 3; ++c) {
+            g[c] = take_plane(s.c[c].size());
+            std::fill(g[c].begin(), g[c].end(), 0.0f);
+        }
     switch (method) {
     case BloomMethod::Direct: glow_direct(s, p, d, g, nthreads); break;
     case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, rep); break;
@@ -180,6 +228,8 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
         return false;
     }
     write_result(dst, roi, s, g, p, blend, nthreads);
+    for (int c = 0; c < 3; ++c)
+        keep_plane(std::move(s.c[c])), keep_plane(std::move(g[c]));
     if (report)
         *report = rep;
     return true;

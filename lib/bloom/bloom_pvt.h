@@ -106,6 +106,15 @@ private:
     std::vector<double> m_sat;
 };
 
+// Float planes kept from one frame of a stream to the next (its frames
+// are mostly of one size): a fresh plane costs a page fault per 4 KiB, some
+// tenth of a frame's work, and the allocator gives planes of this size back
+// to the system when freed.  take_plane gives a plane of n values (their
+// contents unspecified), a kept one where one is large enough;
+// keep_plane keeps it (a few at most, the largest) for the next frame.
+std::vector<float> take_plane(size_t n);
+void keep_plane(std::vector<float>&& v);
+
 // The source S: three float planes (the glowing colour).
 struct Source {
     int w = 0, h = 0;
@@ -131,6 +140,19 @@ inline float magnitude(const Source& s, size_t i)
 inline float luminance(const float luma[3], float r, float g, float b)
 {
     return luma[0] * r + luma[1] * g + luma[2] * b;
+}
+
+/// o_c[x] += t[x] v_c for x in [x0, x1], c = 0, 1, 2: one kernel row
+/// scattered from a source into three planes (the near field, the bright
+/// pixels).  The planes and the row never overlap: restrict lets the
+/// compiler vectorise the loop without checks.
+inline void add_row3(float* __restrict o0, float* __restrict o1, float* __restrict o2,
+                     const float* __restrict t, float v0, float v1, float v2, int x0, int x1)
+{
+    for (int x = x0; x <= x1; ++x) {
+        const float f = t[x];
+        o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
+    }
 }
 
 /// The cost model: kernel taps (multiply-adds) of direct sums at `pixels`

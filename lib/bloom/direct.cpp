@@ -50,7 +50,7 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
 Bright select_bright(const Source& s, double d, double times, int nthreads, BloomReport& report)
 {
     const size_t npix = s.c[0].size();
-    std::vector<float> mag(npix);
+    std::vector<float> mag = take_plane(npix);
     std::vector<double> rsum(s.h, 0.0), rlevel(s.h, 0.0);  // per row
     std::vector<size_t> rcount(s.h, 0);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
@@ -76,8 +76,10 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
     const size_t budget = size_t(std::max(0.0, 4e8 / (direct_cost(1, d) + 1)));
     Bright b;
     b.mask.assign(npix, 0);
-    if (!(level > 0))
+    if (!(level > 0)) {
+        keep_plane(std::move(mag));
         return b;
+    }
     const double over = times * level;
     std::vector<std::vector<size_t>> rows(s.h);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
@@ -97,6 +99,7 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
         b.mask[i] = 1;
     b.index = std::move(bright);
     report.splatted = int(b.index.size());
+    keep_plane(std::move(mag));
     return b;
 }
 
@@ -131,11 +134,7 @@ void add_bright(int w, int h, const std::vector<size_t>& bright, const std::vect
             const int half = K.half(dy);
             const float* krow = K.row(dy) - qx;
             const float v0 = values[3 * j], v1 = values[3 * j + 1], v2 = values[3 * j + 2];
-            const int x1 = std::min(w - 1, qx + half);
-            for (int x = std::max(0, qx - half); x <= x1; ++x) {
-                const float f = krow[x];
-                o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
-            }
+            add_row3(o0, o1, o2, krow, v0, v1, v2, std::max(0, qx - half), std::min(w - 1, qx + half));
         }
     });
 }

@@ -287,8 +287,7 @@ void add_near_field(const Source& s, double d, const Cells& C,
                 float* o0 = &add[0][size_t(y) * s.w];
                 float* o1 = &add[1][size_t(y) * s.w];
                 float* o2 = &add[2][size_t(y) * s.w];
-                for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
-                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
+                add_row3(o0, o1, o2, t, S0, S1, S2, std::max(0, qx - r0), std::min(s.w - 1, qx + r0));
             }
     });
 }

@@ -3,6 +3,7 @@
 #include "bloom_pvt.h"
 
 #include <cstring>
+#include <tuple>
 #include <utility>
 
 namespace hdrfilm::bloom_pvt {
@@ -120,73 +121,89 @@ Points check_points(const Source& s, double d, int k, const Scan& sc)
     return pts;
 }
 
-// The definition's numerators at (x, y), for the check: direct_at's sums,
-// but each chord's products and sums in float, in 8 lanes (a chord holds at
-// most 2d + 1 terms, some d/4 a lane: within about d/4 float epsilons of
-// its sum, 3e-6 at d = 205, against errors of 1e-4 of the glow that the
-// check looks for), the chords added in double.  Four times the lanes of
-// double arithmetic, and no weight sum: the exact one is W's.
-void numerators_at(const Source& s, const KernelTable& K, int x, int y, double out[3])
+// The definition's numerators at points of one row y (x = xs[0..n)), for
+// the check: direct_at's sums, but each chord's products and sums in float,
+// in 8 lanes (a chord holds at most 2d + 1 terms, some d/4 a lane: within
+// about d/4 float epsilons of its sum, 3e-6 at d = 205, against errors of
+// 1e-4 of the glow that the check looks for), the chords added in double;
+// no weight sum (the exact one is W's).  The points of a row together: a
+// row of S is read once for all of them, while it is in cache (the check's
+// points come in rows: the grid's, and each block's brightest pixel with
+// its neighbours k and 2k away), and every point's sum is the same as alone.
+void numerators_row(const Source& s, const KernelTable& K, int y, const std::vector<int>& xs,
+                    std::vector<double>& out)
 {
-    // GCC's and Clang's vector extension: four floats, unaligned loads by
-    // memcpy (the compiler's own vectorisation of the lanes shuffled them).
-    using f4 = float __attribute__((vector_size(16)));
-    const auto load = [](const float* p) {
-        f4 v;
-        std::memcpy(&v, p, sizeof v);
-        return v;
-    };
-    double n0 = 0, n1 = 0, n2 = 0;
+    // GCC's vector extension: eight float lanes, loaded unaligned by memcpy
+    // (the compiler's own vectorisation of plain lanes shuffled them).
+    using f8 = float __attribute__((vector_size(32)));
+    out.assign(3 * xs.size(), 0.0);
     for (int yy = std::max(0, y - K.Ry); yy <= std::min(s.h - 1, y + K.Ry); ++yy) {
         const int half = K.half(yy - y);
-        const int x0 = std::max(-half, -x), x1 = std::min(half, s.w - 1 - x);
         const float* kr = K.row(yy - y);
-        const float* r0 = &s.c[0][size_t(yy) * s.w + x];
-        const float* r1 = &s.c[1][size_t(yy) * s.w + x];
-        const float* r2 = &s.c[2][size_t(yy) * s.w + x];
-        f4 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {};
-        int dx = x0;
-        for (; dx + 7 <= x1; dx += 8) {
-            const f4 fa = load(kr + dx), fb = load(kr + dx + 4);
-            a0 += fa * load(r0 + dx), b0 += fb * load(r0 + dx + 4);
-            a1 += fa * load(r1 + dx), b1 += fb * load(r1 + dx + 4);
-            a2 += fa * load(r2 + dx), b2 += fb * load(r2 + dx + 4);
+        for (size_t j = 0; j < xs.size(); ++j) {
+            const int x = xs[j];
+            const int x0 = std::max(-half, -x), x1 = std::min(half, s.w - 1 - x);
+            const float* r[3] = {&s.c[0][size_t(yy) * s.w + x], &s.c[1][size_t(yy) * s.w + x],
+                                 &s.c[2][size_t(yy) * s.w + x]};
+            f8 a[3] = {}, f, v;
+            int dx = x0;
+            for (; dx + 7 <= x1; dx += 8) {
+                std::memcpy(&f, kr + dx, sizeof f);
+                for (int c = 0; c < 3; ++c) {
+                    std::memcpy(&v, r[c] + dx, sizeof v);
+                    a[c] += f * v;
+                }
+            }
+            float t[3] = {0, 0, 0};
+            for (; dx <= x1; ++dx)
+                for (int c = 0; c < 3; ++c)
+                    t[c] += kr[dx] * r[c][dx];
+            for (int l = 0; l < 8; ++l)
+                for (int c = 0; c < 3; ++c)
+                    t[c] += a[c][l];
+            for (int c = 0; c < 3; ++c)
+                out[3 * j + c] += t[c];
         }
-        float t0 = 0, t1 = 0, t2 = 0;
-        for (; dx <= x1; ++dx) {
-            const float f = kr[dx];
-            t0 += f * r0[dx], t1 += f * r1[dx], t2 += f * r2[dx];
-        }
-        for (int l = 0; l < 4; ++l)
-            t0 += a0[l] + b0[l], t1 += a1[l] + b1[l], t2 += a2[l] + b2[l];
-        n0 += t0, n1 += t1, n2 += t2;
     }
-    out[0] = n0, out[1] = n1, out[2] = n2;
 }
 
 // Largest error of the result over sampled pixels, relative to the mean
 // luminance: |glow - direct| times the weight, with which the glow enters.
-// The points shared among the threads.
+// The rows of points shared among the threads.
 double sampled_error(const Source& s, const BloomParams& p, double d, const std::vector<float> g[3],
                      const Points& pts, double meanY, int nthreads)
 {
-    if (!(meanY > 0))
+    if (!(meanY > 0) || pts.empty())
         return 0;
     const KernelTable K(d, p.include_center, s.w, s.h);
     const WeightSums W(K, s.w, s.h);
-    std::vector<double> err(pts.size(), 0.0);
-    parallel_rows(0, int64_t(pts.size()), nthreads, [&](int64_t j) {
-        const auto [x, y] = pts[j];
-        double num[3];
-        numerators_at(s, K, x, y, num);
-        const double den = W.at(x, y);
-        const size_t i = size_t(y) * s.w + x;
-        for (int c = 0; c < 3; ++c) {
-            const double want = den > 0 ? num[c] / den : no_glow(s, p, c, i);
-            err[j] = std::max(err[j], p.weight * std::abs(g[c][i] - want) / meanY);
+    std::vector<std::pair<int, std::vector<int>>> rows;  // y, its points' x
+    {
+        Points byrow = pts;
+        std::sort(byrow.begin(), byrow.end(),
+                  [](const auto& a, const auto& b) { return std::tie(a.second, a.first) < std::tie(b.second, b.first); });
+        for (auto [x, y] : byrow) {
+            if (rows.empty() || rows.back().first != y)
+                rows.push_back({y, {}});
+            rows.back().second.push_back(x);
+        }
+    }
+    std::vector<double> err(rows.size(), 0.0);
+    parallel_rows(0, int64_t(rows.size()), nthreads, [&](int64_t r) {
+        const int y = rows[r].first;
+        const std::vector<int>& xs = rows[r].second;
+        std::vector<double> num;
+        numerators_row(s, K, y, xs, num);
+        for (size_t j = 0; j < xs.size(); ++j) {
+            const double den = W.at(xs[j], y);
+            const size_t i = size_t(y) * s.w + xs[j];
+            for (int c = 0; c < 3; ++c) {
+                const double want = den > 0 ? num[3 * j + c] / den : no_glow(s, p, c, i);
+                err[r] = std::max(err[r], p.weight * std::abs(g[c][i] - want) / meanY);
+            }
         }
     });
-    return err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
+    return *std::max_element(err.begin(), err.end());
 }
 
 }  // namespace

@@ -112,6 +112,31 @@ std::vector<float> bright_values(const Source& s, const std::vector<size_t>& bri
     return v;
 }
 
+namespace {
+
+// Row y of add_bright.
+void add_bright_row(int y, int w, const std::vector<size_t>& bright,
+                                   const std::vector<float>& values, int R, const KernelTable& K,
+                                   std::vector<float> num[3])
+{
+    float* o0 = &num[0][size_t(y) * w];
+    float* o1 = &num[1][size_t(y) * w];
+    float* o2 = &num[2][size_t(y) * w];
+    for (size_t j = 0; j < bright.size(); ++j) {
+        const size_t q = bright[j];
+        const int qx = int(q % w), qy = int(q / w);
+        const int dy = y - qy;
+        if (dy < -R || dy > R)
+            continue;
+        const int half = K.half(dy);
+        const float* krow = K.row(dy) - qx;
+        const float v0 = values[3 * j], v1 = values[3 * j + 1], v2 = values[3 * j + 2];
+        add_row3(o0, o1, o2, krow, v0, v1, v2, std::max(0, qx - half), std::min(w - 1, qx + half));
+    }
+}
+
+}  // namespace
+
 // num[c][i] += f(|p_i - q|) S_c(q) over the bright pixels q: along each
 // row, the chord of the disc.  In float, as the glow is kept: each term's
 // round-off is relative to the sum it joins.
@@ -121,22 +146,8 @@ void add_bright(int w, int h, const std::vector<size_t>& bright, const std::vect
     if (bright.empty())
         return;
     const int R = int(std::ceil(d));
-    parallel_rows(0, h, nthreads, [&](int64_t y) {
-        float* o0 = &num[0][size_t(y) * w];
-        float* o1 = &num[1][size_t(y) * w];
-        float* o2 = &num[2][size_t(y) * w];
-        for (size_t j = 0; j < bright.size(); ++j) {
-            const size_t q = bright[j];
-            const int qx = int(q % w), qy = int(q / w);
-            const int dy = int(y) - qy;
-            if (dy < -R || dy > R)
-                continue;
-            const int half = K.half(dy);
-            const float* krow = K.row(dy) - qx;
-            const float v0 = values[3 * j], v1 = values[3 * j + 1], v2 = values[3 * j + 2];
-            add_row3(o0, o1, o2, krow, v0, v1, v2, std::max(0, qx - half), std::min(w - 1, qx + half));
-        }
-    });
+    parallel_rows(0, h, nthreads,
+                  [&](int64_t y) { add_bright_row(int(y), w, bright, values, R, K, num); });
 }
 
 }  // namespace hdrfilm::bloom_pvt

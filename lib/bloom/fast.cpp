@@ -251,6 +251,25 @@ std::vector<std::vector<int>> near_sources(const Source& s, double d, const Cell
     return near_src;
 }
 
+// Row y of add_near_field: every source within r0 = 2k rows, dk its
+// table.
+void add_near_row(int y, const Source& s, int k,
+                                 const std::vector<std::vector<int>>& near_src,
+                                 const std::vector<float>& dk, std::vector<float> add[3])
+{
+    const int r0 = 2 * k, nr = 2 * r0 + 1;
+    float* o0 = &add[0][size_t(y) * s.w];
+    float* o1 = &add[1][size_t(y) * s.w];
+    float* o2 = &add[2][size_t(y) * s.w];
+    for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
+        for (int qx : near_src[qy]) {
+            const size_t q = size_t(qy) * s.w + qx;
+            const float S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
+            const float* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
+            add_row3(o0, o1, o2, t, S0, S1, S2, std::max(0, qx - r0), std::min(s.w - 1, qx + r0));
+        }
+}
+
 // The near-field correction: add_c(p) += (K - K~)(p, q) S_c(q) for each
 // source q and every p within r0 = 2k of it.  K - K~ depends only on q's
 // place in its cell and the offset p - q: tabulated,
@@ -277,19 +296,8 @@ void add_near_field(const Source& s, double d, const Cells& C,
                         = float(kernel(std::hypot(double(ox), double(oy)), d)
                                 - C.ktilde(qx + ox, qy + oy, qx, qy));
     });
-    parallel_rows(0, s.h, nthreads, [&](int64_t py) {
-        const int y = int(py);
-        for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
-            for (int qx : near_src[qy]) {
-                const size_t q = size_t(qy) * s.w + qx;
-                const float S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
-                const float* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
-                float* o0 = &add[0][size_t(y) * s.w];
-                float* o1 = &add[1][size_t(y) * s.w];
-                float* o2 = &add[2][size_t(y) * s.w];
-                add_row3(o0, o1, o2, t, S0, S1, S2, std::max(0, qx - r0), std::min(s.w - 1, qx + r0));
-            }
-    });
+    parallel_rows(0, s.h, nthreads,
+                  [&](int64_t y) { add_near_row(int(y), s, k, near_src, dk, add); });
 }
 
 // Interpolate (Keys' cubic: the four cell rows onto the pixel row, then

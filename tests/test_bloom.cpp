@@ -1,5 +1,6 @@
 // hdrbloom against a brute-force evaluation of its definition.
 #include "hdrfilm/bloom.h"
+#include "hdrfilm/imageio.h"
 #include "hdrfilm/memory.h"
 #include "util.h"
 
@@ -49,14 +50,16 @@ OIIO::ImageBuf glow(const OIIO::ImageBuf& src, double d, BloomMethod m, bool cen
     return g;
 }
 
-// fast at its own factor, with its report.
+// fast's machinery at the widest spacing these tests hold it to, d/32
+// cells a radius (2 to 6), with its report: at the default tolerance the
+// factor for d < 96 would be 1 (fft).
 OIIO::ImageBuf fast_glow(const OIIO::ImageBuf& src, double d, BloomReport& rep, bool center = false)
 {
     BloomParams p;
     p.radius_px = d;
     p.include_center = center;
     OIIO::ImageBuf g;
-    EXPECT_TRUE(bloom_glow(g, src, p, BloomMethod::Fast, 0, &rep));
+    EXPECT_TRUE(bloom_glow(g, src, p, BloomMethod::Fast, std::clamp(int(d / 32), 2, 6), &rep));
     return g;
 }
 
@@ -92,7 +95,7 @@ TEST(Bloom, ExactMethodsMatchTheDefinition)
 
 TEST(Bloom, FastIsCloseToTheDefinition)
 {
-    // Reduction factor d/32, Keys' cubic splat and interpolation: within
+    // Reduction factor 2 and 3 (d/32), Keys' cubic splat and interpolation: within
     // 5e-4 on a busy image, with or without the centre.
     struct Case { int w, h; double d; };
     for (bool center : {false, true})
@@ -162,7 +165,7 @@ TEST(Bloom, DarkPixelsFarFromASunStayExact)
 
 TEST(Bloom, FastBesideASun)
 {
-    // fast at its own factor (d/32 = 2): the sun summed exactly, the rest
+    // fast at factor 2 (d/32): the sun summed exactly, the rest
     // within 1e-3, near the sun and far from it.
     const int w = 200, h = 120;
     OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
@@ -213,7 +216,7 @@ TEST(Bloom, HardShapesMatchTheDefinition)
                     }
         }
     }
-    // fast at its own factor (d/32, at most 16) on thin and tiny images, d
+    // fast at factor d/32 (2 to 6) on thin and tiny images, d
     // beyond them.
     for (Case k : {Case{1, 1, 80.0}, Case{1, 200, 80.0}, Case{200, 1, 80.0}, Case{9, 6, 200.0},
                    Case{40, 30, 1e6}}) {
@@ -302,8 +305,9 @@ TEST(Bloom, AutoStaysWithinItsTolerance)
 TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
 {
     // A dim room with lamps (20-40x the mean) and one window 10^4 times it:
-    // at d = 80 px auto may take fast (factor 2) when its sampled check
-    // passes, and then every pixel of the output is within the tolerance.
+    // at d = 80 px and a tolerance of 2.5e-3 auto may take fast (factor 2)
+    // when its sampled check passes, and then every pixel of the output is
+    // within the tolerance.
     const int w = 256, h = 160;
     OIIO::ImageBuf img = make_image(w, h, 3, [](int x, int y, int c) {
         if (x >= 200 && x < 204 && y >= 30 && y < 34)
@@ -313,10 +317,12 @@ TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
     });
     BloomParams p;
     p.radius_px = 80;
+    p.tolerance = 2.5e-3;
     OIIO::ImageBuf out, ref;
     BloomReport rep;
     ASSERT_TRUE(bloom(out, img, p, &rep));
     EXPECT_EQ(rep.used, BloomMethod::Fast);
+    EXPECT_EQ(rep.factor, 2);
     EXPECT_GT(rep.checked_error, 0.0);
     p.method = BloomMethod::Direct;
     ASSERT_TRUE(bloom(ref, img, p));
@@ -334,6 +340,62 @@ TEST(Bloom, AutoChoosesFastOnlyWithinItsTolerance)
     p.tolerance = rep.checked_error;
     ASSERT_TRUE(bloom(out, img, p, &rep));
     EXPECT_EQ(rep.used, BloomMethod::FFT);
+}
+
+// The blended outputs' largest difference, relative to the mean luminance
+// of `img`: the unit of --tolerance.
+double worst_of_mean(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b, const OIIO::ImageBuf& img)
+{
+    const int w = img.spec().width, h = img.spec().height;
+    double mean = 0, worst = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            mean += std::abs(0.212671 * px(img, x, y, 0) + 0.715160 * px(img, x, y, 1)
+                             + 0.072169 * px(img, x, y, 2));
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, double(std::abs(px(a, x, y, c) - px(b, x, y, c))));
+        }
+    return worst / (mean / (double(w) * h));
+}
+
+TEST(Bloom, FastFactorFollowsTheTolerance)
+{
+    // fast's factor comes from d and the tolerance (d/k >= 48 cells at
+    // 1e-3), whatever the image's size, so its error is the same fraction
+    // of the glow at every size.  On data/courtyard.exr (1024x512, R = 0.2,
+    // d = 102.4) the rule gives k = 2, within half the tolerance on every
+    // pixel, and auto takes it.  The factor d/32 = 3, the rule before (as
+    // at 8192x4096, R = 0.05, where d/32 = 6 made auto fall back to fft),
+    // errs more than half the tolerance here: a factor chosen from d alone,
+    // or a rule giving 3 or more at this d, fails this test.
+    OIIO::ImageBuf img;
+    std::string err;
+    ASSERT_TRUE(read_image(source_path("data/courtyard.exr"), img, err)) << err;
+    img = img.copy(OIIO::TypeFloat);
+    BloomParams p;  // R = 0.2, weight 0.2, tolerance 1e-3
+    OIIO::ImageBuf ref, out, fast3;
+    p.method = BloomMethod::FFT;  // within 1e-6 of the definition
+    ASSERT_TRUE(bloom(ref, img, p));
+    p.method = BloomMethod::Auto;
+    BloomReport rep;
+    ASSERT_TRUE(bloom(out, img, p, &rep));
+    EXPECT_EQ(rep.used, BloomMethod::Fast);
+    EXPECT_EQ(rep.factor, 2);
+    EXPECT_LT(2 * rep.checked_error, p.tolerance);
+    EXPECT_LT(worst_of_mean(out, ref, img), p.tolerance / 2);
+    // The glow at factor 3, blended as bloom() does, against the reference.
+    ASSERT_TRUE(bloom_glow(fast3, img, p, BloomMethod::Fast, 3));
+    for (int y = 0; y < 512; ++y)
+        for (int x = 0; x < 1024; ++x)
+            for (int c = 0; c < 3; ++c)
+                px(fast3, x, y, c) = float(0.8 * px(img, x, y, c) + 0.2 * px(fast3, x, y, c));
+    EXPECT_GT(worst_of_mean(fast3, ref, img), p.tolerance / 2);
+    // A tenth of the tolerance: d/k >= 48 sqrt(10) = 152 cells, so k = 1:
+    // fast is fft.
+    p.tolerance = 1e-4;
+    p.method = BloomMethod::Fast;
+    ASSERT_TRUE(bloom(out, img, p, &rep));
+    EXPECT_EQ(rep.factor, 1);
 }
 
 TEST(Bloom, RepeatedRunsAgreeBitForBit)
@@ -366,7 +428,8 @@ TEST(Bloom, RoiIsTheFullResultInsideAndTheSourceOutside)
     img.set_origin(-7, 5);
     const OIIO::ROI roi(20, 90, 10, 60);  // in image coordinates: x -7..152, y 5..104
     BloomParams p;
-    p.radius_px = 70;  // fast at factor 2
+    p.radius_px = 70;
+    p.tolerance = 3e-3;  // fast at factor 2
     for (const auto& m : kBloomMethods) {
         p.method = m.value;
         OIIO::ImageBuf full, part, inplace = img.copy(OIIO::TypeFloat), gfull, gpart, full0;
@@ -378,6 +441,8 @@ TEST(Bloom, RoiIsTheFullResultInsideAndTheSourceOutside)
         ASSERT_TRUE(bloom_glow(gfull, img, p, m.value));
         ASSERT_TRUE(bloom_glow(gpart, img, p, m.value, 0, nullptr, roi));
         EXPECT_EQ(rpart.used, rfull.used) << m.name;
+        if (m.value == BloomMethod::Fast)
+            EXPECT_EQ(rfull.factor, 2);
         EXPECT_EQ(part.roi(), img.roi());
         int changed = 0;
         for (int y = img.ybegin(); y < img.yend(); ++y)

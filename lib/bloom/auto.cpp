@@ -221,7 +221,7 @@ void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3
     // 2: on the eight held-in scenes the worst pixel erred 1.0-1.5x the
     // worst sampled one, 2.5x where both were a tenth of the tolerance
     // (bench_bloom --auto-check).
-    const int k = fast_factor_for(d);
+    const int k = fast_factor_for(d, p);
     if (k >= 2) {
         glow_fast(s, p, d, k, g, nthreads, report);
         const Scan sc = scan(s, p, g, nthreads);

@@ -113,7 +113,7 @@ double glow_memory(BloomMethod method, const BloomParams& p, int w, int h)
     }
     case BloomMethod::Fast:
     case BloomMethod::Auto: {
-        const int k = std::max(2, fast_factor_for(d));
+        const int k = std::max(2, fast_factor_for(d, p));
         const int nx = (w + k - 1) / k + 4, ny = (h + k - 1) / k + 4;  // fast.cpp's Cells
         const double Rc = std::ceil(d / k);
         return 2 * S + 5 * P + 24 * double(h) * nx + 48 * double(nx) * ny
@@ -132,7 +132,7 @@ bool compute_glow(Source& s, const BloomParams& p, BloomMethod method, int facto
     const double d = bloom_radius_px(p, s.w, s.h);
     rep.used = method;
     if (method == BloomMethod::Fast)
-        rep.factor = factor > 0 ? factor : fast_factor_for(d);
+        rep.factor = factor > 0 ? factor : fast_factor_for(d, p);
     if (!glows(p, d, s.w, s.h)) {  // no weight anywhere: the blend gives the input back
         for (int c = 0; c < 3; ++c) {
             if (p.threshold >= 0) {

@@ -219,8 +219,9 @@ void glow_fft(Source& s, const BloomParams& p, double d, std::vector<float> g[3]
 
 // ---- fast.cpp ------------------------------------------------------------
 
-// The reduction factor fast uses at radius d (1: fast would be fft).
-int fast_factor_for(double d);
+// The reduction factor fast uses at radius d for p's tolerance and weight
+// (1: fast would be fft).
+int fast_factor_for(double d, const BloomParams& p);
 
 // fast: the sums at a resolution reduced by k >= 2, into g (allocated,
 // zero).

@@ -29,16 +29,26 @@
 
 namespace hdrfilm::bloom_pvt {
 
-// The reduction factor for fast: the kernel radius stays >= 32 cells (at
-// factor 1, fast is the FFT itself), and k <= 6.  The cap keeps fast's
-// cost linear in the pixels: each near-field source costs (4k+1)^2 taps and
-// their number grows with the pixels (a fixed share of a scene is brighter
-// than the glow about it), so a k growing with d would make the near field
-// grow as d^2 per pixel (k = 16 at 8192x4096: 4225 taps for each of 1.4M
-// sources), while the cells' FFT, at (w/6) x (h/6), stays a small part.
-// With d/k >= 32 cells the low-resolution kernel errs O((k/d)^3), less as
-// d grows.
-int fast_factor_for(double d) { return std::clamp(int(d / 32), 1, 6); }
+// The reduction factor for fast, from d and the tolerance: the kernel's
+// radius spans at least D = 48 sqrt((1e-3 / tolerance) (weight / 0.2))
+// cells, so that fast's error stays the same fraction of the glow at every
+// size (it depends on k / d, not on the image).  Its error, relative to the
+// mean luminance in the blended output, falls as (k/d)^2 to (k/d)^2.7
+// (measured on interior.exr and courtyard.exr at 1024x512 to 8192x4096,
+// R = 0.05 and 0.2, against fft: docs/bloom.md); at d/k = 34 it reached
+// 1.1e-3 (interior.exr at 8192x4096, R = 0.05: over the tolerance, so
+// auto's check sent it to fft), at d/k >= 48 at most 3.7e-4, within auto's
+// margin of 2.  The error is proportional to the weight, and D to the root
+// of its inverse, (k/d)^2 being the slowest fall seen.  And k <= 6, for the
+// cost alone (a smaller k only lowers the error): each near-field source
+// costs (4k + 1)^2 taps while the cells' FFT shrinks as 1/k^2, and at
+// 2048x1024 k = 4 took 199 ms against 232 ms for k = 6.  Below d = 2D the
+// factor is 1: fast is fft.
+int fast_factor_for(double d, const BloomParams& p)
+{
+    const double D = 48 * std::sqrt((1e-3 / p.tolerance) * (std::max(p.weight, 1e-6) / 0.2));
+    return int(std::clamp(std::floor(d / D), 1.0, 6.0));
+}
 
 namespace {
 

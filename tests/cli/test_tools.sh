@@ -98,7 +98,7 @@ check "-v names the method" bash -c "hdrbloom -v '$IMG' 2>&1 >/dev/null | grep -
 # fast against fft on the demo image: within 1e-3 of its mean luminance (0.54).
 check "bloom fast is close to fft" bash -c "hdrbloom --method fast '$IMG' -o '$T/b_fast.exr' && hdrbloom --method fft '$IMG' -o '$T/b_fft2.exr' && idiff -q -fail 5.4e-4 -failpercent 0 '$T/b_fft2.exr' '$T/b_fast.exr' >/dev/null"
 check "a radius far beyond the image, every method but direct" bash -c "for m in fast fft auto; do hdrbloom --method \$m --radius-px 1000000 '$IMG' -o '$T/huge.exr' || exit 1; done"
-check "-v reports fast's corrections" bash -c "hdrbloom -v --method fast '$IMG' 2>&1 >/dev/null | grep -q 'factor 3, .* near fields corrected'"
+check "-v reports fast's corrections" bash -c "hdrbloom -v --method fast '$IMG' 2>&1 >/dev/null | grep -q 'factor 2, .* near fields corrected'"
 
 # --- hdrfilter ----------------------------------------------------------------
 # A text stream of a constant (awk), and the same samples in binary (perl).

@@ -5,6 +5,16 @@
 // For images over 1 Mpx the direct sum is evaluated on 4096 sampled pixels
 // only (the full sum takes minutes), and its time extrapolated from the
 // previous image's measured direct time at the same radius, by N d^2.
+//
+// Each method is timed on the tool's path, bloom() in place on a frame with
+// the blend, as hdrbloom runs it: cold (bloom_release() and malloc_trim()
+// before each run: fresh pages, as a process's only frame), TOOL_RUNS times (default 3, 1
+// over 4 Mpx), median and range, each run followed by one of the tool
+// itself, `hdrbloom -v --method M --radius R FILE` (from this program's
+// folder), its bloom stage; then the best of two warm runs (a stream's
+// later frames, on the planes kept from the one before).  tool/cold is the
+// ratio of the medians.  The errors are those of the glow alone
+// (bloom_glow, untimed), auto's those of its output.
 #include "hdrfilm/bloom.h"
 #include "hdrfilm/imageio.h"
 
@@ -13,9 +23,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <malloc.h>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
+#include <vector>
 
 using namespace hdrfilm;
 
@@ -105,6 +119,39 @@ int auto_check(int argc, char** argv)
     return 0;
 }
 
+// The bloom stage of `hdrbloom -v --method M --radius R FILE > /dev/null`,
+// in ms ("hdrbloom: bloom   123.4 ms"), from `bindir`: the median of `runs`
+// cold runs, and their range; 0 if it did not run.
+struct ToolTime {
+    double median = 0, lo = 0, hi = 0;
+};
+ToolTime tool_stage(const std::string& bindir, const char* file, BloomMethod m, double radius, int runs)
+{
+    std::vector<double> t;
+    for (int i = 0; i < runs; ++i) {
+        const std::string cmd = "'" + bindir + "/hdrbloom' -v --method " + name_of(kBloomMethods, m)
+                                + " --radius " + std::to_string(radius) + " '" + file
+                                + "' 2>&1 >/dev/null";
+        FILE* f = popen(cmd.c_str(), "r");
+        if (!f)
+            return {};
+        char line[512];
+        double ms = -1;
+        while (std::fgets(line, sizeof line, f))
+            if (std::sscanf(line, "hdrbloom: bloom %lf ms", &ms) == 1)
+                break;
+        while (std::fgets(line, sizeof line, f)) {
+        }
+        if (pclose(f) != 0 || ms < 0)
+            return {};
+        t.push_back(ms);
+    }
+    if (t.empty())
+        return {};
+    std::sort(t.begin(), t.end());
+    return {t[t.size() / 2], t.front(), t.back()};
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
@@ -141,8 +188,11 @@ int main(int argc, char** argv)
         }
         return 0;
     }
-    std::printf("%-10s %6s %8s %-7s %10s %8s %12s %12s %12s %s\n", "image", "radius", "d px", "method",
-                "cold ms", "warm ms", "max rel err", "mean rel err", "max err/mY", "");
+    std::string bindir = argv[0];
+    bindir = bindir.find('/') == std::string::npos ? "." : bindir.substr(0, bindir.find_last_of('/'));
+    std::printf("%-10s %6s %8s %-7s %16s %8s %16s %9s %12s %12s %12s %s\n", "image", "radius", "d px",
+                "method", "cold ms", "warm ms", "tool ms", "tool/cold", "max rel err", "mean rel err",
+                "max err/mY", "");
     double last_direct[2] = {0, 0}, last_cost[2] = {0, 0};  // per radius: s, N d^2
     for (int a = 1; a < argc; ++a) {
         OIIO::ImageBuf img;
@@ -184,33 +234,62 @@ int main(int argc, char** argv)
                         want[i * 3 + c] = q[c];
                 }
             }
-            std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.0f %8s %12s %12s %12s %s\n", w, h, radius, d,
-                        "direct", 1000 * tref, "", "0", "0", "0", sampled ? "(time estimated by N d^2; error on 4096 sampled pixels)" : "");
+            std::printf("%4dx%-5d %6.2f %8.1f %-7s %16.0f %8s %16s %9s %12s %12s %12s %s\n", w, h, radius,
+                        d, "direct", 1000 * tref, "", "", "", "0", "0", "0",
+                        sampled ? "(glow alone; time estimated by N d^2; error on 4096 sampled pixels)"
+                                : "(glow alone)");
+            const char* env_runs = std::getenv("TOOL_RUNS");
+            const int tool_runs = env_runs ? std::max(0, std::atoi(env_runs)) : (double(w) * h > 4.2e6 ? 1 : 3);
             for (BloomMethod m : {BloomMethod::FFT, BloomMethod::Fast, BloomMethod::Auto}) {
-                // The first run is the tool's (hdrbloom runs once, cold: its
-                // buffers fresh pages, its caches empty); then the best of
-                // two more (warm: the allocator gives back the pages just
-                // freed).  The host is shared and noisy.
+                // The tool's path: bloom() in place, blended.  Cold runs
+                // (the planes bloom() keeps between frames given back: fresh
+                // pages, as hdrbloom's only frame) alternating with the tool's
+                // own runs, so that both meet the same load of this shared
+                // host; then the best of two warm runs (a stream's later
+                // frames).
+                BloomParams pm = p;
+                pm.method = m;
                 OIIO::ImageBuf g;
                 BloomReport rep;
-                double tm = 1e30, cold = 0;
-                for (int run = 0; run < 3; ++run) {
-                    OIIO::ImageBuf fresh;
-                    OIIO::Timer t;
-                    if (m == BloomMethod::Auto) {
-                        // Auto as the tool runs it, the blend included; its
-                        // error is measured on that output, below.
-                        bloom(fresh, img, p, &rep);
-                    } else {
-                        bloom_glow(fresh, img, p, m, 0, &rep);
+                std::vector<double> colds, tools;
+                double tm = 1e30;
+                for (int run = 0; run < std::max(1, tool_runs) + 2; ++run) {
+                    const bool cold = run < std::max(1, tool_runs);
+                    OIIO::ImageBuf frame = img.copy(OIIO::TypeFloat);
+                    if (cold) {
+                        // And the heap's free memory given back to the system
+                        // (glibc keeps what was freed): the next planes are
+                        // fresh pages, faulted in as the tool's are.
+                        bloom_release();
+                        malloc_trim(0);
                     }
+                    OIIO::Timer t;
+                    bloom(frame, frame, pm, &rep);
                     const double s = t();
-                    if (run == 0)
-                        cold = s;
+                    if (cold)
+                        colds.push_back(1000 * s);
                     else
                         tm = std::min(tm, s);
-                    g = std::move(fresh);
+                    if (m == BloomMethod::Auto)
+                        g = std::move(frame);  // its error is that of its output, below
+                    if (cold && run < tool_runs) {
+                        const ToolTime one = tool_stage(bindir, argv[a], m, radius, 1);
+                        if (one.median > 0)
+                            tools.push_back(one.median);
+                    }
                 }
+                if (m != BloomMethod::Auto)  // the glow alone, for its error
+                    bloom_glow(g, img, p, m, 0, &rep);
+                std::sort(colds.begin(), colds.end());
+                std::sort(tools.begin(), tools.end());
+                const double cold = colds[colds.size() / 2];
+                const double tool = tools.empty() ? 0 : tools[tools.size() / 2];
+                char coldcol[64], toolcol[64] = "-";
+                std::snprintf(coldcol, sizeof coldcol, colds.size() > 1 ? "%.0f (%.0f-%.0f)" : "%.0f",
+                              cold, colds.front(), colds.back());
+                if (!tools.empty())
+                    std::snprintf(toolcol, sizeof toolcol, tools.size() > 1 ? "%.0f (%.0f-%.0f)" : "%.0f",
+                                  tool, tools.front(), tools.back());
                 double worst = 0, sum = 0, worst_abs = 0;
                 for (size_t i = 0; i < pts.size(); ++i) {
                     const float* q = static_cast<const float*>(g.pixeladdr(pts[i].first, pts[i].second));
@@ -237,9 +316,9 @@ int main(int argc, char** argv)
                 if (rep.factor > 1)
                     std::snprintf(note + std::strlen(note), sizeof note - std::strlen(note),
                                   " factor %d, %d bright, %d near", rep.factor, rep.splatted, rep.near);
-                std::printf("%4dx%-5d %6.2f %8.1f %-7s %10.1f %8.1f %12.3g %12.3g %12.3g %s\n", w, h,
-                            radius, d, name_of(kBloomMethods, m), 1000 * cold, 1000 * tm, worst,
-                            sum / (3 * pts.size()), worst_abs, note);
+                std::printf("%4dx%-5d %6.2f %8.1f %-7s %16s %8.1f %16s %9.2f %12.3g %12.3g %12.3g %s\n", w,
+                            h, radius, d, name_of(kBloomMethods, m), coldcol, 1000 * tm, toolcol,
+                            tool > 0 ? tool / cold : 0.0, worst, sum / (3 * pts.size()), worst_abs, note);
             }
         }
     }

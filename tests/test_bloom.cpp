@@ -441,8 +441,9 @@ TEST(Bloom, RoiIsTheFullResultInsideAndTheSourceOutside)
         ASSERT_TRUE(bloom_glow(gfull, img, p, m.value));
         ASSERT_TRUE(bloom_glow(gpart, img, p, m.value, 0, nullptr, roi));
         EXPECT_EQ(rpart.used, rfull.used) << m.name;
-        if (m.value == BloomMethod::Fast)
+        if (m.value == BloomMethod::Fast) {
             EXPECT_EQ(rfull.factor, 2);
+        }
         EXPECT_EQ(part.roi(), img.roi());
         int changed = 0;
         for (int y = img.ybegin(); y < img.yend(); ++y)

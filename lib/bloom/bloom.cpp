@@ -238,6 +238,13 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
 }  // namespace
 }  // namespace bloom_pvt
 
+void bloom_release()
+{
+    std::lock_guard<std::mutex> lock(bloom_pvt::g_kept_mutex);
+    bloom_pvt::g_kept.clear();
+    bloom_pvt::g_kept.shrink_to_fit();
+}
+
 bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomReport* report,
            ROI roi, int nthreads)
 {

@@ -65,4 +65,10 @@ bool bloom_glow(OIIO::ImageBuf& glow, const OIIO::ImageBuf& src, const BloomPara
                 BloomMethod method, int fast_factor = 0, BloomReport* report = nullptr,
                 OIIO::ROI roi = {}, int nthreads = 0);
 
+/// bloom() keeps its working planes (the source and the glow, some six
+/// times the colour's floats) for the next frame of a stream, which then
+/// pays no fresh pages.  This gives them back; the next call allocates
+/// afresh, as the first of a process does.
+void bloom_release();
+
 }  // namespace hdrfilm

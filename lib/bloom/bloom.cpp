@@ -182,17 +182,31 @@ void write_result(ImageBuf& dst, const ROI& roi, const Source& s, const std::vec
     const ROI all = dst.roi();  // S's pixel (0, 0) is dst's (xbegin, ybegin)
     const int nch = dst.nchannels(), ncolour = colour_channels(dst.spec());
     const double w = p.weight;
+    const bool added = p.threshold >= 0;
+    // In float where the sum stays finite (the output is float: one
+    // rounding more than in double, half an ulp); in double, clamped, where
+    // it would overflow float.
+    const float wf = float(w), keep = added ? 1.0f : float(1 - w);
     parallel_rows(roi.ybegin, roi.yend, nthreads, [&](int64_t y) {
         float* o = static_cast<float*>(dst.pixeladdr(roi.xbegin, int(y)));
-        for (int x = roi.xbegin; x < roi.xend; ++x, o += nch) {
-            const size_t i = size_t(y - all.ybegin) * s.w + (x - all.xbegin);
-            for (int c = 0; c < ncolour; ++c) {
-                if (!blend) {
-                    o[c] = g[c][i];
+        const size_t i0 = size_t(y - all.ybegin) * s.w + (roi.xbegin - all.xbegin);
+        for (int c = 0; c < ncolour; ++c) {
+            const float* gc = &g[c][i0];
+            float* oc = o + c;
+            const int n = roi.xend - roi.xbegin;
+            if (!blend) {
+                for (int x = 0; x < n; ++x)
+                    oc[size_t(x) * nch] = gc[x];
+                continue;
+            }
+            for (int x = 0; x < n; ++x) {
+                float& out = oc[size_t(x) * nch];
+                const float v = keep * out + wf * gc[x];
+                if (std::isfinite(v)) {
+                    out = v;
                 } else {
-                    double v = p.threshold >= 0 ? o[c] + w * g[c][i]
-                                                : (1 - w) * o[c] + w * g[c][i];
-                    o[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
+                    const double dv = added ? out + w * gc[x] : (1 - w) * out + w * gc[x];
+                    out = std::isfinite(dv) ? float(std::clamp(dv, -3.0e38, 3.0e38)) : 0.0f;
                 }
             }
         }

@@ -24,7 +24,8 @@ int main(int argc, const char** argv)
         .help("direct (the definition), fft (the same by FFT), fast (reduced resolution), "
               "auto (direct if cheap, else fast if its check passes, else fft; the default)");
     tool.num_arg("--tolerance", "E", &p.tolerance, 1e-9, 1)
-        .help("auto: per-pixel error allowed, relative to the mean luminance (default 1e-3)");
+        .help("per-pixel error allowed, relative to the mean luminance: fast's factor follows it, "
+              "auto checks it (default 1e-3)");
     tool.parse(argc, argv);
 
     tool.run([&](Frame& f) {

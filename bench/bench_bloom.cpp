@@ -3,7 +3,7 @@
 //   bench_bloom --auto-check IMAGE...   (auto's check against its whole output)
 //   bench_bloom --kernel D OUT.exr      (the kernel as an image, for oiiotool)
 // For images over 1 Mpx the direct sum is evaluated on 4096 sampled pixels
-// only (the full sum takes minutes), and its time extrapolated from the
+// only (SAMPLES=N another number; the full sum takes minutes), and its time extrapolated from the
 // previous image's measured direct time at the same radius, by N d^2.
 //
 // Each method is timed on the tool's path, bloom() in place on a frame with
@@ -212,7 +212,9 @@ int main(int argc, char** argv)
             double tref = 0;
             if (sampled) {
                 std::mt19937 rng(7);
-                for (int i = 0; i < 4096; ++i)
+                const char* env_samples = std::getenv("SAMPLES");
+                const int nsamples = env_samples ? std::max(1, std::atoi(env_samples)) : 4096;
+                for (int i = 0; i < nsamples; ++i)
                     pts.emplace_back(int(rng() % w), int(rng() % h));
                 tref = last_cost[ri] > 0 ? last_direct[ri] * double(w) * h * d * d / last_cost[ri] : 0;
             } else {
@@ -236,7 +238,7 @@ int main(int argc, char** argv)
             }
             std::printf("%4dx%-5d %6.2f %8.1f %-7s %16.0f %8s %16s %9s %12s %12s %12s %s\n", w, h, radius,
                         d, "direct", 1000 * tref, "", "", "", "0", "0", "0",
-                        sampled ? "(glow alone; time estimated by N d^2; error on 4096 sampled pixels)"
+                        sampled ? "(glow alone; time estimated by N d^2; error on sampled pixels)"
                                 : "(glow alone)");
             const char* env_runs = std::getenv("TOOL_RUNS");
             const int tool_runs = env_runs ? std::max(0, std::atoi(env_runs)) : (double(w) * h > 4.2e6 ? 1 : 3);

@@ -237,7 +237,7 @@ void glow_auto(Source& s, const BloomParams& p, double d, std::vector<float> g[3
     if (!fft_allowed)
         return;
     for (int c = 0; c < 3; ++c)
-        keep_plane(std::move(g[c]));  // fft makes its own, from S
+        std::vector<float>().swap(g[c]);  // fft makes its own, from S (freed: fft reuses the memory)
     glow_fft(s, p, d, g, nthreads, report);
 }
 

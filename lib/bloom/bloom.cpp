@@ -25,7 +25,7 @@ namespace bloom_pvt {
 namespace {
 std::mutex g_kept_mutex;
 std::vector<std::vector<float>> g_kept;  // planes kept for the next frame
-constexpr size_t kKept = 8;              // S, the glow, select_bright's magnitudes
+constexpr size_t kKept = 6;              // S and the glow
 }  // namespace
 
 std::vector<float> take_plane(size_t n)

@@ -50,7 +50,7 @@ void glow_direct(const Source& s, const BloomParams& p, double d, std::vector<fl
 Bright select_bright(const Source& s, double d, double times, int nthreads, BloomReport& report)
 {
     const size_t npix = s.c[0].size();
-    std::vector<float> mag = take_plane(npix);
+    std::vector<float> mag(npix);  // not kept: fast's cells reuse its memory
     std::vector<double> rsum(s.h, 0.0), rlevel(s.h, 0.0);  // per row
     std::vector<size_t> rcount(s.h, 0);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
@@ -76,10 +76,8 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
     const size_t budget = size_t(std::max(0.0, 4e8 / (direct_cost(1, d) + 1)));
     Bright b;
     b.mask.assign(npix, 0);
-    if (!(level > 0)) {
-        keep_plane(std::move(mag));
+    if (!(level > 0))
         return b;
-    }
     const double over = times * level;
     std::vector<std::vector<size_t>> rows(s.h);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
@@ -99,7 +97,6 @@ Bright select_bright(const Source& s, double d, double times, int nthreads, Bloo
         b.mask[i] = 1;
     b.index = std::move(bright);
     report.splatted = int(b.index.size());
-    keep_plane(std::move(mag));
     return b;
 }
 

@@ -35,7 +35,7 @@ struct BloomParams {
     bool include_center = false;
     double threshold = -1;   ///< T in relative luminance; < 0 = off (every pixel glows)
     BloomMethod method = BloomMethod::Auto;
-    double tolerance = 1e-3; ///< auto: per-pixel error allowed, relative to the mean luminance
+    double tolerance = 1e-3; ///< per-pixel error allowed, relative to the mean luminance: fast's factor follows it, auto checks it
     float luma[3] = {0.212671f, 0.715160f, 0.072169f};  ///< for the threshold
 };
 

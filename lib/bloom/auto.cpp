@@ -122,10 +122,11 @@ Points check_points(const Source& s, double d, int k, const Scan& sc)
 }
 
 // The definition's numerators at points of one row y (x = xs[0..n)), for
-// the check: direct_at's sums, but each chord's products and sums in float,
-// in 8 lanes (a chord holds at most 2d + 1 terms, some d/4 a lane: within
-// about d/4 float epsilons of its sum, 3e-6 at d = 205, against errors of
-// 1e-4 of the glow that the check looks for), the chords added in double;
+// the check: direct_at's sums, but the products and their sums in float,
+// in 8 lanes of at most 8 terms, a block of 64 taps then added in double
+// (within some 16 units of float rounding, 1e-6, of the sum of the terms'
+// magnitudes whatever d, against errors of 1e-4 of the glow that the check
+// looks for);
 // no weight sum (the exact one is W's).  The points of a row together: a
 // row of S is read once for all of them, while it is in cache (the check's
 // points come in rows: the grid's, and each block's brightest pixel with
@@ -145,22 +146,28 @@ void numerators_row(const Source& s, const KernelTable& K, int y, const std::vec
             const int x0 = std::max(-half, -x), x1 = std::min(half, s.w - 1 - x);
             const float* r[3] = {&s.c[0][size_t(yy) * s.w + x], &s.c[1][size_t(yy) * s.w + x],
                                  &s.c[2][size_t(yy) * s.w + x]};
-            f8 a[3] = {}, f, v;
+            f8 f, v;
             int dx = x0;
-            for (; dx + 7 <= x1; dx += 8) {
-                std::memcpy(&f, kr + dx, sizeof f);
+            while (dx + 7 <= x1) {  // blocks of 64 taps, 8 a lane, then into double
+                f8 a[3] = {};
+                for (int i = 0; i < 8 && dx + 7 <= x1; ++i, dx += 8) {
+                    std::memcpy(&f, kr + dx, sizeof f);
+                    for (int c = 0; c < 3; ++c) {
+                        std::memcpy(&v, r[c] + dx, sizeof v);
+                        a[c] += f * v;
+                    }
+                }
                 for (int c = 0; c < 3; ++c) {
-                    std::memcpy(&v, r[c] + dx, sizeof v);
-                    a[c] += f * v;
+                    float t = 0;
+                    for (int l = 0; l < 8; ++l)
+                        t += a[c][l];
+                    out[3 * j + c] += t;
                 }
             }
             float t[3] = {0, 0, 0};
             for (; dx <= x1; ++dx)
                 for (int c = 0; c < 3; ++c)
                     t[c] += kr[dx] * r[c][dx];
-            for (int l = 0; l < 8; ++l)
-                for (int c = 0; c < 3; ++c)
-                    t[c] += a[c][l];
             for (int c = 0; c < 3; ++c)
                 out[3 * j + c] += t[c];
         }

@@ -107,11 +107,12 @@ private:
 };
 
 // Float planes kept from one frame of a stream to the next (its frames
-// are mostly of one size): a fresh plane costs a page fault per 4 KiB, some
-// tenth of a frame's work, and the allocator gives planes of this size back
-// to the system when freed.  take_plane gives a plane of n values (their
-// contents unspecified), a kept one where one is large enough;
-// keep_plane keeps it (a few at most, the largest) for the next frame.
+// are mostly of one size): the allocator gives planes of this size back to
+// the system when freed, and a fresh plane faults its pages in one by one
+// (over bench/shot's 24 frames, 130 000 of hdrbloom's 400 000 minor
+// faults).  take_plane gives a plane of n values (their contents
+// unspecified), a kept one where one is large enough; keep_plane keeps it
+// (the six largest: S and the glow) for the next frame.
 std::vector<float> take_plane(size_t n);
 void keep_plane(std::vector<float>&& v);
 

@@ -36,9 +36,9 @@ namespace hdrfilm::bloom_pvt {
 // mean luminance in the blended output, falls as (k/d)^2 to (k/d)^2.7
 // (measured on interior.exr and courtyard.exr at 1024x512 to 8192x4096,
 // R = 0.05 and 0.2, against fft: docs/bloom.md); at d/k = 34 it reached
-// 1.1e-3 (interior.exr at 8192x4096, R = 0.05: over the tolerance, so
-// auto's check sent it to fft), at d/k >= 48 at most 3.7e-4, within auto's
-// margin of 2.  The error is proportional to the weight, and D to the root
+// 8.3e-4 (courtyard.exr, 1024x512, R = 0.2) and 1.1e-3 (interior.exr at
+// 8192x4096, R = 0.05: over the tolerance, so auto's check sent it to
+// fft), at d/k = 51 3.1e-4 and 2.2e-4 (sampled), within auto's margin of 2.  The error is proportional to the weight, and D to the root
 // of its inverse, (k/d)^2 being the slowest fall seen.  And k <= 6, for the
 // cost alone (a smaller k only lowers the error): each near-field source
 // costs (4k + 1)^2 taps while the cells' FFT shrinks as 1/k^2, and at

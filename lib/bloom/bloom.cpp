@@ -9,6 +9,8 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include <mutex>
+
 namespace hdrfilm {
 
 using namespace OIIO;
@@ -19,6 +21,44 @@ double bloom_radius_px(const BloomParams& p, int w, int h)
 }
 
 namespace bloom_pvt {
+
+namespace {
+std::mutex g_kept_mutex;
+std::vector<std::vector<float>> g_kept;  // planes kept for the next frame
+constexpr size_t kKept = 6;              // S and the glow
+}  // namespace
+
+std::vector<float> take_plane(size_t n)
+{
+    std::vector<float> v;
+    {
+        std::lock_guard<std::mutex> lock(g_kept_mutex);
+        auto best = g_kept.end();  // the smallest that holds n
+        for (auto it = g_kept.begin(); it != g_kept.end(); ++it)
+            if (it->capacity() >= n && (best == g_kept.end() || it->capacity() < best->capacity()))
+                best = it;
+        if (best != g_kept.end()) {
+            v = std::move(*best);
+            g_kept.erase(best);
+        }
+    }
+    v.resize(n);
+    return v;
+}
+
+void keep_plane(std::vector<float>&& v)
+{
+    if (v.capacity() == 0)
+        return;
+    std::lock_guard<std::mutex> lock(g_kept_mutex);
+    g_kept.push_back(std::move(v));
+    if (g_kept.size() > kKept)  // the smallest goes
+        g_kept.erase(std::min_element(g_kept.begin(), g_kept.end(), [](const auto& a, const auto& b) {
+            return a.capacity() < b.capacity();
+        }));
+    v = {};
+}
+
 namespace {
 
 // S: the input's colour, or with a threshold T each pixel's excess above T
@@ -29,7 +69,7 @@ Source make_source(const ImageBuf& src, const BloomParams& p, int nthreads)
     const ROI roi = src.roi();
     s.w = roi.width(), s.h = roi.height();
     for (auto& v : s.c)
-        v.resize(size_t(s.w) * s.h);
+        v = take_plane(size_t(s.w) * s.h);
     const int nch = src.nchannels();
     // A luminance image (channels.h): its Y in the three planes, glowing as
     // a grey would (one plane is written back).
@@ -73,7 +113,7 @@ double glow_memory(BloomMethod method, const BloomParams& p, int w, int h)
     }
     case BloomMethod::Fast:
     case BloomMethod::Auto: {
-        const int k = std::max(2, fast_factor_for(d));
+        const int k = std::max(2, fast_factor_for(d, p));
         const int nx = (w + k - 1) / k + 4, ny = (h + k - 1) / k + 4;  // fast.cpp's Cells
         const double Rc = std::ceil(d / k);
         return 2 * S + 5 * P + 24 * double(h) * nx + 48 * double(nx) * ny
@@ -92,17 +132,25 @@ bool compute_glow(Source& s, const BloomParams& p, BloomMethod method, int facto
     const double d = bloom_radius_px(p, s.w, s.h);
     rep.used = method;
     if (method == BloomMethod::Fast)
-        rep.factor = factor > 0 ? factor : fast_factor_for(d);
+        rep.factor = factor > 0 ? factor : fast_factor_for(d, p);
     if (!glows(p, d, s.w, s.h)) {  // no weight anywhere: the blend gives the input back
-        for (int c = 0; c < 3; ++c)
-            g[c] = p.threshold >= 0 ? std::vector<float>(s.c[c].size(), 0.0f) : std::move(s.c[c]);
+        for (int c = 0; c < 3; ++c) {
+            if (p.threshold >= 0) {
+                g[c] = take_plane(s.c[c].size());
+                std::fill(g[c].begin(), g[c].end(), 0.0f);
+            } else {
+                g[c] = std::move(s.c[c]);
+            }
+        }
         return true;
     }
     if (method == BloomMethod::Fast && rep.factor <= 1)
         method = BloomMethod::FFT;
     if (method != BloomMethod::FFT)
-        for (int c = 0; c < 3; ++c)
-            g[c].assign(s.c[c].size(), 0.0f);
+        for (int c = 0; c < 3; ++c) {
+            g[c] = take_plane(s.c[c].size());
+            std::fill(g[c].begin(), g[c].end(), 0.0f);
+        }
     switch (method) {
     case BloomMethod::Direct: glow_direct(s, p, d, g, nthreads); break;
     case BloomMethod::FFT: glow_fft(s, p, d, g, nthreads, rep); break;
@@ -134,17 +182,31 @@ void write_result(ImageBuf& dst, const ROI& roi, const Source& s, const std::vec
     const ROI all = dst.roi();  // S's pixel (0, 0) is dst's (xbegin, ybegin)
     const int nch = dst.nchannels(), ncolour = colour_channels(dst.spec());
     const double w = p.weight;
+    const bool added = p.threshold >= 0;
+    // In float where the sum stays finite (the output is float: one
+    // rounding more than in double, half an ulp); in double, clamped, where
+    // it would overflow float.
+    const float wf = float(w), keep = added ? 1.0f : float(1 - w);
     parallel_rows(roi.ybegin, roi.yend, nthreads, [&](int64_t y) {
         float* o = static_cast<float*>(dst.pixeladdr(roi.xbegin, int(y)));
-        for (int x = roi.xbegin; x < roi.xend; ++x, o += nch) {
-            const size_t i = size_t(y - all.ybegin) * s.w + (x - all.xbegin);
-            for (int c = 0; c < ncolour; ++c) {
-                if (!blend) {
-                    o[c] = g[c][i];
+        const size_t i0 = size_t(y - all.ybegin) * s.w + (roi.xbegin - all.xbegin);
+        for (int c = 0; c < ncolour; ++c) {
+            const float* gc = &g[c][i0];
+            float* oc = o + c;
+            const int n = roi.xend - roi.xbegin;
+            if (!blend) {
+                for (int x = 0; x < n; ++x)
+                    oc[size_t(x) * nch] = gc[x];
+                continue;
+            }
+            for (int x = 0; x < n; ++x) {
+                float& out = oc[size_t(x) * nch];
+                const float v = keep * out + wf * gc[x];
+                if (std::isfinite(v)) {
+                    out = v;
                 } else {
-                    double v = p.threshold >= 0 ? o[c] + w * g[c][i]
-                                                : (1 - w) * o[c] + w * g[c][i];
-                    o[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
+                    const double dv = added ? out + w * gc[x] : (1 - w) * out + w * gc[x];
+                    out = std::isfinite(dv) ? float(std::clamp(dv, -3.0e38, 3.0e38)) : 0.0f;
                 }
             }
         }
@@ -180,6 +242,8 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
         return false;
     }
     write_result(dst, roi, s, g, p, blend, nthreads);
+    for (int c = 0; c < 3; ++c)
+        keep_plane(std::move(s.c[c])), keep_plane(std::move(g[c]));
     if (report)
         *report = rep;
     return true;
@@ -187,6 +251,13 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
 
 }  // namespace
 }  // namespace bloom_pvt
+
+void bloom_release()
+{
+    std::lock_guard<std::mutex> lock(bloom_pvt::g_kept_mutex);
+    bloom_pvt::g_kept.clear();
+    bloom_pvt::g_kept.shrink_to_fit();
+}
 
 bool bloom(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomReport* report,
            ROI roi, int nthreads)

@@ -106,6 +106,16 @@ private:
     std::vector<double> m_sat;
 };
 
+// Float planes kept from one frame of a stream to the next (its frames
+// are mostly of one size): the allocator gives planes of this size back to
+// the system when freed, and a fresh plane faults its pages in one by one
+// (over bench/shot's 24 frames, 130 000 of hdrbloom's 400 000 minor
+// faults).  take_plane gives a plane of n values (their contents
+// unspecified), a kept one where one is large enough; keep_plane keeps it
+// (the six largest: S and the glow) for the next frame.
+std::vector<float> take_plane(size_t n);
+void keep_plane(std::vector<float>&& v);
+
 // The source S: three float planes (the glowing colour).
 struct Source {
     int w = 0, h = 0;
@@ -131,6 +141,19 @@ inline float magnitude(const Source& s, size_t i)
 inline float luminance(const float luma[3], float r, float g, float b)
 {
     return luma[0] * r + luma[1] * g + luma[2] * b;
+}
+
+/// o_c[x] += t[x] v_c for x in [x0, x1], c = 0, 1, 2: one kernel row
+/// scattered from a source into three planes (the near field, the bright
+/// pixels).  The planes and the row never overlap: restrict lets the
+/// compiler vectorise the loop without checks.
+inline void add_row3(float* __restrict o0, float* __restrict o1, float* __restrict o2,
+                     const float* __restrict t, float v0, float v1, float v2, int x0, int x1)
+{
+    for (int x = x0; x <= x1; ++x) {
+        const float f = t[x];
+        o0[x] += f * v0, o1[x] += f * v1, o2[x] += f * v2;
+    }
 }
 
 /// The cost model: kernel taps (multiply-adds) of direct sums at `pixels`
@@ -197,8 +220,9 @@ void glow_fft(Source& s, const BloomParams& p, double d, std::vector<float> g[3]
 
 // ---- fast.cpp ------------------------------------------------------------
 
-// The reduction factor fast uses at radius d (1: fast would be fft).
-int fast_factor_for(double d);
+// The reduction factor fast uses at radius d for p's tolerance and weight
+// (1: fast would be fft).
+int fast_factor_for(double d, const BloomParams& p);
 
 // fast: the sums at a resolution reduced by k >= 2, into g (allocated,
 // zero).

@@ -29,16 +29,26 @@
 
 namespace hdrfilm::bloom_pvt {
 
-// The reduction factor for fast: the kernel radius stays >= 32 cells (at
-// factor 1, fast is the FFT itself), and k <= 6.  The cap keeps fast's
-// cost linear in the pixels: each near-field source costs (4k+1)^2 taps and
-// their number grows with the pixels (a fixed share of a scene is brighter
-// than the glow about it), so a k growing with d would make the near field
-// grow as d^2 per pixel (k = 16 at 8192x4096: 4225 taps for each of 1.4M
-// sources), while the cells' FFT, at (w/6) x (h/6), stays a small part.
-// With d/k >= 32 cells the low-resolution kernel errs O((k/d)^3), less as
-// d grows.
-int fast_factor_for(double d) { return std::clamp(int(d / 32), 1, 6); }
+// The reduction factor for fast, from d and the tolerance: the kernel's
+// radius spans at least D = 48 sqrt((1e-3 / tolerance) (weight / 0.2))
+// cells, so that fast's error stays the same fraction of the glow at every
+// size (it depends on k / d, not on the image).  Its error, relative to the
+// mean luminance in the blended output, falls as (k/d)^2 to (k/d)^2.7
+// (measured on interior.exr and courtyard.exr at 1024x512 to 8192x4096,
+// R = 0.05 and 0.2, against fft: docs/bloom.md); at d/k = 34 it reached
+// 8.3e-4 (courtyard.exr, 1024x512, R = 0.2) and 1.1e-3 (interior.exr at
+// 8192x4096, R = 0.05: over the tolerance, so auto's check sent it to
+// fft), at d/k = 51 3.1e-4 and 2.2e-4 (sampled), within auto's margin of 2.  The error is proportional to the weight, and D to the root
+// of its inverse, (k/d)^2 being the slowest fall seen.  And k <= 6, for the
+// cost alone (a smaller k only lowers the error): each near-field source
+// costs (4k + 1)^2 taps while the cells' FFT shrinks as 1/k^2, and at
+// 2048x1024 k = 4 took 199 ms against 232 ms for k = 6.  Below d = 2D the
+// factor is 1: fast is fft.
+int fast_factor_for(double d, const BloomParams& p)
+{
+    const double D = 48 * std::sqrt((1e-3 / p.tolerance) * (std::max(p.weight, 1e-6) / 0.2));
+    return int(std::clamp(std::floor(d / D), 1.0, 6.0));
+}
 
 namespace {
 
@@ -251,6 +261,25 @@ std::vector<std::vector<int>> near_sources(const Source& s, double d, const Cell
     return near_src;
 }
 
+// Row y of add_near_field: every source within r0 = 2k rows, dk its
+// table.
+void add_near_row(int y, const Source& s, int k,
+                                 const std::vector<std::vector<int>>& near_src,
+                                 const std::vector<float>& dk, std::vector<float> add[3])
+{
+    const int r0 = 2 * k, nr = 2 * r0 + 1;
+    float* o0 = &add[0][size_t(y) * s.w];
+    float* o1 = &add[1][size_t(y) * s.w];
+    float* o2 = &add[2][size_t(y) * s.w];
+    for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
+        for (int qx : near_src[qy]) {
+            const size_t q = size_t(qy) * s.w + qx;
+            const float S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
+            const float* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
+            add_row3(o0, o1, o2, t, S0, S1, S2, std::max(0, qx - r0), std::min(s.w - 1, qx + r0));
+        }
+}
+
 // The near-field correction: add_c(p) += (K - K~)(p, q) S_c(q) for each
 // source q and every p within r0 = 2k of it.  K - K~ depends only on q's
 // place in its cell and the offset p - q: tabulated,
@@ -277,20 +306,8 @@ void add_near_field(const Source& s, double d, const Cells& C,
                         = float(kernel(std::hypot(double(ox), double(oy)), d)
                                 - C.ktilde(qx + ox, qy + oy, qx, qy));
     });
-    parallel_rows(0, s.h, nthreads, [&](int64_t py) {
-        const int y = int(py);
-        for (int qy = std::max(0, y - r0); qy <= std::min(s.h - 1, y + r0); ++qy)
-            for (int qx : near_src[qy]) {
-                const size_t q = size_t(qy) * s.w + qx;
-                const float S0 = s.c[0][q], S1 = s.c[1][q], S2 = s.c[2][q];
-                const float* t = &dk[(size_t((qy % k) * k + qx % k) * nr + y - qy + r0) * nr + r0 - qx];
-                float* o0 = &add[0][size_t(y) * s.w];
-                float* o1 = &add[1][size_t(y) * s.w];
-                float* o2 = &add[2][size_t(y) * s.w];
-                for (int x = std::max(0, qx - r0); x <= std::min(s.w - 1, qx + r0); ++x)
-                    o0[x] += t[x] * S0, o1[x] += t[x] * S1, o2[x] += t[x] * S2;
-            }
-    });
+    parallel_rows(0, s.h, nthreads,
+                  [&](int64_t y) { add_near_row(int(y), s, k, near_src, dk, add); });
 }
 
 // Interpolate (Keys' cubic: the four cell rows onto the pixel row, then

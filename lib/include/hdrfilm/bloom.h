@@ -35,7 +35,7 @@ struct BloomParams {
     bool include_center = false;
     double threshold = -1;   ///< T in relative luminance; < 0 = off (every pixel glows)
     BloomMethod method = BloomMethod::Auto;
-    double tolerance = 1e-3; ///< auto: per-pixel error allowed, relative to the mean luminance
+    double tolerance = 1e-3; ///< per-pixel error allowed, relative to the mean luminance: fast's factor follows it, auto checks it
     float luma[3] = {0.212671f, 0.715160f, 0.072169f};  ///< for the threshold
 };
 
@@ -64,5 +64,11 @@ bool bloom(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const BloomParams& p,
 bool bloom_glow(OIIO::ImageBuf& glow, const OIIO::ImageBuf& src, const BloomParams& p,
                 BloomMethod method, int fast_factor = 0, BloomReport* report = nullptr,
                 OIIO::ROI roi = {}, int nthreads = 0);
+
+/// bloom() keeps its working planes (the source and the glow, some six
+/// times the colour's floats) for the next frame of a stream, which then
+/// pays no fresh pages.  This gives them back; the next call allocates
+/// afresh, as the first of a process does.
+void bloom_release();
 
 }  // namespace hdrfilm

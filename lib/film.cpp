@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 namespace hdrfilm {
@@ -88,7 +89,9 @@ double Film::bytes_per_pixel(const FilmParams& p, const Filter& f, int nch)
 
 void Film::release_batch()
 {
-    std::vector<uint32_t>().swap(m_key);
+    std::vector<size_t>().swap(m_hist);
+    m_keys.reset();
+    m_keys_size = 0;
     m_sorted.reset();
     m_sorted_size = 0;
 }
@@ -100,13 +103,50 @@ SampleExtent Film::sample_extent() const
             int(std::floor(m_y0 + 0.5 - m_yw)), int(std::ceil(m_y0 + 0.5 + m_ny + m_yw))};
 }
 
+// ceil(a) and floor(a) for finite a, with a first clamped to [lo - 1,
+// hi + 1]: the same footprint once clipped to [lo, hi] (ceil and floor are
+// monotonic), and no int overflow for positions far outside; without libm's
+// calls, which x86-64's baseline has no instruction for.
+static inline int ceil_within(double a, int lo, int hi)
+{
+    a = std::clamp(a, lo - 1.0, hi + 1.0);
+    const int i = int(a);  // towards 0
+    return i + (a > i);
+}
+static inline int floor_within(double a, int lo, int hi)
+{
+    a = std::clamp(a, lo - 1.0, hi + 1.0);
+    const int i = int(a);
+    return i - (a < i);
+}
+
+// The 3-channel splat with the positive part (POS below), 8 floats a pixel
+// (R G B w, then R G B w for w+ = max(w, 0)) as one AVX vector where the
+// processor has AVX: the same products and sums lane by lane as two SSE
+// vectors (a multiply, then an add, each rounded: no FMA, so the sums are
+// bit for bit those of --normalize pbrt).
+static const bool kAvx = __builtin_cpu_supports("avx");
+typedef float v8sf __attribute__((vector_size(32)));
+__attribute__((target("avx"))) static void splat_pos3_avx(float* px, const float* w, int n, const float* L)
+{
+    const v8sf v = {L[0], L[1], L[2], 1.0f, L[0], L[1], L[2], 1.0f};
+    for (int i = 0; i < n; ++i, px += 8) {
+        const float a = w[i], b = std::max(a, 0.0f);
+        const v8sf ww = {a, a, a, a, b, b, b, b};
+        v8sf p;
+        std::memcpy(&p, px, sizeof p);
+        p += ww * v;
+        std::memcpy(px, &p, sizeof p);
+    }
+}
+
 // POS: the film also keeps the positive part's sums, sum w+ L and sum w+
 // (w+ = max(w, 0)), after a pixel's sums; the sums themselves are added
 // exactly as without them.  (Adding w+ at every pixel, without a branch,
 // costs no more than adding w- only where w < 0: the loop is bound by the
 // film's memory, which the positive part doubles.)
 template<int NCH, bool POS>
-void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
+void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
     // A pixel's sums, then (POS) its positive part's: ps floats apart.
@@ -114,10 +154,25 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
     const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
-    std::vector<float> wx(fx_max);
+    std::vector<float> wx(2 * fx_max);
     std::vector<int> ifx(fx_max);
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
+    // The records come sorted by tile, in random order within a tile: the
+    // rows of a record some records ahead are asked for early (its
+    // footprint's first and last rows; the rest are as near), so that their
+    // cache misses overlap instead of stalling one by one.
+    constexpr size_t kAhead = 8;
+    const int xr = int(std::ceil(m_xw)), yr = int(std::ceil(m_yw));
     for (size_t s = 0; s < n; ++s, rec += stride) {
+        if (!validate && s + kAhead < n) {
+            const float* a = rec + kAhead * stride;
+            const int px = std::clamp(int(a[0]) - xr, xb0, xb1 - 1) - m_x0;
+            for (int y = std::max(int(a[1]) - yr, yb0), ye = std::min(int(a[1]) + yr - 1, yb1 - 1); y <= ye; ++y) {
+                const char* p = reinterpret_cast<const char*>(acc_row(y - m_y0) + size_t(px) * ps);
+                __builtin_prefetch(p, 1);
+                __builtin_prefetch(p + 64, 1);
+            }
+        }
         const float sx = rec[0], sy = rec[1];
         if (validate) {  // add_samples validates its records while binning
             bool finite = std::isfinite(sx) && std::isfinite(sy);
@@ -126,17 +181,15 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
             if (!finite)
                 continue;
         }
-        // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w).
+        // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w),
+        // clipped to the film.
         const float dx = sx - 0.5f, dy = sy - 0.5f;
-        // In double: positions far outside must not overflow an int.
-        const double fx0 = std::ceil(double(dx) - m_xw), fx1 = std::floor(double(dx) + m_xw);
-        const double fy0 = std::ceil(double(dy) - m_yw), fy1 = std::floor(double(dy) + m_yw);
-        const double cx0 = std::max(fx0, double(m_x0)), cx1 = std::min(fx1, double(xend));
-        const double cy0 = std::max(fy0, double(m_y0)), cy1 = std::min(fy1, double(yend));
-        if (cx1 < cx0 || cy1 < cy0)  // decided in double: no int overflow
+        const int x0 = std::max(ceil_within(double(dx) - m_xw, m_x0, xend), std::max(m_x0, xb0));
+        const int x1 = std::min(floor_within(double(dx) + m_xw, m_x0, xend), std::min(xend, xb1 - 1));
+        const int y0 = std::max(ceil_within(double(dy) - m_yw, m_y0, yend), std::max(m_y0, yb0));
+        const int y1 = std::min(floor_within(double(dy) + m_yw, m_y0, yend), std::min(yend, yb1 - 1));
+        if (x1 < x0)
             continue;
-        const int x0 = int(cx0), x1 = int(cx1), ya = int(cy0), yb = int(cy1);
-        const int y0 = std::max(ya, yb0), y1 = std::min(yb, yb1 - 1);
         if (y1 < y0)
             continue;  // another band's rows
         const float* L = rec + 2;
@@ -163,6 +216,23 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
             };
             for (int y = y0; y <= y1; ++y) {
                 float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
+                if (POS && kAvx) {
+                    // A pixel's 8 floats (its sums and its positive
+                    // part's) as one 8-wide vector: the positive part
+                    // costs no more instructions than the sums alone.
+                    float* const wr = wx.data() + fx_max;  // this row's weights
+                    if (N > 0) {
+                        const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
+                        for (int x = x0; x <= x1; ++x)
+                            wr[x - x0] = trow[ifx[x - x0]];
+                    } else {
+                        const float fyv = float(m_f->fy(y - dy));
+                        for (int x = x0; x <= x1; ++x)
+                            wr[x - x0] = wx[x - x0] * fyv;
+                    }
+                    splat_pos3_avx(px, wr, x1 - x0 + 1, L);
+                    continue;
+                }
                 if (N > 0) {
                     const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
                     for (int x = x0; x <= x1; ++x, px += ps)
@@ -201,21 +271,21 @@ void Film::add_band(const float* rec, size_t n, int yb0, int yb1, bool validate)
     }
 }
 
-void Film::add_records(const float* rec, size_t n, int yb0, int yb1, bool validate)
+void Film::add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     // 3 and 4 channels unrolled; any count otherwise.
     if (m_stable) {
         switch (m_nch) {
-        case 3: add_band<3, true>(rec, n, yb0, yb1, validate); break;
-        case 4: add_band<4, true>(rec, n, yb0, yb1, validate); break;
-        default: add_band<0, true>(rec, n, yb0, yb1, validate); break;
+        case 3: add_band<3, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+        case 4: add_band<4, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+        default: add_band<0, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
         }
         return;
     }
     switch (m_nch) {
-    case 3: add_band<3, false>(rec, n, yb0, yb1, validate); break;
-    case 4: add_band<4, false>(rec, n, yb0, yb1, validate); break;
-    default: add_band<0, false>(rec, n, yb0, yb1, validate); break;
+    case 3: add_band<3, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 4: add_band<4, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    default: add_band<0, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
     }
 }
 
@@ -225,76 +295,148 @@ int Film::bands(int nthreads) const
     return std::clamp(n, 1, std::max(1, m_ny));
 }
 
+size_t Film::batch_records() const
+{
+    // 2 (nch + 2) floats a record (the batch as read, and sorted by tile)
+    // against (nch + 1) floats a pixel of pbrt's sums: 1/16 of the film, at
+    // least 2^18 records (below that a batch adds too few samples to a tile
+    // for binning to pay: measured, docs/samples.md), at most 2^20.
+    const double px = double(m_nx) * m_ny;
+    const double n = px * (m_nch + 1) / (16.0 * 2 * (m_nch + 2));
+    return size_t(std::clamp(n, double(1 << 18), double(1 << 20)));
+}
+
 void Film::add_samples(const float* records, size_t n, int nthreads)
 {
     int nb = bands(nthreads);
     const int stride = m_nch + 2;
     // Binning: samples in random order make nearly every one a cache miss
     // in the accumulation buffer, so a batch is first sorted by 32 x 32
-    // pixel tiles (a stable counting sort: deterministic), skipping and
-    // counting what cannot contribute; each band then reads only the tile
-    // rows that can reach it.
+    // pixel tiles, skipping and counting what cannot contribute; each band
+    // then reads only the tile rows that can reach it.  The sort is a
+    // stable counting sort done in parallel: each part of the batch counts
+    // its records per tile, then writes them after those of the earlier
+    // parts (so each tile holds its records in stream order, whatever the
+    // thread count: deterministic).
     const int T = 32, ntx = (m_nx + T - 1) / T, nty = (m_ny + T - 1) / T;
-    // The keys and the sorted copy are kept from batch to batch (a batch's
-    // worth, not zeroed: every entry used is written), so that each batch
-    // does not fault in and clear 20 MB of new pages.
-    std::vector<uint32_t>& key = m_key;
-    key.resize(n);
-    std::vector<size_t> start(size_t(ntx) * nty + 1, 0);
+    const size_t ntiles = size_t(ntx) * nty;
     const double xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
-    std::atomic<int64_t> nonfinite{0}, outside{0};
-    parallel_for_chunked(0, int64_t(n), 1 << 15, [&](int64_t b, int64_t e) {
-        int64_t bad = 0, out = 0;
-        for (int64_t i = b; i < e; ++i) {
-            const float* r = records + size_t(i) * stride;
-            bool finite = std::isfinite(r[0]) && std::isfinite(r[1]);
-            for (int c = 0; c < m_nch && finite; ++c)
-                finite = std::isfinite(r[2 + c]);
-            if (!finite) {
-                ++bad;
-                key[i] = UINT32_MAX;
-                continue;
-            }
-            const double dx = double(r[0]) - 0.5, dy = double(r[1]) - 0.5;
-            if (std::ceil(dx - m_xw) > xend || std::floor(dx + m_xw) < m_x0
-                || std::ceil(dy - m_yw) > yend || std::floor(dy + m_yw) < m_y0) {
-                ++out;
-                key[i] = UINT32_MAX;
-                continue;
-            }
-            const int tx = std::clamp(int(std::clamp(dx, double(m_x0), xend)) - m_x0, 0, m_nx - 1) / T;
-            const int ty = std::clamp(int(std::clamp(dy, double(m_y0), yend)) - m_y0, 0, m_ny - 1) / T;
-            key[i] = uint32_t(ty * ntx + tx);
+    const double xw = m_xw, yw = m_yw;
+    const int nch = m_nch;
+    // The record's tile, or -1 (NaN/Inf, or its footprint misses the film;
+    // bad: 1 for NaN/Inf, 2 for outside).  pbrt's footprint starts at
+    // ceil(d - w) and ends at floor(d + w): for the integers x0 and xend,
+    // ceil(d - w) > xend is d - w > xend, and floor(d + w) < x0 is d + w < x0.
+    auto key = [&](const float* r, int& bad) -> int64_t {
+        bool finite = std::isfinite(r[0]) && std::isfinite(r[1]);
+        for (int c = 0; c < nch && finite; ++c)
+            finite = std::isfinite(r[2 + c]);
+        if (!finite) {
+            bad = 1;
+            return -1;
         }
-        nonfinite += bad, outside += out;
-    }, coarse(nb));
-    m_nonfinite += nonfinite, m_outside += outside;
-    for (size_t i = 0; i < n; ++i)
-        if (key[i] != UINT32_MAX)
-            ++start[key[i] + 1];
-    for (size_t k = 1; k < start.size(); ++k)
-        start[k] += start[k - 1];
-    const size_t kept = start.back();
+        const double dx = double(r[0]) - 0.5, dy = double(r[1]) - 0.5;
+        if (dx - xw > xend || dx + xw < m_x0 || dy - yw > yend || dy + yw < m_y0) {
+            bad = 2;
+            return -1;
+        }
+        const int tx = std::clamp(int(std::clamp(dx, double(m_x0), xend)) - m_x0, 0, m_nx - 1) / T;
+        const int ty = std::clamp(int(std::clamp(dy, double(m_y0), yend)) - m_y0, 0, m_ny - 1) / T;
+        return int64_t(ty) * ntx + tx;
+    };
+    const int parts = n < 8192 ? 1 : nb;
+    m_hist.assign(size_t(parts) * ntiles, 0);
+    if (m_keys_size < n) {
+        m_keys.reset(new uint32_t[n]);
+        m_keys_size = n;
+    }
+    uint32_t* const keys = m_keys.get();
+    std::vector<int64_t> nonfinite(parts, 0), outside(parts, 0);
+    auto part = [&](int p, size_t& b, size_t& e) {
+        b = n * size_t(p) / size_t(parts), e = n * size_t(p + 1) / size_t(parts);
+    };
+    parallel_for(int64_t(0), int64_t(parts), [&](int64_t p) {
+        size_t b, e;
+        part(int(p), b, e);
+        size_t* hist = &m_hist[size_t(p) * ntiles];
+        int64_t bad = 0, out = 0;
+        for (size_t i = b; i < e; ++i) {
+            int why = 0;
+            const int64_t k = key(records + i * stride, why);
+            keys[i] = k >= 0 ? uint32_t(k) : UINT32_MAX;
+            if (k >= 0)
+                ++hist[k];
+            else
+                (why == 1 ? bad : out)++;
+        }
+        nonfinite[size_t(p)] = bad, outside[size_t(p)] = out;
+    }, coarse(parts));
+    for (int p = 0; p < parts; ++p)
+        m_nonfinite += nonfinite[size_t(p)], m_outside += outside[size_t(p)];
+    // start[t]: the first of tile t's records; each part's counts become
+    // where its records of that tile go.
+    std::vector<size_t> start(ntiles + 1, 0), column(size_t(ntx), 0);
+    size_t at = 0;
+    for (size_t t = 0; t < ntiles; ++t) {
+        start[t] = at;
+        for (int p = 0; p < parts; ++p) {
+            size_t& h = m_hist[size_t(p) * ntiles + t];
+            const size_t c = h;
+            h = at;
+            at += c;
+        }
+        column[t % size_t(ntx)] += at - start[t];
+    }
+    start[ntiles] = at;
+    const size_t kept = at;
     if (m_sorted_size < kept * stride) {
         m_sorted.reset(new float[kept * stride]);
         m_sorted_size = kept * stride;
     }
     float* const sorted = m_sorted.get();
-    {
-        std::vector<size_t> at(start.begin(), start.end() - 1);
-        for (size_t i = 0; i < n; ++i)
-            if (key[i] != UINT32_MAX)
-                std::copy(records + i * stride, records + (i + 1) * stride, sorted + at[key[i]]++ * stride);
+    parallel_for(int64_t(0), int64_t(parts), [&](int64_t p) {
+        size_t b, e;
+        part(int(p), b, e);
+        size_t* next = &m_hist[size_t(p) * ntiles];
+        for (size_t i = b; i < e; ++i) {
+            const float* r = records + i * stride;
+            const uint32_t k = keys[i];
+            if (k == UINT32_MAX)
+                continue;
+            float* const d = sorted + next[k]++ * stride;
+            if (stride == 5) {  // RGB: a fixed copy, not a call to memmove
+                for (int c = 0; c < 5; ++c)
+                    d[c] = r[c];
+            } else {
+                std::copy(r, r + stride, d);
+            }
+        }
+    }, coarse(parts));
+    // The splat, by bands of tile columns holding about equal shares of
+    // the batch's records (a batch in scanline order covers a few rows:
+    // bands of rows would leave all but one thread idle).  Each band adds
+    // to its own columns only, every record that can reach them.
+    nb = std::min(kept < 4096 ? 1 : nb, ntx);
+    std::vector<int> cut(size_t(nb) + 1, ntx);
+    cut[0] = 0;
+    for (int b = 1, tx = 0; b < nb; ++b) {
+        // The first tile column after at least b / nb of the records; each
+        // band one column at least.
+        size_t sum = 0;
+        for (tx = 0; tx < ntx && sum < kept * size_t(b) / size_t(nb); ++tx)
+            sum += column[size_t(tx)];
+        cut[size_t(b)] = std::clamp(tx, cut[size_t(b) - 1] + 1, ntx - (nb - b));
     }
-    if (kept < 4096)
-        nb = 1;
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
-        const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
-        // Tile rows whose samples can reach rows [yb0, yb1).
-        const int t0 = std::clamp(int(std::floor((yb0 - m_yw - 1 - m_y0) / T)), 0, nty - 1);
-        const int t1 = std::clamp(int(std::floor((yb1 + m_yw + 1 - m_y0) / T)), 0, nty - 1);
-        const size_t s0 = start[size_t(t0) * ntx], s1 = start[size_t(t1 + 1) * ntx];
-        add_records(sorted + s0 * stride, s1 - s0, yb0, yb1, false);
+        const int xb0 = m_x0 + cut[size_t(b)] * T, xb1 = m_x0 + std::min(cut[size_t(b) + 1] * T, m_nx);
+        // Tile columns whose records can reach columns [xb0, xb1).
+        const int t0 = std::clamp(int(std::floor((xb0 - m_xw - 1 - m_x0) / T)), 0, ntx - 1);
+        const int t1 = std::clamp(int(std::floor((xb1 + m_xw + 1 - m_x0) / T)), 0, ntx - 1);
+        for (int ty = 0; ty < nty; ++ty) {
+            const size_t s0 = start[size_t(ty) * ntx + t0], s1 = start[size_t(ty) * ntx + t1 + 1];
+            if (s1 > s0)
+                add_records(sorted + s0 * stride, s1 - s0, xb0, xb1, m_y0, m_y0 + m_ny, false);
+        }
     }, coarse(nb));
     m_samples += int64_t(n);
 }
@@ -316,7 +458,7 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
                 std::copy(px, px + m_nch, r + 2);
             }
-            add_records(row.data(), size_t(w), yb0, yb1, true);
+            add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true);
         }
     }, coarse(nb));
     m_samples += int64_t(w) * h;

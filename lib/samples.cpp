@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
+#include <memory>
 #include <poll.h>
 #include <unistd.h>
 
@@ -240,6 +241,21 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
 {
     got = 0;
     const int64_t n = m_header.samples;
+    if (m_ended)
+        return true;
+    if (n >= 0 && uint64_t(n - m_read) < max)
+        max = size_t(n - m_read);
+    const size_t at = out.size(), nf = size_t(m_header.record_floats());
+    out.resize(at + max * nf);
+    const bool ok = read(out.data() + at, max, got, err);
+    out.resize(at + got * nf);
+    return ok;
+}
+
+bool SampleReader::read(float* out, size_t max, size_t& got, std::string& err)
+{
+    got = 0;
+    const int64_t n = m_header.samples;
     if (m_ended || max == 0)
         return true;
     if (n >= 0 && uint64_t(n - m_read) < max)
@@ -256,33 +272,52 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
     return true;
 }
 
-bool SampleReader::read_records(std::vector<float>& out, size_t max, size_t& got, bool& end,
-                                std::string& err)
+bool SampleReader::read_records(float* out, size_t max, size_t& got, bool& end, std::string& err)
 {
     const int nf = m_header.record_floats();
     if (m_header.binary) {
         const size_t rec = size_t(nf) * 4;
         while (got < max) {
-            if (m_buf.size() - m_pos < rec && got > 0 && !waiting())
+            const size_t have = m_buf.size() - m_pos;
+            if (have >= rec) {  // the whole records the buffer holds, at once
+                const size_t k = std::min(max - got, have / rec);
+                std::memcpy(out + got * nf, m_buf.data() + m_pos, k * rec);
+                if (!OIIO::littleendian())
+                    OIIO::swap_endian(out + got * nf, int(k * nf));
+                m_pos += k * rec;
+                got += k;
+                continue;
+            }
+            if (got > 0 && !waiting())
                 return true;  // the rest is still being rendered
-            if (m_buf.size() - m_pos < rec && !fill()) {
+            if (have == 0 && !m_eof) {
+                // Nothing buffered: read straight into `out` (no copy
+                // through the buffer); a last partial record's bytes go
+                // to the buffer, to be completed by the next read.
+                m_buf.clear();
+                m_pos = 0;
+                char* dst = reinterpret_cast<char*>(out + got * nf);
+                ssize_t r = ::read(m_fd, dst, (max - got) * rec);
+                if (r < 0 && errno == EINTR)
+                    continue;
+                if (r <= 0) {
+                    m_eof = true;
+                    continue;
+                }
+                const size_t k = size_t(r) / rec;
+                if (!OIIO::littleendian())
+                    OIIO::swap_endian(out + got * nf, int(k * nf));
+                m_buf.assign(dst + k * rec, size_t(r) - k * rec);
+                got += k;
+                continue;
+            }
+            if (!fill()) {
                 if (m_buf.size() > m_pos) {
                     err = where() + format("truncated last record ({} of {} bytes)", m_buf.size() - m_pos, rec);
                     return false;
                 }
                 end = true;
                 return true;
-            }
-            // The whole records the buffer holds, at once.
-            const size_t k = std::min(max - got, (m_buf.size() - m_pos) / rec);
-            if (k > 0) {
-                const size_t at = out.size();
-                out.resize(at + k * nf);
-                std::memcpy(&out[at], m_buf.data() + m_pos, k * rec);
-                if (!OIIO::littleendian())
-                    OIIO::swap_endian(&out[at], int(k * nf));
-                m_pos += k * rec;
-                got += k;
             }
         }
         return true;
@@ -307,13 +342,12 @@ bool SampleReader::read_records(std::vector<float>& out, size_t max, size_t& got
                                                         "(its records run to the end of the stream)"));
             return false;
         }
-        const size_t at = out.size();
-        out.resize(at + nf);
+        float* const r = out + got * nf;
         for (int i = 0; i < nf; ++i) {
             while (*p == ' ' || *p == '\t')
                 ++p;
             char* e = nullptr;
-            out[at + i] = std::strtof(p, &e);
+            r[i] = std::strtof(p, &e);
             if (e == p) {
                 err = where(m_line) + (*p ? format("'{}' is not a number", std::string(p, std::strcspn(p, " \t")))
                                           : format("{} numbers, a record has {}", i, nf));
@@ -436,17 +470,19 @@ bool sniff_input(const std::string& path, SniffedInput& in, std::string& err)
 bool add_frame(SampleReader& r, Film& film, int nthreads, std::string& err, int64_t every,
                const std::function<void()>& progress)
 {
-    const size_t kBatch = 1 << 20;  // binning wants many samples per batch
-    std::vector<float> batch;
+    // The film's batch (Film::batch_records: binning wants many samples a
+    // batch; memory wants few), read into once per frame's buffer, never
+    // zeroed (every record used is read).
+    const size_t max = film.batch_records();
+    std::unique_ptr<float[]> batch(new float[max * size_t(r.header().record_floats())]);
     int64_t since = 0;
     for (;;) {
-        batch.clear();
         size_t got = 0;
-        if (!r.read(batch, kBatch, got, err))
+        if (!r.read(batch.get(), max, got, err))
             return false;
         if (got == 0)
             return true;
-        film.add_samples(batch.data(), got, nthreads);
+        film.add_samples(batch.get(), got, nthreads);
         since += int64_t(got);
         if (every > 0 && since >= every && progress) {
             progress();

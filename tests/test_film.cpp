@@ -217,6 +217,57 @@ TEST(Film, ResultsDoNotDependOnTheThreadCount)
             }
 }
 
+TEST(Film, ScanlineBatchesOnAWideFilmMatchTheDefinitionForAnyThreadCount)
+{
+    // 3 channels (the 4-wide splat, and the 8-wide one of the stable
+    // film), a film 7 tiles wide, 2 x 2 jittered samples a pixel in
+    // scanline order, added in batches of 3000 records: each batch covers
+    // a few rows, so the bands of columns are cut from its records.
+    const int w = 200, h = 24;
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> rec;
+    for (int y = -2; y < h + 2; ++y)
+        for (int x = -2; x < w + 2; ++x)
+            for (int k = 0; k < 4; ++k) {
+                const float sx = x + (k % 2 + u(rng)) / 2, sy = y + (k / 2 + u(rng)) / 2;
+                rec.insert(rec.end(), {sx, sy, 0.2f + hash01(x, y, 0), 0.01f * sx, 1.0f + 0.1f * sy});
+            }
+    for (const char* name : {"mitchell", "gaussian"}) {
+        auto f = make(name);
+        auto ref = reference(rec, 3, w, h, *f, 16, true);
+        OIIO::ImageBuf first[2];
+        for (int threads : {1, 2, 3})
+            for (int m = 0; m < 2; ++m) {
+                FilmParams p;
+                p.xres = w, p.yres = h, p.keep_negative = true;
+                p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
+                Film film;
+                std::string err;
+                ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+                const size_t n = rec.size() / 5;
+                for (size_t i = 0; i < n; i += 3000)
+                    film.add_samples(&rec[i * 5], std::min<size_t>(3000, n - i), threads);
+                int64_t treated = -1;
+                OIIO::ImageBuf img = film.image({"R", "G", "B"}, nullptr, &treated);
+                EXPECT_EQ(treated, 0) << name;  // well-conditioned: stable is pbrt's
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x)
+                        for (int c = 0; c < 3; ++c) {
+                            const double want = ref[(size_t(y) * w + x) * 3 + c];
+                            ASSERT_NEAR(px(img, x, y, c), want, 1e-4 * std::abs(want) + 1e-5)
+                                << name << " " << threads << " threads at " << x << "," << y;
+                        }
+                if (threads == 1)
+                    first[m] = img;
+                else
+                    expect_same_pixels(img, first[m]);  // bit for bit, any thread count
+                if (m == 1)
+                    expect_same_pixels(img, first[0]);  // stable, well-conditioned, is pbrt's
+            }
+    }
+}
+
 TEST(Film, BadSamplesAreSkippedAndCounted)
 {
     const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();

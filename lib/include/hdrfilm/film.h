@@ -65,6 +65,11 @@ public:
     /// rows: each thread writes only its rows, so no locks, and each pixel
     /// sums its samples in stream order whatever the thread count.
     void add_samples(const float* records, size_t n, int nthreads = 0);
+    /// How many records a batch given to add_samples should hold (as
+    /// add_frame reads them): enough that binning pays, few enough that
+    /// the batch and its sorted copy (2 (nch + 2) floats a record) stay
+    /// within 1/8 of the film's own bytes -- from 2^16 to 2^20 records.
+    size_t batch_records() const;
 
     /// Adds an image's pixels as samples: pixel (i, j) of a w x h image of
     /// `nch` floats (rows `w nch` apart) at ((i + 0.5) sx, (j + 0.5) sy).
@@ -118,12 +123,13 @@ public:
 
 private:
     int bands(int nthreads) const;  // bands of rows, one per thread
-    // Adds the records to rows [yb0, yb1), skipping those that miss them;
-    // `validate`: skip NaN/Inf (add_samples drops and counts them while
-    // binning).  add_records picks add_band's instance for the channel count.
-    void add_records(const float* rec, size_t n, int yb0, int yb1, bool validate);
+    // Adds the records to columns [xb0, xb1) of rows [yb0, yb1), skipping
+    // those that miss them; `validate`: skip NaN/Inf (add_samples drops and
+    // counts them while binning).  add_records picks add_band's instance
+    // for the channel count.
+    void add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
     template<int NCH, bool POS>
-    void add_band(const float* rec, size_t n, int yb0, int yb1, bool validate);
+    void add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;
@@ -147,8 +153,11 @@ private:
     const float* acc_row(int y) const { return &m_acc[y / kBlockRows][size_t(y % kBlockRows) * m_nx * m_ps]; }
     int64_t m_samples = 0, m_outside = 0, m_nonfinite = 0;
     // add_samples' binning buffers, kept from batch to batch; released by
-    // take_image (and init).
-    std::vector<uint32_t> m_key;
+    // take_image (and init): per part of a batch, its count of records per
+    // tile; the records sorted by tile.
+    std::vector<size_t> m_hist;
+    std::unique_ptr<uint32_t[]> m_keys;  // each record's tile
+    size_t m_keys_size = 0;
     std::unique_ptr<float[]> m_sorted;
     size_t m_sorted_size = 0;
     void release_batch();

@@ -67,6 +67,9 @@ public:
     /// that the film stays current.  False and `err` on a malformed
     /// record, or a stream that ends before the frame's `samples` records.
     bool read(std::vector<float>& out, size_t max, size_t& got, std::string& err);
+    /// The same into `out`, room for `max` records: a binary frame's
+    /// records are read from the input straight into it.
+    bool read(float* out, size_t max, size_t& got, std::string& err);
 
     /// After the current frame (records not read are skipped): reads the
     /// next frame's header.  `more` = false at the end of the stream (or
@@ -79,7 +82,7 @@ private:
     bool waiting() const;         // bytes can be read without blocking
     bool read_line(std::string& line, std::string& err);
     bool read_header(std::string& err);  // from the frame's first line
-    bool read_records(std::vector<float>& out, size_t max, size_t& got, bool& end, std::string& err);
+    bool read_records(float* out, size_t max, size_t& got, bool& end, std::string& err);
     void skip_blank_lines();      // text: blank and comment lines after a frame
     std::string where(int64_t line = -1) const;  // "frame 2, line 57: ", "line 3: ", ""
     int m_fd = -1;
@@ -117,7 +120,7 @@ struct SniffedInput {
 bool sniff_input(const std::string& path, SniffedInput& in, std::string& err);
 
 /// Adds the records of `r`'s current frame to `film` as they arrive, in
-/// batches of up to 2^20 (the film bins each batch), until read() gives
+/// batches of up to Film::batch_records() (the film bins each batch), until read() gives
 /// none (the end of the frame).  After a batch that brings the records
 /// added since the last call to `every` or more (0: never), calls
 /// `progress` (hdrfilter's --write-every).  False and read()'s `err`.

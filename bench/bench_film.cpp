@@ -4,8 +4,16 @@
 // against exact evaluation beside its speed; and the cost of the default
 // --normalize stable against pbrt's plain division (the positive part's
 // sums a negative-lobed filter keeps), side by side in one run.
+//
+// Each figure times the tool's own path: the records are written once as
+// a binary sample stream to a file, and every run reads that file with
+// hdrfilter's reader and adds it to the film as hdrfilter's frame stage
+// does (add_frame: its batches, binning and splat), so that the figure is
+// the samples stage `hdrfilter -v` reports less the process's start-up
+// and the image's output.
 //   bench_film [NSAMPLES]
 #include "hdrfilm/film.h"
+#include "hdrfilm/samples.h"
 
 #include <OpenImageIO/timer.h>
 
@@ -13,7 +21,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fcntl.h>
 #include <random>
+#include <unistd.h>
 #include <vector>
 
 using namespace hdrfilm;
@@ -21,8 +31,9 @@ using namespace hdrfilm;
 static const int W = 1920, H = 1080;
 // The stable-against-pbrt table's threads (BENCH_THREADS, default 2).
 static const int kThreads = std::getenv("BENCH_THREADS") ? std::max(1, std::atoi(std::getenv("BENCH_THREADS"))) : 2;
+static std::string g_stream;  // the binary sample stream, written once
 
-static double run(const std::vector<float>& rec, size_t n, const Filter& f, int table, int threads,
+static double run(const std::vector<float>&, size_t, const Filter& f, int table, int threads,
                   OIIO::ImageBuf* out = nullptr, Normalize norm = Normalize::Stable)
 {
     FilmParams p;
@@ -32,10 +43,14 @@ static double run(const std::vector<float>& rec, size_t n, const Filter& f, int 
     Film film;
     std::string err;
     film.init(p, f, 3, -1, err);
-    OIIO::Timer t;
-    const size_t batch = 1 << 20;  // as hdrfilter reads them
-    for (size_t i = 0; i < n; i += batch)
-        film.add_samples(&rec[i * 5], std::min(batch, n - i), threads);
+    OIIO::Timer t;  // from opening the stream, as hdrfilter's stage
+    const int fd = ::open(g_stream.c_str(), O_RDONLY);
+    SampleReader reader;
+    if (fd < 0 || !reader.open(fd, "", err) || !add_frame(reader, film, threads, err)) {
+        std::fprintf(stderr, "bench_film: %s: %s\n", g_stream.c_str(), err.c_str());
+        std::exit(1);
+    }
+    ::close(fd);
     const double s = t();
     if (out)
         *out = film.image({"R", "G", "B"});
@@ -56,7 +71,24 @@ int main(int argc, char** argv)
         rec[i * 5 + 3] = 1 + std::sin(x * 0.11f + y * 0.07f);
         rec[i * 5 + 4] = u(rng) * 0.1f + 0.5f;
     }
-    std::printf("film %dx%d, %.3g random samples of 3 channels (%.1f per pixel)\n", W, H, double(n),
+    // The stream hdrfilter would read (gen_samples' format).
+    char path[] = "/tmp/bench_film-XXXXXX";
+    const int fd = mkstemp(path);
+    FILE* out = fd >= 0 ? fdopen(fd, "wb") : nullptr;
+    SampleHeader h;
+    h.width = W, h.height = H, h.channels = {"R", "G", "B"}, h.binary = true, h.samples = int64_t(n);
+    const std::string head = sample_header(h);
+    if (!out || std::fwrite(head.data(), 1, head.size(), out) != head.size()
+        || std::fwrite(rec.data(), sizeof(float), rec.size(), out) != rec.size() || std::fclose(out) != 0) {
+        std::fprintf(stderr, "bench_film: cannot write %s\n", path);
+        return 1;
+    }
+    g_stream = path;
+    struct Unlink {
+        ~Unlink() { ::unlink(g_stream.c_str()); }
+    } unlink_at_exit;
+    std::printf("film %dx%d, %.3g random samples of 3 channels (%.1f per pixel), read from a binary stream\n"
+                "as hdrfilter's samples stage reads and adds them (add_frame)\n", W, H, double(n),
                 double(n) / (W * H));
     std::printf("%-10s %-8s %14s %14s\n", "filter", "mode", "1 thread M/s", "2 threads M/s");
     for (const char* name : {"box", "triangle", "gaussian", "mitchell", "sinc", "lanczos"}) {

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstring>
 #include <thread>
 
 namespace hdrfilm {
@@ -120,26 +119,6 @@ static inline int floor_within(double a, int lo, int hi)
     return i - (a < i);
 }
 
-// The 3-channel splat with the positive part (POS below), 8 floats a pixel
-// (R G B w, then R G B w for w+ = max(w, 0)) as one AVX vector where the
-// processor has AVX: the same products and sums lane by lane as two SSE
-// vectors (a multiply, then an add, each rounded: no FMA, so the sums are
-// bit for bit those of --normalize pbrt).
-static const bool kAvx = __builtin_cpu_supports("avx");
-typedef float v8sf __attribute__((vector_size(32)));
-__attribute__((target("avx"))) static void splat_pos3_avx(float* px, const float* w, int n, const float* L)
-{
-    const v8sf v = {L[0], L[1], L[2], 1.0f, L[0], L[1], L[2], 1.0f};
-    for (int i = 0; i < n; ++i, px += 8) {
-        const float a = w[i], b = std::max(a, 0.0f);
-        const v8sf ww = {a, a, a, a, b, b, b, b};
-        v8sf p;
-        std::memcpy(&p, px, sizeof p);
-        p += ww * v;
-        std::memcpy(px, &p, sizeof p);
-    }
-}
-
 // POS: the film also keeps the positive part's sums, sum w+ L and sum w+
 // (w+ = max(w, 0)), after a pixel's sums; the sums themselves are added
 // exactly as without them.  (Adding w+ at every pixel, without a branch,
@@ -154,7 +133,7 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
     const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
-    std::vector<float> wx(2 * fx_max);
+    std::vector<float> wx(fx_max);
     std::vector<int> ifx(fx_max);
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
     // The records come sorted by tile, in random order within a tile: the
@@ -216,23 +195,6 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
             };
             for (int y = y0; y <= y1; ++y) {
                 float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
-                if (POS && kAvx) {
-                    // A pixel's 8 floats (its sums and its positive
-                    // part's) as one 8-wide vector: the positive part
-                    // costs no more instructions than the sums alone.
-                    float* const wr = wx.data() + fx_max;  // this row's weights
-                    if (N > 0) {
-                        const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
-                        for (int x = x0; x <= x1; ++x)
-                            wr[x - x0] = trow[ifx[x - x0]];
-                    } else {
-                        const float fyv = float(m_f->fy(y - dy));
-                        for (int x = x0; x <= x1; ++x)
-                            wr[x - x0] = wx[x - x0] * fyv;
-                    }
-                    splat_pos3_avx(px, wr, x1 - x0 + 1, L);
-                    continue;
-                }
                 if (N > 0) {
                     const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
                     for (int x = x0; x <= x1; ++x, px += ps)

@@ -136,22 +136,7 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
     std::vector<float> wx(fx_max);
     std::vector<int> ifx(fx_max);
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
-    // The records come sorted by tile, in random order within a tile: the
-    // rows of a record some records ahead are asked for early (its
-    // footprint's first and last rows; the rest are as near), so that their
-    // cache misses overlap instead of stalling one by one.
-    constexpr size_t kAhead = 8;
-    const int xr = int(std::ceil(m_xw)), yr = int(std::ceil(m_yw));
     for (size_t s = 0; s < n; ++s, rec += stride) {
-        if (!validate && s + kAhead < n) {
-            const float* a = rec + kAhead * stride;
-            const int px = std::clamp(int(a[0]) - xr, xb0, xb1 - 1) - m_x0;
-            for (int y = std::max(int(a[1]) - yr, yb0), ye = std::min(int(a[1]) + yr - 1, yb1 - 1); y <= ye; ++y) {
-                const char* p = reinterpret_cast<const char*>(acc_row(y - m_y0) + size_t(px) * ps);
-                __builtin_prefetch(p, 1);
-                __builtin_prefetch(p + 64, 1);
-            }
-        }
         const float sx = rec[0], sy = rec[1];
         if (validate) {  // add_samples validates its records while binning
             bool finite = std::isfinite(sx) && std::isfinite(sy);

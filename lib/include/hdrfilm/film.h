@@ -61,14 +61,18 @@ public:
     int y_count() const { return m_ny; }
     SampleExtent sample_extent() const;
 
-    /// Adds `n` records of (x, y, c_1 .. c_nch), in parallel by bands of
-    /// rows: each thread writes only its rows, so no locks, and each pixel
-    /// sums its samples in stream order whatever the thread count.
+    /// Adds `n` records of (x, y, c_1 .. c_nch): sorted by 32 x 32 tiles in
+    /// parallel (a stable counting sort), then added in parallel by bands
+    /// of tile columns cut so that each holds about as many records: each
+    /// thread writes only its columns, so no locks, and each pixel sums the
+    /// records tile by tile, each tile's in stream order, whatever the
+    /// thread count (bit for bit the same image).
     void add_samples(const float* records, size_t n, int nthreads = 0);
     /// How many records a batch given to add_samples should hold (as
     /// add_frame reads them): enough that binning pays, few enough that
     /// the batch and its sorted copy (2 (nch + 2) floats a record) stay
-    /// within 1/8 of the film's own bytes -- from 2^16 to 2^20 records.
+    /// within 1/16 of pbrt's sums (nch + 1 floats a pixel) -- from 2^18 to
+    /// 2^20 records.
     size_t batch_records() const;
 
     /// Adds an image's pixels as samples: pixel (i, j) of a w x h image of

@@ -245,6 +245,7 @@ bool SampleReader::read(std::vector<float>& out, size_t max, size_t& got, std::s
         return true;
     if (n >= 0 && uint64_t(n - m_read) < max)
         max = size_t(n - m_read);
+    max = std::min(max, size_t(1) << 16);  // room made for them: up to 2^16 at a call
     const size_t at = out.size(), nf = size_t(m_header.record_floats());
     out.resize(at + max * nf);
     const bool ok = read(out.data() + at, max, got, err);

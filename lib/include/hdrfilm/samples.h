@@ -60,7 +60,8 @@ public:
     /// "frame 2: " in a stream of several frames, else "".
     std::string frame_label() const { return where(); }
 
-    /// Appends up to `max` records (record_floats() floats each) to `out`;
+    /// Appends up to `max` records (record_floats() floats each; at most
+    /// 2^16 at a call) to `out`;
     /// sets `got`: 0 at the end of the current frame (after its `samples`
     /// records, or at the end of the stream).  Returns early with what it
     /// has when no more bytes are waiting (a renderer still rendering), so

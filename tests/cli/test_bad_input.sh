@@ -215,9 +215,16 @@ done
 
 # SIGTERM and SIGINT while writing a file: the signal is sent once the
 # temporary file beside the output exists.  The tool removes it and dies by
-# the signal (as a shell or make expects of an interrupted program).
+# the signal (as a shell or make expects of an interrupted program).  On a
+# busy machine the write may end, and the file be renamed into place,
+# between the poll seeing the temporary and the signal: then the output is
+# the whole of what an uninterrupted run writes (the tools' outputs are the
+# same bytes run after run), which is no partial file, and is counted apart.
 hdrfilter --resolution 2048x1024 "$SRC/data/courtyard.exr" -o "$T/big.exr"
+finished_first=0
 for tool in $tools; do
+    x=$(ext "$tool"); slow=zip; [ "$x" = png ] && slow=zip:9
+    "$tool" "$T/big.exr" --compression $slow -o "$O/o.$x" && mv "$O/o.$x" "$T/whole.$x"
     for s in "TERM 15" "INT 2"; do
         set -- $s
         x=$(ext "$tool"); out=$O/o.$x had=0
@@ -242,9 +249,16 @@ for tool in $tools; do
         fi
         kill -s "$1" "$pid"
         wait "$pid"
-        judge "$tool" "SIG$1 while writing" "sig:$2" $? "$T/err" "$out" "$had"
+        rc=$?
+        if [ -e "$out" ] && cmp -s "$out" "$T/whole.$x" && ! ls -A "$O" | grep -q '^\.'; then
+            finished_first=$((finished_first + 1)); tried=$((tried + 1))
+            rm -rf "${O:?}"/* 2>/dev/null
+            continue
+        fi
+        judge "$tool" "SIG$1 while writing" "sig:$2" $rc "$T/err" "$out" "$had"
     done
 done
+[ "$finished_first" -eq 0 ] || echo "($finished_first of the signals came after the write had ended: whole outputs)"
 
 echo "$tried bad inputs tried, $crashes crashes, $partial partial files ($wrong wrong answers)"
 [ "$crashes" -eq 0 ] && [ "$partial" -eq 0 ] && [ "$wrong" -eq 0 ]

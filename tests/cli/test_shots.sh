@@ -136,7 +136,16 @@ check "garbage after frame 1: the stream ends after frame 1, complete" same bad/
 oiiotool --nosoftwareattrib "$IMG" --resize 64x32 -d float --compression none -o tiny.exr
 for i in $(seq 20); do cat tiny.exr; done > s20.exr
 for i in $(seq 10); do cat s20.exr; done > s200.exr
-peak() { /usr/bin/time -f %M -o mem.txt bash -c "exec hdrgamma < $1 > /dev/null"; tail -1 mem.txt; }
+# Under AddressSanitizer (make test-sanitize) freed memory waits in ASan's
+# quarantine (256 MB) before it is reused, so the resident size grows with the
+# number of allocations until the quarantine is full: that measures ASan, not
+# the tool (20 against 200 frames: 224 against 320 MB).  The quarantine is off
+# for these two runs (the options are ignored without ASan).
+peak() {
+    ASAN_OPTIONS="${ASAN_OPTIONS:-}${ASAN_OPTIONS:+:}quarantine_size_mb=0:thread_local_quarantine_size_kb=0" \
+        /usr/bin/time -f %M -o mem.txt bash -c "exec hdrgamma < $1 > /dev/null"
+    tail -1 mem.txt
+}
 m20=$(peak s20.exr); m200=$(peak s200.exr)
 check "peak memory for 200 frames ($m200 KiB) within 5% of 20 frames' ($m20 KiB)" \
     [ "$m200" -le $((m20 + m20 / 20)) ]

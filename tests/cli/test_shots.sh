@@ -139,7 +139,7 @@ for i in $(seq 10); do cat s20.exr; done > s200.exr
 # Under AddressSanitizer (make test-sanitize) freed memory waits in ASan's
 # quarantine (256 MB) before it is reused, so the resident size grows with the
 # number of allocations until the quarantine is full: that measures ASan, not
-# the tool (20 against 200 frames: 224 against 320 MB).  The quarantine is off
+# the tool (20 against 200 frames: 223 596 against 319 896 KiB peak).  The quarantine is off
 # for these two runs (the options are ignored without ASan).
 peak() {
     ASAN_OPTIONS="${ASAN_OPTIONS:-}${ASAN_OPTIONS:+:}quarantine_size_mb=0:thread_local_quarantine_size_kb=0" \

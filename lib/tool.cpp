@@ -51,9 +51,10 @@ Tool::Tool(std::string name, std::string summary, std::string example)
 {
     // A stream's frames come one after another at the same size.  glibc
     // would map each frame-sized buffer afresh and unmap it when freed, so
-    // every frame paid its page faults again.  Buffers up to 32 MB (glibc's largest
-    // mmap threshold: a 2K float RGBA frame) come from the heap instead,
-    // and the heap keeps what was freed for the next frame.
+    // every frame paid its page faults again.  Buffers up to 32 MiB (glibc's
+    // largest mmap threshold; a 2048x1024 float RGB frame is 24 MiB) come
+    // from the heap instead, and the heap keeps what was freed for the next
+    // frame.  Larger frames are still mapped afresh.
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
     m_ap.prog(m_name)

@@ -328,11 +328,17 @@ void Tool::describe(const std::string& label, const ImageBuf& img) const
                  label.c_str(), s.width, s.height, s.nchannels,
                  Strutil::join(s.channelnames, ",").c_str(),
                  s.get_string_attribute("oiio:ColorSpace").c_str());
+    // -v's own pass over the image, left out of the stage under way (as
+    // the colour config's loading is): a stage's time is the tool's work on
+    // the frame, with or without -v.
+    const double t0 = m_timer();
     auto st = ImageBufAlgo::computePixelStats(img, {}, m_threads);
     for (int c = 0; c < s.nchannels; ++c)
         std::fprintf(stderr, "%s:   %-4s min %-12.6g mean %-12.6g max %-12.6g\n",
                      m_name.c_str(), s.channel_name(c).c_str(), st.min[c], st.avg[c],
                      st.max[c]);
+    if (std::this_thread::get_id() == m_owner)
+        m_last_mark += m_timer() - t0;
 }
 
 void Tool::describe_roles(const ImageSpec& spec, const ChannelRoles& roles) const

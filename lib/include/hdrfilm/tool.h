@@ -36,6 +36,7 @@
 #include <utility>
 #include <vector>
 #include <string>
+#include <thread>
 
 namespace hdrfilm {
 
@@ -303,7 +304,11 @@ private:
     ColorConfig m_colors;
     bool m_colors_loaded = false;
     OIIO::Timer m_timer;
-    double m_last_mark = 0;
+    // mutable: describe() (const) leaves its own time out of the stage under
+    // way, when called on the tool's own thread (the frame loop's writer
+    // thread describes output frames: its time is the write's, timed apart).
+    mutable double m_last_mark = 0;
+    std::thread::id m_owner = std::this_thread::get_id();
 };
 
 }  // namespace hdrfilm

@@ -2,8 +2,9 @@
 // filter, table 16 against exact evaluation, 1 and 2 threads, on 10^7
 // random samples into a 1920x1080 film; and the error of each table size
 // against exact evaluation beside its speed; and the cost of the default
-// --normalize stable against pbrt's plain division (the positive part's
-// sums a negative-lobed filter keeps), side by side in one run.
+// --normalize stable against pbrt's plain division, side by side in one
+// run (both accumulate pbrt's sums alone: stable differs only in how the
+// image is made from them, which this table does not time).
 //
 // Each figure times the tool's own path: the records are written once as
 // a binary sample stream to a file, and every run reads that file with

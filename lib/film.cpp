@@ -51,11 +51,10 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
             for (int x = 0; x < N; ++x)
                 m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
     }
-    // The positive part's sums only where they can differ from the sums:
-    // a filter without negative values (box, triangle, gaussian) or
-    // --normalize pbrt keeps nch + 1 floats a pixel, as before.
+    // pbrt's sums, whatever the normalisation: the stable one is made from
+    // them in make_image, where a filter has negative values to cancel.
     m_stable = p.normalize == Normalize::Stable && has_negative_lobes(f, N);
-    m_ps = (nch + 1) * (m_stable ? 2 : 1);
+    m_ps = nch + 1;
     // In blocks of rows, so that take_image() gives each back once converted.
     const int nblocks = (m_ny + kBlockRows - 1) / kBlockRows;
     m_acc.assign(nblocks, {});
@@ -80,10 +79,9 @@ bool Film::has_negative_lobes(const Filter& f, int table)
     return false;
 }
 
-double Film::bytes_per_pixel(const FilmParams& p, const Filter& f, int nch)
+double Film::bytes_per_pixel(const FilmParams&, const Filter&, int nch)
 {
-    const bool stable = p.normalize == Normalize::Stable && has_negative_lobes(f, p.table);
-    return 4.0 * (nch + 1) * (stable ? 2 : 1);
+    return 4.0 * (nch + 1);
 }
 
 void Film::release_batch()
@@ -119,17 +117,14 @@ static inline int floor_within(double a, int lo, int hi)
     return i - (a < i);
 }
 
-// POS: the film also keeps the positive part's sums, sum w+ L and sum w+
-// (w+ = max(w, 0)), after a pixel's sums; the sums themselves are added
-// exactly as without them.  (Adding w+ at every pixel, without a branch,
-// costs no more than adding w- only where w < 0: the loop is bound by the
-// film's memory, which the positive part doubles.)
-template<int NCH, bool POS>
+// pbrt's AddSample for a band of the film: each pixel of the footprint adds
+// w L per channel and w.
+template<int NCH>
 void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
-    // A pixel's sums, then (POS) its positive part's: ps floats apart.
-    const int stride = nch + 2, ps = POS ? 2 * (nch + 1) : nch + 1;
+    // A pixel's sums: ps floats apart.
+    const int stride = nch + 2, ps = nch + 1;
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
     const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
@@ -165,18 +160,12 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
                 wx[x - x0] = float(m_f->fx(x - dx));
         }
         if constexpr (NCH == 3) {
-            // R, G, B and the weight are one 4-wide vector per pixel (two
-            // with POS: the sums, then the positive part's).
+            // R, G, B and the weight are one 4-wide vector per pixel.
             const simd::vfloat4 v(L[0], L[1], L[2], 1.0f);
             auto add = [&](float* px, float w) {
                 simd::vfloat4 a(px);
                 a += simd::vfloat4(w) * v;
                 a.store(px);
-                if constexpr (POS) {
-                    simd::vfloat4 b(px + 4);
-                    b += simd::vfloat4(std::max(w, 0.0f)) * v;
-                    b.store(px + 4);
-                }
             };
             for (int y = y0; y <= y1; ++y) {
                 float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
@@ -198,12 +187,6 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
                 for (int c = 0; c < nch; ++c)
                     p[c] += w * L[c];
                 p[nch] += w;
-                if constexpr (POS) {
-                    const float wp = std::max(w, 0.0f);
-                    for (int c = 0; c < nch; ++c)
-                        p[nch + 1 + c] += wp * L[c];
-                    p[2 * nch + 1] += wp;
-                }
             };
             if (N > 0) {
                 const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
@@ -221,18 +204,10 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
 void Film::add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     // 3 and 4 channels unrolled; any count otherwise.
-    if (m_stable) {
-        switch (m_nch) {
-        case 3: add_band<3, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        case 4: add_band<4, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        default: add_band<0, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        }
-        return;
-    }
     switch (m_nch) {
-    case 3: add_band<3, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    case 4: add_band<4, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    default: add_band<0, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 3: add_band<3>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 4: add_band<4>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    default: add_band<0>(rec, n, xb0, xb1, yb0, yb1, validate); break;
     }
 }
 
@@ -439,47 +414,113 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     spec.channelnames = names;
     spec.alpha_channel = m_alpha;
     ImageBuf img(spec, InitializePixels::No);  // every pixel written below, its pages as rows are
-    const int ps = m_ps;
-    const double kappa = m_p.kappa;
+    const int ps = m_ps, nx = m_nx, ny = m_ny, nch = m_nch;
+    const double kappa = m_p.kappa, min_weight = kMinWeight * m_peak;
+    // The stable normalisation reads the two rows either side of the one
+    // it converts: a block is given back once no later row needs it.
+    const int reach = m_stable ? 2 : 0;
     int64_t zero = 0, treated = 0;
-    for (int y = 0; y < m_ny; ++y) {
+    std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(static_cast<size_t>(nch), 0.0);
+    auto smooth = [kappa](double r) {  // 0 at r >= kappa, 1 at r <= kappa / 2
+        const double u = std::clamp((kappa - r) / (0.5 * kappa), 0.0, 1.0);
+        return u * u * (3 - 2 * u);
+    };
+    const float* rows[5];
+    // The binomial kernel of radius R (1: 1 2 1, 2: 1 4 6 4 1; a product of
+    // two along x and y) around pixel x of row y, over the pixels inside the
+    // film: sum k W into w, sum k into ks, and, with `sums`, sum k S per
+    // channel into sums.
+    auto neighbourhood = [&](int R, int x, double& w, double& ks, double* sums) {
+        static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+        const double* k = k1[R - 1];
+        w = 0, ks = 0;
+        if (sums)
+            std::fill(sums, sums + nch, 0.0);
+        for (int j = -R; j <= R; ++j) {
+            const float* row = rows[j + 2];
+            if (!row)
+                continue;
+            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
+                const double kk = k[j + 2] * k[i - x + 2];
+                const float* n = row + size_t(i) * ps;
+                w += kk * n[nch], ks += kk;
+                if (sums)
+                    for (int c = 0; c < nch; ++c)
+                        sums[c] += kk * n[c];
+            }
+        }
+    };
+    for (int y = 0; y < ny; ++y) {
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
-        for (int x = 0; x < m_nx; ++x, px += ps, out += m_nch) {
-            const double W = px[m_nch];
-            // The stable normalisation ("positive-lobe fallback", film.h):
-            // r = |sum w| / sum |w|, with sum |w| = 2 sum w+ - sum w.  Below
-            // kappa the pixel blends pbrt's ratio P = sum w L / sum w into
-            // the positive part's Q = sum w+ L / sum w+ (a mean with weights
-            // >= 0: within the samples' range), by t rising smoothly from 0
-            // at r = kappa to 1 at r = kappa / 2; |P| <= max |L| / r stays
-            // bounded where it is still used.  Every channel, alpha too,
-            // takes the same t: one linear estimator per pixel.
-            const float* pos = px + m_nch + 1;
-            const double Wp = m_stable ? double(pos[m_nch]) : 0.0, A = 2 * Wp - W;
+        // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
+        for (int j = -2; j <= 2; ++j)
+            rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
+        for (int x = 0; x < nx; ++x, px += ps, out += nch) {
+            const double W = px[nch];
             double t = 0;
-            if (m_stable && A > 0 && std::abs(W) < kappa * A) {
-                ++treated;
-                const double u = std::clamp((kappa - std::abs(W) / A) / (0.5 * kappa), 0.0, 1.0);
-                t = u * u * (3 - 2 * u);
-                if (!(Wp >= kMinWeight * m_peak)) {  // every weight too small to be trusted
-                    ++zero;
-                    for (int c = 0; c < m_nch; ++c)
-                        out[c] = 0;
-                    continue;
+            if (m_stable) {
+                // The neighbourhood fallback (film.h), from pbrt's sums alone.
+                // k = [1 2 1]^T [1 2 1] over the pixel and its 8 neighbours
+                // (renormalised over those inside the film): k * W and k * S
+                // are the film's sums for the filter k * f, which reaches one
+                // pixel farther and holds the samples of nine footprints, so
+                // that its negative lobes cancel far less often.  r = W / Wn,
+                // Wn = (k * W) / (k * 1) the neighbourhood's mean weight sum,
+                // is about 1 where the samples are uniform; below kappa the
+                // pixel's own sums have collapsed (its samples fell on the
+                // lobes, or none reached it), and it blends pbrt's S / W into
+                // Q = (k * S) / (k * W) by t rising smoothly from 0 at r =
+                // kappa to 1 at r = kappa / 2: |S / W| stays bounded by the
+                // neighbourhood's where it is still used.  Q is treated the
+                // same way in turn, against the 5 x 5 binomial kernel k * k:
+                // where the neighbourhood's own Wn collapses against the wider
+                // one's, Q blends into (k * k * S) / (k * k * W).  Every
+                // channel, alpha too, takes the same weights: one linear
+                // estimator per pixel.
+                double kw1, ks1;
+                neighbourhood(1, x, kw1, ks1, nullptr);
+                const double Wn1 = kw1 / ks1;
+                const bool ok1 = std::abs(Wn1) >= min_weight;
+                // Without a neighbourhood weight to compare with, a pixel
+                // with weight of its own is left to pbrt's rule; one without
+                // is treated.
+                const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
+                if (r0 < kappa) {
+                    double kw2, ks2;
+                    neighbourhood(2, x, kw2, ks2, nullptr);
+                    const double Wn2 = kw2 / ks2;
+                    const bool ok2 = std::abs(Wn2) >= min_weight;
+                    if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
+                        ++treated;
+                        t = smooth(r0);
+                        const double t1 = !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
+                        if (t1 < 1) {
+                            neighbourhood(1, x, kw1, ks1, q.data());
+                            for (int c = 0; c < nch; ++c)
+                                q[size_t(c)] = (1 - t1) * (q[size_t(c)] / kw1);
+                        } else {
+                            std::fill(q.begin(), q.end(), 0.0);
+                        }
+                        if (t1 > 0) {
+                            neighbourhood(2, x, kw2, ks2, q2.data());
+                            for (int c = 0; c < nch; ++c)
+                                q[size_t(c)] += t1 * (q2[size_t(c)] / kw2);
+                        }
+                    }
                 }
             }
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
-            if (t == 0 && !(std::abs(W) >= kMinWeight * m_peak)) {
+            if (t == 0 && !(std::abs(W) >= min_weight)) {
                 ++zero;
-                for (int c = 0; c < m_nch; ++c)
+                for (int c = 0; c < nch; ++c)
                     out[c] = 0;
                 continue;
             }
-            for (int c = 0; c < m_nch; ++c) {
+            for (int c = 0; c < nch; ++c) {
                 double v = t == 0 ? px[c] / W
-                                  : t * (pos[c] / Wp) + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
+                                  : t * q[size_t(c)] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
                     v = std::clamp(v, 0.0, 1.0);
                 else if (!m_p.keep_negative && !m_data[size_t(c)])
@@ -487,15 +528,17 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 out[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
             }
             if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
-                for (int c = 0; c < m_nch; ++c)
+                for (int c = 0; c < nch; ++c)
                     if (c != m_alpha && !m_data[size_t(c)])
                         out[c] *= out[m_alpha];
         }
-        // The last row of a block converted: the block is given back (a
-        // block of 64 rows of a large film is its own mapping, returned to
-        // the system), so the film and its image are never both whole.
-        if (take && ((y + 1) % kBlockRows == 0 || y + 1 == m_ny))
-            std::vector<float>().swap((*give_back)[y / kBlockRows]);
+        // Row y - reach is needed no more: the last row of its block, the
+        // block is given back (a block of 64 rows of a large film is its
+        // own mapping, returned to the system), so the film and its image
+        // are never both whole.
+        const int done = y - reach;
+        if (take && done >= 0 && (done + 1) % kBlockRows == 0)
+            std::vector<float>().swap((*give_back)[done / kBlockRows]);
     }
     if (take)
         give_back->clear();
@@ -544,8 +587,8 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
         return false;
     }
     // --max-memory (memory.h): the accumulation (each channel and the
-    // weight, in float; twice that for the stable normalisation of a
-    // negative-lobed filter), the image made from it, a batch of records.
+    // weight, in float, whatever the normalisation), the image made from
+    // it, a batch of records.
     const double px = double(xres) * yres, nch = double(channels.size());
     if (!memory_allows(px * Film::bytes_per_pixel(m_p, *m_f, int(channels.size())) + px * 4 * nch
                            + 64.0 * (1 << 20),
@@ -619,7 +662,7 @@ std::string FrameFilm::summary(int64_t zero_weight, int64_t stabilized) const
     std::string norm = m_p.normalize == Normalize::Pbrt ? "normalize pbrt"
                        : m_film.stable()
                            ? Strutil::fmt::format("normalize stable: {} ill-conditioned pixels blended "
-                                                  "towards the positive lobe (kappa {:g})",
+                                                  "towards their neighbourhood (kappa {:g})",
                                                   stabilized, m_p.kappa)
                            : "normalize stable: no negative lobes";
     return Strutil::fmt::format("{} samples ({} outside the film, {} NaN/Inf, skipped), {} filter "

@@ -101,13 +101,27 @@ TEST(Film, OneSampleGivesTheFootprint)
         FilmParams p;
         p.table = 0;
         p.keep_negative = true;
+        p.normalize = Normalize::Pbrt;
         OIIO::ImageBuf img = run_film(std::vector<float>(rec, rec + 3), 1, 12, 10, *f, p);
+        // The default, stable: a pixel whose sums have collapsed against its
+        // neighbours' (none, or on a negative lobe) takes theirs, the film
+        // with the filter k * f (or k * k * f), one or two pixels wider: 1
+        // wherever pbrt's is, 0 or 1 within two pixels of the footprint, 0
+        // beyond.
+        p.normalize = Normalize::Stable;
+        OIIO::ImageBuf st = run_film(std::vector<float>(rec, rec + 3), 1, 12, 10, *f, p);
         const double dx = 5.3 - 0.5, dy = 4.7 - 0.5;
         for (int y = 0; y < 10; ++y)
             for (int x = 0; x < 12; ++x) {
                 const bool in = std::abs(x - dx) <= f->xwidth() && std::abs(y - dy) <= f->ywidth()
                                 && std::abs(f->eval(x - dx, y - dy)) >= Film::kMinWeight * f->eval(0, 0);
                 ASSERT_EQ(px(img, x, y, 0), in ? 1.0f : 0.0f) << name << " " << x << "," << y;
+                const bool near = std::abs(x - dx) <= f->xwidth() + 2 && std::abs(y - dy) <= f->ywidth() + 2;
+                const float v = px(st, x, y, 0);
+                if (in || !near)
+                    ASSERT_EQ(v, in ? 1.0f : 0.0f) << name << " stable " << x << "," << y;
+                else
+                    ASSERT_TRUE(v == 0.0f || std::abs(v - 1.0f) < 1e-6f) << name << " stable " << x << "," << y << " " << v;
             }
     }
 }
@@ -328,7 +342,7 @@ TEST(Film, TakeImageIsTheImageAndEmptiesTheFilm)
     expect_same_pixels(film.take_image({"R", "G", "B"}), a);
 }
 
-// ---- --normalize stable (film.h: the positive-lobe fallback)
+// ---- --normalize stable (film.h: the neighbourhood fallback)
 
 namespace {
 
@@ -368,43 +382,69 @@ std::vector<float> jittered(int k, int w, int h, double r, unsigned seed)
     return rec;
 }
 
-// The stable normalisation, plainly in double from its definition:
-// r = |sum w| / sum |w|; t = smoothstep((kappa - r) / (kappa / 2)) below
-// kappa; I = (1 - t) sum w L / sum w + t sum w+ L / sum w+.
+// The stable normalisation, plainly in double from its definition (film.h):
+// pbrt's sums S, W per pixel; k1 = [1 2 1]^T [1 2 1] and k2 = [1 4 6 4 1]^T
+// [1 4 6 4 1] over the pixels of the film around; Wn_i = (k_i * W) / (k_i * 1),
+// r = W / Wn1, r1 = Wn1 / Wn2; t = smoothstep((kappa - r) / (kappa / 2)), t1
+// likewise of r1; Q = (1 - t1) (k1 * S) / (k1 * W) + t1 (k2 * S) / (k2 * W);
+// I = (1 - t) S / W + t Q.
 std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int w, int h, const Filter& f,
                                      double kappa, std::vector<double>* ratio)
 {
-    std::vector<double> num(size_t(w) * h * nch, 0.0), pnum(num.size(), 0.0);
-    std::vector<double> den(size_t(w) * h, 0.0), pden(den.size(), 0.0), aden(den.size(), 0.0);
+    std::vector<double> num(size_t(w) * h * nch, 0.0), den(size_t(w) * h, 0.0);
     for (size_t s = 0; s < rec.size(); s += 2 + nch) {
         const double dx = rec[s] - 0.5, dy = rec[s + 1] - 0.5;
         for (int j = 0; j < h; ++j)
             for (int i = 0; i < w; ++i) {
                 if (std::abs(i - dx) > f.xwidth() || std::abs(j - dy) > f.ywidth())
                     continue;
-                const double wt = f.eval(i - dx, j - dy), wp = std::max(wt, 0.0);
+                const double wt = f.eval(i - dx, j - dy);
                 const size_t p = size_t(j) * w + i;
-                den[p] += wt, pden[p] += wp, aden[p] += std::abs(wt);
-                for (int c = 0; c < nch; ++c) {
+                den[p] += wt;
+                for (int c = 0; c < nch; ++c)
                     num[p * nch + c] += wt * rec[s + 2 + c];
-                    pnum[p * nch + c] += wp * rec[s + 2 + c];
-                }
             }
     }
+    // The binomial kernel of radius R around (x, y), over the film: sum k W,
+    // sum k, sum k S.
+    auto around = [&](int R, int x, int y, double& kw, double& ks, std::vector<double>& kn) {
+        const double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+        kw = 0, ks = 0;
+        kn.assign(size_t(nch), 0.0);
+        for (int j = -R; j <= R; ++j)
+            for (int i = -R; i <= R; ++i) {
+                if (x + i < 0 || x + i >= w || y + j < 0 || y + j >= h)
+                    continue;
+                const double k = k1[R - 1][i + 2] * k1[R - 1][j + 2];
+                const size_t n = size_t(y + j) * w + x + i;
+                kw += k * den[n], ks += k;
+                for (int c = 0; c < nch; ++c)
+                    kn[size_t(c)] += k * num[n * nch + c];
+            }
+    };
+    auto smooth = [kappa](double r) {
+        const double u = std::clamp((kappa - r) / (kappa / 2), 0.0, 1.0);
+        return u * u * (3 - 2 * u);
+    };
     std::vector<double> out(num.size(), 0.0);
     ratio->assign(den.size(), 1.0);
-    for (size_t p = 0; p < den.size(); ++p) {
-        const double r = aden[p] > 0 ? std::abs(den[p]) / aden[p] : 1.0;
-        (*ratio)[p] = r;
-        double t = 0;
-        if (r < kappa) {
-            const double u = std::min(1.0, (kappa - r) / (kappa / 2));
-            t = u * u * (3 - 2 * u);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t p = size_t(y) * w + x;
+            double kw1, ks1, kw2, ks2;
+            std::vector<double> kn1, kn2;
+            around(1, x, y, kw1, ks1, kn1);
+            around(2, x, y, kw2, ks2, kn2);
+            // (The films of these tests have weight everywhere: the
+            // neighbourhoods' sums are far from 0.)
+            const double r = den[p] / (kw1 / ks1), r1 = (kw1 / ks1) / (kw2 / ks2);
+            (*ratio)[p] = r;
+            const double t = smooth(r), t1 = smooth(r1);
+            for (int c = 0; c < nch; ++c) {
+                const double Q = (1 - t1) * kn1[size_t(c)] / kw1 + t1 * kn2[size_t(c)] / kw2;
+                out[p * nch + c] = (t > 0 ? t * Q : 0.0) + (t < 1 ? (1 - t) * num[p * nch + c] / den[p] : 0.0);
+            }
         }
-        for (int c = 0; c < nch; ++c)
-            out[p * nch + c] = (t > 0 ? t * pnum[p * nch + c] / pden[p] : 0.0)
-                               + (t < 1 ? (1 - t) * num[p * nch + c] / den[p] : 0.0);
-    }
     return out;
 }
 
@@ -426,7 +466,7 @@ TEST(FilmStable, FollowsItsDefinitionAtOneSamplePerPixel)
             for (int x = 0; x < w; ++x) {
                 const double r = ratio[size_t(y) * w + x];
                 want += r < FilmParams().kappa;
-                if (std::abs(r - FilmParams().kappa) < 1e-3 || r < 1e-3)
+                if (std::abs(r - FilmParams().kappa) < 1e-3)
                     continue;  // float sums against double on the edge of a case
                 for (int c = 0; c < 2; ++c) {
                     const double v = ref[(size_t(y) * w + x) * 2 + c];
@@ -486,23 +526,30 @@ TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
 
 TEST(FilmStable, IsContinuousAsASampleMoves)
 {
-    // A 1 x 1 film (the pixel's centre 0.5, 0.5; exact mitchell): a weak
-    // sample near a corner, one on the negative lobe, and a third moving
-    // out along x from the centre through the lobe, so that sum w crosses
-    // 0.  Halving the step halves the stable pixel's largest change from
-    // step to step (it is continuous); pbrt's division jumps whatever the
-    // step.
+    // A 5 x 5 film (exact mitchell), the pixel (2, 2) centred at (2.5, 2.5):
+    // a weak sample near a corner of its footprint, one on the negative
+    // lobe, and a third moving out along x from the centre through the
+    // lobe, so that its sum w crosses 0 while its neighbours' does not.
+    // Halving the step halves the stable image's largest change from step
+    // to step, at every pixel (it is continuous); pbrt's division jumps
+    // whatever the step.
     auto f = make("mitchell");
     auto worst = [&](Normalize m, int steps, int64_t* treated_steps) {
-        double w = 0, last = 0;
+        double w = 0;
+        std::vector<float> last;
         for (int k = 0; k <= steps; ++k) {
             const float d = 0.4f + 1.5f * float(k) / steps;
-            const std::vector<float> rec = {0.5f + 0.95f, 0.5f + 0.95f, 0.2f, 0.5f - 1.5f, 0.5f, 0.9f,
-                                            0.5f + d, 0.5f, 0.6f};
+            const std::vector<float> rec = {2.5f + 0.95f, 2.5f + 0.95f, 0.2f, 2.5f - 1.5f, 2.5f, 0.9f,
+                                            2.5f + d, 2.5f, 0.6f};
             int64_t treated = 0;
-            const double v = px(run_norm(rec, 1, 1, 1, *f, m, 0, &treated), 0, 0, 0);
+            OIIO::ImageBuf img = run_norm(rec, 1, 5, 5, *f, m, 0, &treated);
+            std::vector<float> v(25);
+            for (int y = 0; y < 5; ++y)
+                for (int x = 0; x < 5; ++x)
+                    v[size_t(y) * 5 + x] = px(img, x, y, 0);
             if (k > 0)
-                w = std::max(w, std::abs(v - last));
+                for (size_t i = 0; i < v.size(); ++i)
+                    w = std::max(w, double(std::abs(v[i] - last[i])));
             last = v;
             if (treated_steps)
                 *treated_steps += treated;
@@ -539,13 +586,14 @@ TEST(FilmStable, AlphaAndColourTakeTheSameEstimator)
         }
 }
 
-TEST(FilmStable, KeepsThePositivePartOnlyWhereItCanDiffer)
+TEST(FilmStable, AccumulatesPbrtsSumsOnly)
 {
+    // The stable normalisation is made from pbrt's sums: the same film,
+    // nch + 1 floats a pixel, whatever the normalisation and filter.
     FilmParams p;
     EXPECT_EQ(Film::bytes_per_pixel(p, *make("box"), 3), 16);
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("gaussian"), 3), 16);
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 32);
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("lanczos"), 4), 40);
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 16);
+    EXPECT_EQ(Film::bytes_per_pixel(p, *make("lanczos"), 4), 20);
     p.normalize = Normalize::Pbrt;
     EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 16);
     EXPECT_TRUE(Film::has_negative_lobes(*make("sinc"), 16));

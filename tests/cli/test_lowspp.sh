@@ -87,7 +87,7 @@ done
 # no negative lobes to treat.
 stream mitchell 1 3 0 > "$T/m1.bin"
 check "-v counts the pixels blended" bash -c "hdrfilter -v --filter mitchell < '$T/m1.bin' 2>&1 >/dev/null \
-    | grep -qE 'normalize stable: [1-9][0-9]* ill-conditioned pixels blended towards the positive lobe \(kappa 0.2\)'"
+    | grep -qE 'normalize stable: [1-9][0-9]* ill-conditioned pixels blended towards their neighbourhood \(kappa 0.3\)'"
 check "-v under --normalize pbrt" bash -c "hdrfilter -v --filter mitchell --normalize pbrt < '$T/m1.bin' 2>&1 >/dev/null \
     | grep -q ', normalize pbrt$'"
 check "-v with a positive filter" bash -c "hdrfilter -v --filter gaussian < '$T/m1.bin' 2>&1 >/dev/null \

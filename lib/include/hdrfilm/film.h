@@ -21,9 +21,11 @@ namespace hdrfilm {
 
 /// How a pixel's weighted sum becomes its value (--normalize).
 enum class Normalize {
-    /// pbrt's sum w L / sum w, except where |sum w| < kappa sum |w| (a
-    /// negative-lobed filter's weights cancelling): there the pixel blends
-    /// towards the filter's positive part, sum w+ L / sum w+ (Film::image).
+    /// pbrt's sum w L / sum w, except where the pixel's weight sum collapses
+    /// against its neighbours' (a negative-lobed filter's weights
+    /// cancelling): there the pixel blends towards the film reconstructed
+    /// with a wider filter, the 3 x 3 binomial mean of the neighbouring
+    /// pixels' sums (the "neighbourhood fallback", Film::image).
     Stable,
     Pbrt,  ///< pbrt's plain division everywhere
 };
@@ -37,9 +39,10 @@ struct FilmParams {
     bool keep_negative = false;     ///< pbrt clamps negative pixels to 0
     bool straight_alpha = false;    ///< pbrt premultiplies by alpha
     Normalize normalize = Normalize::Stable;
-    /// Stable: a pixel is ill-conditioned where |sum w| < kappa sum |w|
-    /// (chosen by measurement: bench_film's conditioning table, docs/samples.md).
-    double kappa = 0.2;
+    /// Stable: a pixel is ill-conditioned where its weight sum is below
+    /// kappa times its neighbourhood's (Film::image; chosen by measurement:
+    /// bench_lowspp kappa, docs/samples.md).
+    double kappa = 0.3;
 };
 
 /// The sample extent a renderer must cover (pbrt-v2's GetSampleExtent):
@@ -87,14 +90,21 @@ public:
     /// window the full resolution.  Channel names as given.  `zero_weight`,
     /// if given, receives the number of pixels whose |sum w| was below the
     /// threshold (set to 0); `stabilized` the number that Normalize::Stable
-    /// treated (blended towards the positive part).
+    /// treated (blended towards its neighbourhood).
     ///
-    /// Normalize::Stable ("positive-lobe fallback"): with r = |sum w| / sum |w|
-    /// (1 where every weight is >= 0, near 0 where the lobes cancel),
-    ///   I = (1 - t) sum w L / sum w + t sum w+ L / sum w+,
-    ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2),
-    /// w+ = max(w, 0).  Continuous in the samples; where r >= kappa the
-    /// pixel is computed as Normalize::Pbrt computes it, bit for bit.
+    /// Normalize::Stable ("neighbourhood fallback"), from pbrt's sums alone
+    /// (S = sum w L per channel, W = sum w): with k the 3 x 3 binomial
+    /// kernel [1 2 1]^T [1 2 1] / 16 over the pixel and its neighbours (those
+    /// inside the film, k renormalised at its edges),
+    ///   Wn = (k * W) / (k * 1),  r = W / Wn,
+    ///   Q = (k * S) / (k * W)    (the film reconstructed with the filter k * f),
+    ///   I = (1 - t) S / W + t Q,
+    ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2).
+    /// r is about 1 where the samples are uniform and falls to 0 (or below)
+    /// where the pixel's weights cancel.  Continuous in the samples; where
+    /// r >= kappa the pixel is computed as Normalize::Pbrt computes it, bit
+    /// for bit.  The accumulation is pbrt's, unchanged (nch + 1 floats a
+    /// pixel).
     OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,
                          int64_t* stabilized = nullptr) const;
     /// The same, the last time: the film's memory is given back as its
@@ -108,11 +118,11 @@ public:
     int64_t nonfinite() const { return m_nonfinite; } ///< NaN/Inf position or value
     /// |sum w| below this (times the filter's peak) gives a 0 pixel.
     static constexpr double kMinWeight = 1e-6;
-    /// Whether the film keeps the positive part's sums (Normalize::Stable
-    /// and a filter with negative values): 2 (nch + 1) floats per pixel
-    /// instead of nch + 1.
+    /// Whether image() applies the stable normalisation (Normalize::Stable
+    /// and a filter with negative values); the accumulation is the same.
     bool stable() const { return m_stable; }
-    /// Bytes per pixel of the accumulation for this normalisation and filter.
+    /// Bytes per pixel of the accumulation: pbrt's sums, nch + 1 floats,
+    /// whatever the normalisation and filter.
     static double bytes_per_pixel(const FilmParams& p, const Filter& f, int nch);
     /// Whether `f` (as tabulated by `table`, or exactly for 0) has negative values.
     static bool has_negative_lobes(const Filter& f, int table);
@@ -132,7 +142,7 @@ private:
     // counts them while binning).  add_records picks add_band's instance
     // for the channel count.
     void add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
-    template<int NCH, bool POS>
+    template<int NCH>
     void add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
@@ -146,9 +156,8 @@ private:
     // image(); with `give_back` (take_image), its blocks freed as converted.
     OIIO::ImageBuf make_image(const std::vector<std::string>& names, int64_t* zero_weight,
                               int64_t* stabilized, std::vector<std::vector<float>>* give_back) const;
-    // Per pixel: nch values, then the weight sum; when m_stable, then the
-    // same sums over the positive weights (sum w+ L, sum w+, w+ = max(w, 0)):
-    // m_ps floats a pixel, in blocks of kBlockRows rows.
+    // Per pixel: nch values, then the weight sum (pbrt's sums): m_ps =
+    // nch + 1 floats a pixel, in blocks of kBlockRows rows.
     static constexpr int kBlockRows = 64;
     bool m_stable = false;
     int m_ps = 0;

@@ -15,6 +15,9 @@
 #include <cmath>
 #include <thread>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 namespace hdrfilm {
 
 using namespace OIIO;
@@ -82,6 +85,23 @@ bool Film::has_negative_lobes(const Filter& f, int table)
 double Film::bytes_per_pixel(const FilmParams&, const Filter&, int nch)
 {
     return 4.0 * (nch + 1);
+}
+
+// Gives the whole pages of [p, p + bytes) back to the system (their
+// contents read as 0 afterwards).  The tools keep the heap's freed memory
+// for the next frame (Tool::Tool: buffers up to 32 MiB come from the heap,
+// and the heap is not trimmed), which suits a stream's frame buffers but
+// not the film's blocks: take_image frees each block as it is converted so
+// that the film and its image are never both whole, and a block merely
+// freed would stay resident.  Only the pages inside the block are dropped
+// (glibc keeps its chunk headers outside them), as malloc_trim drops the
+// free pages of a heap, without walking the heap.
+static void drop_pages(const void* p, size_t bytes)
+{
+    static const uintptr_t page = uintptr_t(sysconf(_SC_PAGESIZE));
+    const uintptr_t a = (uintptr_t(p) + page - 1) & ~(page - 1), b = (uintptr_t(p) + bytes) & ~(page - 1);
+    if (b > a)
+        madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
 }
 
 void Film::release_batch()
@@ -400,6 +420,10 @@ ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight
 
 ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized)
 {
+    if (m_keys)
+        drop_pages(m_keys.get(), m_keys_size * sizeof(uint32_t));
+    if (m_sorted)
+        drop_pages(m_sorted.get(), m_sorted_size * sizeof(float));
     release_batch();
     return make_image(names, zero_weight, stabilized, &m_acc);
 }
@@ -426,6 +450,29 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         return u * u * (3 - 2 * u);
     };
     const float* rows[5];
+    // Every pixel's k * W (the test), made separably: each row's weights
+    // filtered by 1 2 1 along x once (hw, a ring of the rows y - 1 .. y + 1),
+    // then 1 2 1 down the three rows; k * 1 likewise (hs, hv).  The sums of
+    // a treated pixel (rare where samples are dense) are made directly.
+    std::vector<double> hw[3];
+    std::vector<double> hs(m_stable ? size_t(nx) : 0);
+    auto hrow = [&](int yy) {  // row yy's weights filtered along x, into its ring slot
+        std::vector<double>& h = hw[yy % 3];
+        h.resize(size_t(nx));
+        const float* a = acc_row(yy);
+        for (int x = 0; x < nx; ++x) {
+            double v = 2.0 * a[size_t(x) * ps + nch];
+            if (x > 0)
+                v += a[size_t(x - 1) * ps + nch];
+            if (x + 1 < nx)
+                v += a[size_t(x + 1) * ps + nch];
+            h[size_t(x)] = v;
+        }
+    };
+    for (int x = 0; m_stable && x < nx; ++x)
+        hs[size_t(x)] = 2.0 + (x > 0) + (x + 1 < nx);
+    if (m_stable)
+        hrow(0);
     // The binomial kernel of radius R (1: 1 2 1, 2: 1 4 6 4 1; a product of
     // two along x and y) around pixel x of row y, over the pixels inside the
     // film: sum k W into w, sum k into ks, and, with `sums`, sum k S per
@@ -456,6 +503,11 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
+        if (m_stable && y + 1 < ny)
+            hrow(y + 1);
+        const std::vector<double>* hup = y > 0 ? &hw[(y - 1) % 3] : nullptr;
+        const std::vector<double>* hdown = y + 1 < ny ? &hw[(y + 1) % 3] : nullptr;
+        const double hv = 2.0 + (y > 0) + (y + 1 < ny);
         for (int x = 0; x < nx; ++x, px += ps, out += nch) {
             const double W = px[nch];
             double t = 0;
@@ -478,8 +530,11 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // one's, Q blends into (k * k * S) / (k * k * W).  Every
                 // channel, alpha too, takes the same weights: one linear
                 // estimator per pixel.
-                double kw1, ks1;
-                neighbourhood(1, x, kw1, ks1, nullptr);
+                double kw1 = 2.0 * hw[y % 3][size_t(x)], ks1 = hs[size_t(x)] * hv;
+                if (hup)
+                    kw1 += (*hup)[size_t(x)];
+                if (hdown)
+                    kw1 += (*hdown)[size_t(x)];
                 const double Wn1 = kw1 / ks1;
                 const bool ok1 = std::abs(Wn1) >= min_weight;
                 // Without a neighbourhood weight to compare with, a pixel
@@ -537,11 +592,17 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         // own mapping, returned to the system), so the film and its image
         // are never both whole.
         const int done = y - reach;
-        if (take && done >= 0 && (done + 1) % kBlockRows == 0)
-            std::vector<float>().swap((*give_back)[done / kBlockRows]);
+        if (take && done >= 0 && (done + 1) % kBlockRows == 0) {
+            std::vector<float>& block = (*give_back)[done / kBlockRows];
+            drop_pages(block.data(), block.size() * sizeof(float));
+            std::vector<float>().swap(block);
+        }
     }
-    if (take)
+    if (take) {
+        for (auto& block : *give_back)
+            drop_pages(block.data(), block.size() * sizeof(float));
         give_back->clear();
+    }
     if (zero_weight)
         *zero_weight = zero;
     if (stabilized)

@@ -413,23 +413,25 @@ void Film::add_image(const ImageBuf& src, int nthreads)
               double(m_p.xres) / s.width, double(m_p.yres) / s.height, nthreads);
 }
 
-ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized) const
+ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
+                     int nthreads) const
 {
-    return make_image(names, zero_weight, stabilized, nullptr);
+    return make_image(names, zero_weight, stabilized, nullptr, nthreads);
 }
 
-ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized)
+ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
+                          int nthreads)
 {
     if (m_keys)
         drop_pages(m_keys.get(), m_keys_size * sizeof(uint32_t));
     if (m_sorted)
         drop_pages(m_sorted.get(), m_sorted_size * sizeof(float));
     release_batch();
-    return make_image(names, zero_weight, stabilized, &m_acc);
+    return make_image(names, zero_weight, stabilized, &m_acc, nthreads);
 }
 
 ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
-                          std::vector<std::vector<float>>* give_back) const
+                          std::vector<std::vector<float>>* give_back, int nthreads) const
 {
     const bool take = give_back != nullptr;
     ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
@@ -443,41 +445,27 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     // The stable normalisation reads the two rows either side of the one
     // it converts: a block is given back once no later row needs it.
     const int reach = m_stable ? 2 : 0;
-    int64_t zero = 0, treated = 0;
-    std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(static_cast<size_t>(nch), 0.0);
     auto smooth = [kappa](double r) {  // 0 at r >= kappa, 1 at r <= kappa / 2
         const double u = std::clamp((kappa - r) / (0.5 * kappa), 0.0, 1.0);
         return u * u * (3 - 2 * u);
     };
-    const float* rows[5];
-    // Every pixel's k * W (the test), made separably: each row's weights
-    // filtered by 1 2 1 along x once (hw, a ring of the rows y - 1 .. y + 1),
-    // then 1 2 1 down the three rows; k * 1 likewise (hs, hv).  The sums of
-    // a treated pixel (rare where samples are dense) are made directly.
-    std::vector<double> hw[3];
-    std::vector<double> hs(m_stable ? size_t(nx) : 0);
-    auto hrow = [&](int yy) {  // row yy's weights filtered along x, into its ring slot
-        std::vector<double>& h = hw[yy % 3];
-        h.resize(size_t(nx));
-        const float* a = acc_row(yy);
-        for (int x = 0; x < nx; ++x) {
-            double v = 2.0 * a[size_t(x) * ps + nch];
-            if (x > 0)
-                v += a[size_t(x - 1) * ps + nch];
-            if (x + 1 < nx)
-                v += a[size_t(x + 1) * ps + nch];
-            h[size_t(x)] = v;
-        }
+    // Every pixel's k * W (the test), made separably: 1 2 1 along x in each
+    // of the three rows, then 1 2 1 down them; k * 1 likewise (hs, hv).  The
+    // sums of a treated pixel (rare where samples are dense) are made
+    // directly.
+    auto hsum = [&](const float* a, int x) {  // 1 2 1 along x of a row's weights
+        double v = 2.0 * a[size_t(x) * ps + nch];
+        if (x > 0)
+            v += a[size_t(x - 1) * ps + nch];
+        if (x + 1 < nx)
+            v += a[size_t(x + 1) * ps + nch];
+        return v;
     };
-    for (int x = 0; m_stable && x < nx; ++x)
-        hs[size_t(x)] = 2.0 + (x > 0) + (x + 1 < nx);
-    if (m_stable)
-        hrow(0);
     // The binomial kernel of radius R (1: 1 2 1, 2: 1 4 6 4 1; a product of
     // two along x and y) around pixel x of row y, over the pixels inside the
     // film: sum k W into w, sum k into ks, and, with `sums`, sum k S per
     // channel into sums.
-    auto neighbourhood = [&](int R, int x, double& w, double& ks, double* sums) {
+    auto neighbourhood = [&](const float* const* rows, int R, int x, double& w, double& ks, double* sums) {
         static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
         const double* k = k1[R - 1];
         w = 0, ks = 0;
@@ -497,16 +485,17 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             }
         }
     };
-    for (int y = 0; y < ny; ++y) {
+    // Row y, on its own (rows are converted in parallel): its counts of
+    // pixels with no weight and treated into zero[y], treated[y].
+    std::vector<int64_t> zero(size_t(ny), 0), treated(size_t(ny), 0);
+    auto convert = [&](int y) {
+        std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(static_cast<size_t>(nch), 0.0);
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
         // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
+        const float* rows[5];
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
-        if (m_stable && y + 1 < ny)
-            hrow(y + 1);
-        const std::vector<double>* hup = y > 0 ? &hw[(y - 1) % 3] : nullptr;
-        const std::vector<double>* hdown = y + 1 < ny ? &hw[(y + 1) % 3] : nullptr;
         const double hv = 2.0 + (y > 0) + (y + 1 < ny);
         for (int x = 0; x < nx; ++x, px += ps, out += nch) {
             const double W = px[nch];
@@ -530,11 +519,11 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // one's, Q blends into (k * k * S) / (k * k * W).  Every
                 // channel, alpha too, takes the same weights: one linear
                 // estimator per pixel.
-                double kw1 = 2.0 * hw[y % 3][size_t(x)], ks1 = hs[size_t(x)] * hv;
-                if (hup)
-                    kw1 += (*hup)[size_t(x)];
-                if (hdown)
-                    kw1 += (*hdown)[size_t(x)];
+                double kw1 = 2.0 * hsum(rows[2], x), ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
+                if (rows[1])
+                    kw1 += hsum(rows[1], x);
+                if (rows[3])
+                    kw1 += hsum(rows[3], x);
                 const double Wn1 = kw1 / ks1;
                 const bool ok1 = std::abs(Wn1) >= min_weight;
                 // Without a neighbourhood weight to compare with, a pixel
@@ -543,22 +532,22 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
                 if (r0 < kappa) {
                     double kw2, ks2;
-                    neighbourhood(2, x, kw2, ks2, nullptr);
+                    neighbourhood(rows, 2, x, kw2, ks2, nullptr);
                     const double Wn2 = kw2 / ks2;
                     const bool ok2 = std::abs(Wn2) >= min_weight;
                     if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
-                        ++treated;
+                        ++treated[size_t(y)];
                         t = smooth(r0);
                         const double t1 = !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
                         if (t1 < 1) {
-                            neighbourhood(1, x, kw1, ks1, q.data());
+                            neighbourhood(rows, 1, x, kw1, ks1, q.data());
                             for (int c = 0; c < nch; ++c)
                                 q[size_t(c)] = (1 - t1) * (q[size_t(c)] / kw1);
                         } else {
                             std::fill(q.begin(), q.end(), 0.0);
                         }
                         if (t1 > 0) {
-                            neighbourhood(2, x, kw2, ks2, q2.data());
+                            neighbourhood(rows, 2, x, kw2, ks2, q2.data());
                             for (int c = 0; c < nch; ++c)
                                 q[size_t(c)] += t1 * (q2[size_t(c)] / kw2);
                         }
@@ -568,7 +557,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
             if (t == 0 && !(std::abs(W) >= min_weight)) {
-                ++zero;
+                ++zero[size_t(y)];
                 for (int c = 0; c < nch; ++c)
                     out[c] = 0;
                 continue;
@@ -587,13 +576,19 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                     if (c != m_alpha && !m_data[size_t(c)])
                         out[c] *= out[m_alpha];
         }
-        // Row y - reach is needed no more: the last row of its block, the
-        // block is given back (a block of 64 rows of a large film is its
-        // own mapping, returned to the system), so the film and its image
-        // are never both whole.
-        const int done = y - reach;
-        if (take && done >= 0 && (done + 1) % kBlockRows == 0) {
-            std::vector<float>& block = (*give_back)[done / kBlockRows];
+    };
+    // Block by block, each block's rows in parallel (the result is the same
+    // for any thread count: each pixel is computed alone).  After a block,
+    // those that no later row reads (rows more than `reach` above the next
+    // block) are given back: a block of 64 rows of a large film is its own
+    // mapping, or its pages dropped, so the film and its image are never
+    // both whole.
+    int given = 0;  // blocks given back so far
+    for (int y0 = 0; y0 < ny; y0 += kBlockRows) {
+        const int y1 = std::min(ny, y0 + kBlockRows);
+        parallel_for(int64_t(y0), int64_t(y1), [&](int64_t y) { convert(int(y)); }, coarse(nthreads));
+        for (; take && y1 < ny && (given + 1) * kBlockRows - 1 + reach < y1; ++given) {
+            std::vector<float>& block = (*give_back)[size_t(given)];
             drop_pages(block.data(), block.size() * sizeof(float));
             std::vector<float>().swap(block);
         }
@@ -603,10 +598,13 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             drop_pages(block.data(), block.size() * sizeof(float));
         give_back->clear();
     }
+    int64_t nzero = 0, ntreated = 0;
+    for (int y = 0; y < ny; ++y)
+        nzero += zero[size_t(y)], ntreated += treated[size_t(y)];
     if (zero_weight)
-        *zero_weight = zero;
+        *zero_weight = nzero;
     if (stabilized)
-        *stabilized = treated;
+        *stabilized = ntreated;
     return img;
 }
 
@@ -672,7 +670,7 @@ bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& 
                       const ImageSpec* source, int nthreads, std::string& err,
                       int64_t* zero_weight, int64_t* stabilized) const
 {
-    out = m_film.image(m_channels, zero_weight, stabilized);
+    out = m_film.image(m_channels, zero_weight, stabilized, nthreads);
     return finish(out, cfg, to, source, nthreads, err);
 }
 
@@ -680,7 +678,7 @@ bool FrameFilm::take_image(ImageBuf& out, const ColorConfig& cfg, const std::str
                            const ImageSpec* source, int nthreads, std::string& err,
                            int64_t* zero_weight, int64_t* stabilized)
 {
-    out = m_film.take_image(m_channels, zero_weight, stabilized);
+    out = m_film.take_image(m_channels, zero_weight, stabilized, nthreads);
     return finish(out, cfg, to, source, nthreads, err);
 }
 

@@ -586,6 +586,37 @@ TEST(FilmStable, AlphaAndColourTakeTheSameEstimator)
         }
 }
 
+TEST(FilmStable, TakeImageAndAnyThreadCountGiveTheSameImage)
+{
+    // 1 spp on a film of three blocks of rows (64 each) and a crop: many
+    // pixels treated, among them at the blocks' seams, where the fallback
+    // reads rows of the block before and after.  image() on 1 and 2
+    // threads and take_image() on 3 (which gives each block back once no
+    // later row reads it) make the same image and counts, bit for bit.
+    for (const char* name : kNegativeLobed) {
+        auto f = make(name);
+        auto rec = random_samples(90 * 170, 90, 170, 3, 13, [](float x, float y, int c) { return 0.1f + x / 90 + y / 170 + c; });
+        FilmParams p;
+        p.xres = 90, p.yres = 170, p.table = 16;
+        p.crop[2] = 0.02, p.crop[3] = 0.99;
+        Film film;
+        std::string err;
+        ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+        film.add_samples(rec.data(), rec.size() / 5, 2);
+        int64_t z[3], t[3];
+        const OIIO::ImageBuf a = film.image({"R", "G", "B"}, &z[0], &t[0], 1);
+        const OIIO::ImageBuf b = film.image({"R", "G", "B"}, &z[1], &t[1], 2);
+        const OIIO::ImageBuf c = film.take_image({"R", "G", "B"}, &z[2], &t[2], 3);
+        EXPECT_GT(t[0], 100) << name;
+        for (int i = 1; i < 3; ++i) {
+            EXPECT_EQ(z[i], z[0]) << name;
+            EXPECT_EQ(t[i], t[0]) << name;
+        }
+        expect_same_pixels(a, b);
+        expect_same_pixels(a, c);
+    }
+}
+
 TEST(FilmStable, AccumulatesPbrtsSumsOnly)
 {
     // The stable normalisation is made from pbrt's sums: the same film,

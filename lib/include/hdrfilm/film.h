@@ -105,13 +105,15 @@ public:
     /// r >= kappa the pixel is computed as Normalize::Pbrt computes it, bit
     /// for bit.  The accumulation is pbrt's, unchanged (nch + 1 floats a
     /// pixel).
+    /// Rows are converted by `nthreads` threads (0: all), block by block;
+    /// the image is the same for any count.
     OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,
-                         int64_t* stabilized = nullptr) const;
+                         int64_t* stabilized = nullptr, int nthreads = 0) const;
     /// The same, the last time: the film's memory is given back as its
     /// rows are converted (peak: the film, not the film and its image), and
     /// the film is empty after (init() starts it again).
     OIIO::ImageBuf take_image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,
-                              int64_t* stabilized = nullptr);
+                              int64_t* stabilized = nullptr, int nthreads = 0);
 
     int64_t samples() const { return m_samples; }
     int64_t outside() const { return m_outside; }     ///< footprint misses the film
@@ -155,7 +157,8 @@ private:
     std::vector<float> m_table;  // N x N, entry (x, y) = f((x+.5) xw/N, (y+.5) yw/N)
     // image(); with `give_back` (take_image), its blocks freed as converted.
     OIIO::ImageBuf make_image(const std::vector<std::string>& names, int64_t* zero_weight,
-                              int64_t* stabilized, std::vector<std::vector<float>>* give_back) const;
+                              int64_t* stabilized, std::vector<std::vector<float>>* give_back,
+                              int nthreads) const;
     // Per pixel: nch values, then the weight sum (pbrt's sums): m_ps =
     // nch + 1 floats a pixel, in blocks of kBlockRows rows.
     static constexpr int kBlockRows = 64;

@@ -233,8 +233,8 @@ TEST(Film, ResultsDoNotDependOnTheThreadCount)
 
 TEST(Film, ScanlineBatchesOnAWideFilmMatchTheDefinitionForAnyThreadCount)
 {
-    // 3 channels (the 4-wide splat, with and without the stable film's
-    // positive part), a film 7 tiles wide, 2 x 2 jittered samples a pixel in
+    // 3 channels (the 4-wide splat, under both normalisations), a film 7
+    // tiles wide, 2 x 2 jittered samples a pixel in
     // scanline order, added in batches of 3000 records: each batch covers
     // a few rows, so the bands of columns are cut from its records.
     const int w = 200, h = 24;

@@ -15,6 +15,9 @@
 #include <cmath>
 #include <thread>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 namespace hdrfilm {
 
 using namespace OIIO;
@@ -51,11 +54,10 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
             for (int x = 0; x < N; ++x)
                 m_table[size_t(y) * N + x] = float(f.eval((x + 0.5) * m_xw / N, (y + 0.5) * m_yw / N));
     }
-    // The positive part's sums only where they can differ from the sums:
-    // a filter without negative values (box, triangle, gaussian) or
-    // --normalize pbrt keeps nch + 1 floats a pixel, as before.
+    // pbrt's sums, whatever the normalisation: the stable one is made from
+    // them in make_image, where a filter has negative values to cancel.
     m_stable = p.normalize == Normalize::Stable && has_negative_lobes(f, N);
-    m_ps = (nch + 1) * (m_stable ? 2 : 1);
+    m_ps = nch + 1;
     // In blocks of rows, so that take_image() gives each back once converted.
     const int nblocks = (m_ny + kBlockRows - 1) / kBlockRows;
     m_acc.assign(nblocks, {});
@@ -80,10 +82,26 @@ bool Film::has_negative_lobes(const Filter& f, int table)
     return false;
 }
 
-double Film::bytes_per_pixel(const FilmParams& p, const Filter& f, int nch)
+double Film::bytes_per_pixel(const FilmParams&, const Filter&, int nch)
 {
-    const bool stable = p.normalize == Normalize::Stable && has_negative_lobes(f, p.table);
-    return 4.0 * (nch + 1) * (stable ? 2 : 1);
+    return 4.0 * (nch + 1);
+}
+
+// Gives the whole pages of [p, p + bytes) back to the system (their
+// contents read as 0 afterwards).  The tools keep the heap's freed memory
+// for the next frame (Tool::Tool: buffers up to 32 MiB come from the heap,
+// and the heap is not trimmed), which suits a stream's frame buffers but
+// not the film's blocks: take_image frees each block as it is converted so
+// that the film and its image are never both whole, and a block merely
+// freed would stay resident.  Only the pages inside the block are dropped
+// (glibc keeps its chunk headers outside them), as malloc_trim drops the
+// free pages of a heap, without walking the heap.
+static void drop_pages(const void* p, size_t bytes)
+{
+    static const uintptr_t page = uintptr_t(sysconf(_SC_PAGESIZE));
+    const uintptr_t a = (uintptr_t(p) + page - 1) & ~(page - 1), b = (uintptr_t(p) + bytes) & ~(page - 1);
+    if (b > a)
+        madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
 }
 
 void Film::release_batch()
@@ -119,17 +137,14 @@ static inline int floor_within(double a, int lo, int hi)
     return i - (a < i);
 }
 
-// POS: the film also keeps the positive part's sums, sum w+ L and sum w+
-// (w+ = max(w, 0)), after a pixel's sums; the sums themselves are added
-// exactly as without them.  (Adding w+ at every pixel, without a branch,
-// costs no more than adding w- only where w < 0: the loop is bound by the
-// film's memory, which the positive part doubles.)
-template<int NCH, bool POS>
+// pbrt's AddSample for a band of the film: each pixel of the footprint adds
+// w L per channel and w.
+template<int NCH>
 void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
-    // A pixel's sums, then (POS) its positive part's: ps floats apart.
-    const int stride = nch + 2, ps = POS ? 2 * (nch + 1) : nch + 1;
+    // A pixel's sums: ps floats apart.
+    const int stride = nch + 2, ps = nch + 1;
     const int N = m_p.table;
     const float fx_scale = N > 0 ? N / m_xw : 0, fy_scale = N > 0 ? N / m_yw : 0;
     const int fx_max = 2 * int(std::ceil(m_xw)) + 2;
@@ -165,18 +180,12 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
                 wx[x - x0] = float(m_f->fx(x - dx));
         }
         if constexpr (NCH == 3) {
-            // R, G, B and the weight are one 4-wide vector per pixel (two
-            // with POS: the sums, then the positive part's).
+            // R, G, B and the weight are one 4-wide vector per pixel.
             const simd::vfloat4 v(L[0], L[1], L[2], 1.0f);
             auto add = [&](float* px, float w) {
                 simd::vfloat4 a(px);
                 a += simd::vfloat4(w) * v;
                 a.store(px);
-                if constexpr (POS) {
-                    simd::vfloat4 b(px + 4);
-                    b += simd::vfloat4(std::max(w, 0.0f)) * v;
-                    b.store(px + 4);
-                }
             };
             for (int y = y0; y <= y1; ++y) {
                 float* px = acc_row(y - m_y0) + size_t(x0 - m_x0) * ps;
@@ -198,12 +207,6 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
                 for (int c = 0; c < nch; ++c)
                     p[c] += w * L[c];
                 p[nch] += w;
-                if constexpr (POS) {
-                    const float wp = std::max(w, 0.0f);
-                    for (int c = 0; c < nch; ++c)
-                        p[nch + 1 + c] += wp * L[c];
-                    p[2 * nch + 1] += wp;
-                }
             };
             if (N > 0) {
                 const float* trow = &m_table[size_t(std::min(int(std::abs((y - dy) * fy_scale)), N - 1)) * N];
@@ -221,18 +224,10 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
 void Film::add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     // 3 and 4 channels unrolled; any count otherwise.
-    if (m_stable) {
-        switch (m_nch) {
-        case 3: add_band<3, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        case 4: add_band<4, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        default: add_band<0, true>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-        }
-        return;
-    }
     switch (m_nch) {
-    case 3: add_band<3, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    case 4: add_band<4, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    default: add_band<0, false>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 3: add_band<3>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 4: add_band<4>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    default: add_band<0>(rec, n, xb0, xb1, yb0, yb1, validate); break;
     }
 }
 
@@ -418,19 +413,25 @@ void Film::add_image(const ImageBuf& src, int nthreads)
               double(m_p.xres) / s.width, double(m_p.yres) / s.height, nthreads);
 }
 
-ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized) const
+ImageBuf Film::image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
+                     int nthreads) const
 {
-    return make_image(names, zero_weight, stabilized, nullptr);
+    return make_image(names, zero_weight, stabilized, nullptr, nthreads);
 }
 
-ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized)
+ImageBuf Film::take_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
+                          int nthreads)
 {
+    if (m_keys)
+        drop_pages(m_keys.get(), m_keys_size * sizeof(uint32_t));
+    if (m_sorted)
+        drop_pages(m_sorted.get(), m_sorted_size * sizeof(float));
     release_batch();
-    return make_image(names, zero_weight, stabilized, &m_acc);
+    return make_image(names, zero_weight, stabilized, &m_acc, nthreads);
 }
 
 ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_weight, int64_t* stabilized,
-                          std::vector<std::vector<float>>* give_back) const
+                          std::vector<std::vector<float>>* give_back, int nthreads) const
 {
     const bool take = give_back != nullptr;
     ImageSpec spec(m_nx, m_ny, m_nch, TypeFloat);
@@ -439,47 +440,131 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     spec.channelnames = names;
     spec.alpha_channel = m_alpha;
     ImageBuf img(spec, InitializePixels::No);  // every pixel written below, its pages as rows are
-    const int ps = m_ps;
-    const double kappa = m_p.kappa;
-    int64_t zero = 0, treated = 0;
-    for (int y = 0; y < m_ny; ++y) {
+    const int ps = m_ps, nx = m_nx, ny = m_ny, nch = m_nch;
+    const double kappa = m_p.kappa, min_weight = kMinWeight * m_peak;
+    // The stable normalisation reads the two rows either side of the one
+    // it converts: a block is given back once no later row needs it.
+    const int reach = m_stable ? 2 : 0;
+    auto smooth = [kappa](double r) {  // 0 at r >= kappa, 1 at r <= kappa / 2
+        const double u = std::clamp((kappa - r) / (0.5 * kappa), 0.0, 1.0);
+        return u * u * (3 - 2 * u);
+    };
+    // Every pixel's k * W (the test), made separably: 1 2 1 along x in each
+    // of the three rows, then 1 2 1 down them; k * 1 likewise (hs, hv).  The
+    // sums of a treated pixel (rare where samples are dense) are made
+    // directly.
+    auto hsum = [&](const float* a, int x) {  // 1 2 1 along x of a row's weights
+        double v = 2.0 * a[size_t(x) * ps + nch];
+        if (x > 0)
+            v += a[size_t(x - 1) * ps + nch];
+        if (x + 1 < nx)
+            v += a[size_t(x + 1) * ps + nch];
+        return v;
+    };
+    // The binomial kernel of radius R (1: 1 2 1, 2: 1 4 6 4 1; a product of
+    // two along x and y) around pixel x of row y, over the pixels inside the
+    // film: sum k W into w, sum k into ks, and, with `sums`, sum k S per
+    // channel into sums.
+    auto neighbourhood = [&](const float* const* rows, int R, int x, double& w, double& ks, double* sums) {
+        static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+        const double* k = k1[R - 1];
+        w = 0, ks = 0;
+        if (sums)
+            std::fill(sums, sums + nch, 0.0);
+        for (int j = -R; j <= R; ++j) {
+            const float* row = rows[j + 2];
+            if (!row)
+                continue;
+            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
+                const double kk = k[j + 2] * k[i - x + 2];
+                const float* n = row + size_t(i) * ps;
+                w += kk * n[nch], ks += kk;
+                if (sums)
+                    for (int c = 0; c < nch; ++c)
+                        sums[c] += kk * n[c];
+            }
+        }
+    };
+    // Row y, on its own (rows are converted in parallel): its counts of
+    // pixels with no weight and treated into zero[y], treated[y].
+    std::vector<int64_t> zero(size_t(ny), 0), treated(size_t(ny), 0);
+    auto convert = [&](int y) {
+        std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(static_cast<size_t>(nch), 0.0);
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
-        for (int x = 0; x < m_nx; ++x, px += ps, out += m_nch) {
-            const double W = px[m_nch];
-            // The stable normalisation ("positive-lobe fallback", film.h):
-            // r = |sum w| / sum |w|, with sum |w| = 2 sum w+ - sum w.  Below
-            // kappa the pixel blends pbrt's ratio P = sum w L / sum w into
-            // the positive part's Q = sum w+ L / sum w+ (a mean with weights
-            // >= 0: within the samples' range), by t rising smoothly from 0
-            // at r = kappa to 1 at r = kappa / 2; |P| <= max |L| / r stays
-            // bounded where it is still used.  Every channel, alpha too,
-            // takes the same t: one linear estimator per pixel.
-            const float* pos = px + m_nch + 1;
-            const double Wp = m_stable ? double(pos[m_nch]) : 0.0, A = 2 * Wp - W;
+        // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
+        const float* rows[5];
+        for (int j = -2; j <= 2; ++j)
+            rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
+        const double hv = 2.0 + (y > 0) + (y + 1 < ny);
+        for (int x = 0; x < nx; ++x, px += ps, out += nch) {
+            const double W = px[nch];
             double t = 0;
-            if (m_stable && A > 0 && std::abs(W) < kappa * A) {
-                ++treated;
-                const double u = std::clamp((kappa - std::abs(W) / A) / (0.5 * kappa), 0.0, 1.0);
-                t = u * u * (3 - 2 * u);
-                if (!(Wp >= kMinWeight * m_peak)) {  // every weight too small to be trusted
-                    ++zero;
-                    for (int c = 0; c < m_nch; ++c)
-                        out[c] = 0;
-                    continue;
+            if (m_stable) {
+                // The neighbourhood fallback (film.h), from pbrt's sums alone.
+                // k = [1 2 1]^T [1 2 1] over the pixel and its 8 neighbours
+                // (renormalised over those inside the film): k * W and k * S
+                // are the film's sums for the filter k * f, which reaches one
+                // pixel farther and holds the samples of nine footprints, so
+                // that its negative lobes cancel far less often.  r = W / Wn,
+                // Wn = (k * W) / (k * 1) the neighbourhood's mean weight sum,
+                // is about 1 where the samples are uniform; below kappa the
+                // pixel's own sums have collapsed (its samples fell on the
+                // lobes, or none reached it), and it blends pbrt's S / W into
+                // Q = (k * S) / (k * W) by t rising smoothly from 0 at r =
+                // kappa to 1 at r = kappa / 2: |S / W| stays bounded by the
+                // neighbourhood's where it is still used.  Q is treated the
+                // same way in turn, against the 5 x 5 binomial kernel k * k:
+                // where the neighbourhood's own Wn collapses against the wider
+                // one's, Q blends into (k * k * S) / (k * k * W).  Every
+                // channel, alpha too, takes the same weights: one linear
+                // estimator per pixel.
+                double kw1 = 2.0 * hsum(rows[2], x), ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
+                if (rows[1])
+                    kw1 += hsum(rows[1], x);
+                if (rows[3])
+                    kw1 += hsum(rows[3], x);
+                const double Wn1 = kw1 / ks1;
+                const bool ok1 = std::abs(Wn1) >= min_weight;
+                // Without a neighbourhood weight to compare with, a pixel
+                // with weight of its own is left to pbrt's rule; one without
+                // is treated.
+                const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
+                if (r0 < kappa) {
+                    double kw2, ks2;
+                    neighbourhood(rows, 2, x, kw2, ks2, nullptr);
+                    const double Wn2 = kw2 / ks2;
+                    const bool ok2 = std::abs(Wn2) >= min_weight;
+                    if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
+                        ++treated[size_t(y)];
+                        t = smooth(r0);
+                        const double t1 = !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
+                        if (t1 < 1) {
+                            neighbourhood(rows, 1, x, kw1, ks1, q.data());
+                            for (int c = 0; c < nch; ++c)
+                                q[size_t(c)] = (1 - t1) * (q[size_t(c)] / kw1);
+                        } else {
+                            std::fill(q.begin(), q.end(), 0.0);
+                        }
+                        if (t1 > 0) {
+                            neighbourhood(rows, 2, x, kw2, ks2, q2.data());
+                            for (int c = 0; c < nch; ++c)
+                                q[size_t(c)] += t1 * (q2[size_t(c)] / kw2);
+                        }
+                    }
                 }
             }
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
-            if (t == 0 && !(std::abs(W) >= kMinWeight * m_peak)) {
-                ++zero;
-                for (int c = 0; c < m_nch; ++c)
+            if (t == 0 && !(std::abs(W) >= min_weight)) {
+                ++zero[size_t(y)];
+                for (int c = 0; c < nch; ++c)
                     out[c] = 0;
                 continue;
             }
-            for (int c = 0; c < m_nch; ++c) {
+            for (int c = 0; c < nch; ++c) {
                 double v = t == 0 ? px[c] / W
-                                  : t * (pos[c] / Wp) + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
+                                  : t * q[size_t(c)] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
                     v = std::clamp(v, 0.0, 1.0);
                 else if (!m_p.keep_negative && !m_data[size_t(c)])
@@ -487,22 +572,39 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 out[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
             }
             if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
-                for (int c = 0; c < m_nch; ++c)
+                for (int c = 0; c < nch; ++c)
                     if (c != m_alpha && !m_data[size_t(c)])
                         out[c] *= out[m_alpha];
         }
-        // The last row of a block converted: the block is given back (a
-        // block of 64 rows of a large film is its own mapping, returned to
-        // the system), so the film and its image are never both whole.
-        if (take && ((y + 1) % kBlockRows == 0 || y + 1 == m_ny))
-            std::vector<float>().swap((*give_back)[y / kBlockRows]);
+    };
+    // Block by block, each block's rows in parallel (the result is the same
+    // for any thread count: each pixel is computed alone).  After a block,
+    // those that no later row reads (rows more than `reach` above the next
+    // block) are given back: a block of 64 rows of a large film is its own
+    // mapping, or its pages dropped, so the film and its image are never
+    // both whole.
+    int given = 0;  // blocks given back so far
+    for (int y0 = 0; y0 < ny; y0 += kBlockRows) {
+        const int y1 = std::min(ny, y0 + kBlockRows);
+        parallel_for(int64_t(y0), int64_t(y1), [&](int64_t y) { convert(int(y)); }, coarse(nthreads));
+        for (; take && y1 < ny && (given + 1) * kBlockRows - 1 + reach < y1; ++given) {
+            std::vector<float>& block = (*give_back)[size_t(given)];
+            drop_pages(block.data(), block.size() * sizeof(float));
+            std::vector<float>().swap(block);
+        }
     }
-    if (take)
+    if (take) {
+        for (auto& block : *give_back)
+            drop_pages(block.data(), block.size() * sizeof(float));
         give_back->clear();
+    }
+    int64_t nzero = 0, ntreated = 0;
+    for (int y = 0; y < ny; ++y)
+        nzero += zero[size_t(y)], ntreated += treated[size_t(y)];
     if (zero_weight)
-        *zero_weight = zero;
+        *zero_weight = nzero;
     if (stabilized)
-        *stabilized = treated;
+        *stabilized = ntreated;
     return img;
 }
 
@@ -544,8 +646,8 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
         return false;
     }
     // --max-memory (memory.h): the accumulation (each channel and the
-    // weight, in float; twice that for the stable normalisation of a
-    // negative-lobed filter), the image made from it, a batch of records.
+    // weight, in float, whatever the normalisation), the image made from
+    // it, a batch of records.
     const double px = double(xres) * yres, nch = double(channels.size());
     if (!memory_allows(px * Film::bytes_per_pixel(m_p, *m_f, int(channels.size())) + px * 4 * nch
                            + 64.0 * (1 << 20),
@@ -568,7 +670,7 @@ bool FrameFilm::image(ImageBuf& out, const ColorConfig& cfg, const std::string& 
                       const ImageSpec* source, int nthreads, std::string& err,
                       int64_t* zero_weight, int64_t* stabilized) const
 {
-    out = m_film.image(m_channels, zero_weight, stabilized);
+    out = m_film.image(m_channels, zero_weight, stabilized, nthreads);
     return finish(out, cfg, to, source, nthreads, err);
 }
 
@@ -576,7 +678,7 @@ bool FrameFilm::take_image(ImageBuf& out, const ColorConfig& cfg, const std::str
                            const ImageSpec* source, int nthreads, std::string& err,
                            int64_t* zero_weight, int64_t* stabilized)
 {
-    out = m_film.take_image(m_channels, zero_weight, stabilized);
+    out = m_film.take_image(m_channels, zero_weight, stabilized, nthreads);
     return finish(out, cfg, to, source, nthreads, err);
 }
 
@@ -619,7 +721,7 @@ std::string FrameFilm::summary(int64_t zero_weight, int64_t stabilized) const
     std::string norm = m_p.normalize == Normalize::Pbrt ? "normalize pbrt"
                        : m_film.stable()
                            ? Strutil::fmt::format("normalize stable: {} ill-conditioned pixels blended "
-                                                  "towards the positive lobe (kappa {:g})",
+                                                  "towards their neighbourhood (kappa {:g})",
                                                   stabilized, m_p.kappa)
                            : "normalize stable: no negative lobes";
     return Strutil::fmt::format("{} samples ({} outside the film, {} NaN/Inf, skipped), {} filter "

@@ -100,7 +100,9 @@ public:
     ///   Q = (k * S) / (k * W)    (the film reconstructed with the filter k * f),
     ///   I = (1 - t) S / W + t Q,
     ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2).
-    /// r is about 1 where the samples are uniform and falls to 0 (or below)
+    /// Q is checked the same way in turn: with the 5 x 5 binomial k2 = k * k,
+    /// r1 = Wn / Wn2 gives t1, and Q blends towards (k2 * S) / (k2 * W)
+    /// where the 3 x 3 sums collapse too.  r is about 1 where the samples are uniform and falls to 0 (or below)
     /// where the pixel's weights cancel.  Continuous in the samples; where
     /// r >= kappa the pixel is computed as Normalize::Pbrt computes it, bit
     /// for bit.  The accumulation is pbrt's, unchanged (nch + 1 floats a

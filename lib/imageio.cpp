@@ -863,6 +863,13 @@ bool encode_with_oiio(const ImageBuf& img, const std::string& fmt,
 
 }  // namespace
 
+void widen_pipe(int fd)
+{
+    struct stat st;
+    if (fstat(fd, &st) == 0 && S_ISFIFO(st.st_mode))
+        (void)fcntl(fd, F_SETPIPE_SZ, 1 << 20);
+}
+
 bool write_all(int fd, const unsigned char* data, size_t size, std::string& err)
 {
     while (size > 0) {

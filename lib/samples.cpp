@@ -1,6 +1,7 @@
 // The sample stream (see samples.h and docs/samples.md).
 #include "hdrfilm/samples.h"
 #include "hdrfilm/film.h"
+#include "hdrfilm/imageio.h"
 
 #include <OpenImageIO/fmath.h>
 #include <OpenImageIO/strutil.h>
@@ -83,8 +84,17 @@ bool SampleReader::fill()
 
 bool SampleReader::waiting() const
 {
+    // Bytes ready, or coming within kWaitMs.  A pipe holds 64 KiB, so a
+    // reader that drains it faster than the writer fills it finds it empty
+    // between writes: asked without waiting (poll's timeout 0), it returned
+    // a batch of a few thousand records every 64 KiB, and binning so few
+    // does not pay (random order from `cat file |`: 6-7 M samples/s
+    // against 30 from the file itself, the batch's full 2^18-2^20 records).
+    // A writer that pauses for longer is a renderer still rendering: what
+    // has come is added then, so the film (and --write-every) stays current.
+    constexpr int kWaitMs = 20;
     pollfd p = {m_fd, POLLIN, 0};
-    return ::poll(&p, 1, 0) > 0;  // regular files are always ready
+    return ::poll(&p, 1, kWaitMs) > 0;  // regular files are always ready
 }
 
 bool SampleReader::read_line(std::string& line, std::string& err)
@@ -118,6 +128,7 @@ bool SampleReader::read_line(std::string& line, std::string& err)
 bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
 {
     m_fd = fd;
+    widen_pipe(fd);  // a renderer's pipe: turns every 1 MiB, not 64 KiB
     m_buf = prefix;
     m_pos = 0;
     m_eof = false;

@@ -159,4 +159,10 @@ void remove_pending_temporary() noexcept;
 /// Write all of `bytes` to file descriptor `fd`, retrying short writes.
 bool write_all(int fd, const unsigned char* data, size_t size, std::string& err);
 
+/// When `fd` is a pipe: its buffer raised from Linux's 64 KiB to the most an
+/// unprivileged process may set (/proc/sys/fs/pipe-max-size, 1 MiB by
+/// default), so that writer and reader take turns 16x less often.  Best
+/// effort: where refused, the pipe stays as it was.
+void widen_pipe(int fd);
+
 }  // namespace hdrfilm

@@ -80,7 +80,7 @@ public:
 
 private:
     bool fill();                  // more bytes into the buffer; false at EOF
-    bool waiting() const;         // bytes can be read without blocking
+    bool waiting() const;         // bytes ready, or coming within a few ms
     bool read_line(std::string& line, std::string& err);
     bool read_header(std::string& err);  // from the frame's first line
     bool read_records(float* out, size_t max, size_t& got, bool& end, std::string& err);

@@ -7,8 +7,9 @@
 // previous image's measured direct time at the same radius, by N d^2.
 //
 // Each method is timed on the tool's path, bloom() in place on a frame with
-// the blend, as hdrbloom runs it: cold (bloom_release() and malloc_trim()
-// before each run: fresh pages, as a process's only frame), TOOL_RUNS times (default 3, 1
+// the blend, as hdrbloom runs it: cold (each run in a process of its own,
+// `bench_bloom --once METHOD RADIUS FILE`: the file read as the tool reads
+// it and one call, as a process's only frame), TOOL_RUNS times (default 3, 1
 // over 4 Mpx), median and range, each run followed by one of the tool
 // itself, `hdrbloom -v --method M --radius R FILE` (from this program's
 // folder), its bloom stage; then the best of two warm runs (a stream's
@@ -23,7 +24,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <malloc.h>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -152,17 +152,56 @@ ToolTime tool_stage(const std::string& bindir, const char* file, BloomMethod m, 
     return {t[t.size() / 2], t.front(), t.back()};
 }
 
+// bench_bloom --once in a new process: the milliseconds of its one call,
+// or -1.
+double once(const char* self, BloomMethod m, double radius, const char* file)
+{
+    const std::string cmd = "'" + std::string(self) + "' --once " + name_of(kBloomMethods, m) + " "
+                            + std::to_string(radius) + " '" + file + "'";
+    FILE* f = popen(cmd.c_str(), "r");
+    if (!f)
+        return -1;
+    double ms = -1;
+    if (std::fscanf(f, "%lf", &ms) != 1)
+        ms = -1;
+    return pclose(f) == 0 ? ms : -1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
 {
     if (argc < 2) {
         std::fprintf(stderr, "usage: bench_bloom IMAGE...\n       bench_bloom --kernel D OUT.exr\n"
-                             "       bench_bloom --auto-check IMAGE...\n");
+                             "       bench_bloom --auto-check IMAGE...\n"
+                             "       bench_bloom --once METHOD RADIUS IMAGE\n");
         return 2;
     }
     if (std::string(argv[1]) == "--auto-check")
         return auto_check(argc, argv);
+    if (std::string(argv[1]) == "--once" && argc == 5) {
+        // One cold call in a process of its own, as hdrbloom makes it: the
+        // frame read, bloom() in place with the blend; its milliseconds.
+        BloomParams p;
+        if (!parse_name(kBloomMethods, argv[2], p.method)) {
+            std::fprintf(stderr, "bench_bloom: --once: no method '%s'\n", argv[2]);
+            return 2;
+        }
+        p.radius = std::atof(argv[3]);
+        OIIO::ImageBuf img;
+        std::string err;
+        if (!read_image(argv[4], img, err)) {
+            std::fprintf(stderr, "bench_bloom: %s: %s\n", argv[4], err.c_str());
+            return 1;
+        }
+        OIIO::Timer t;
+        if (!bloom(img, img, p, nullptr)) {
+            std::fprintf(stderr, "bench_bloom: %s\n", img.geterror().c_str());
+            return 1;
+        }
+        std::printf("%.3f\n", 1000 * t());
+        return 0;
+    }
     if (std::string(argv[1]) == "--kernel" && argc == 4) {
         // pbrt's kernel as an image, centre left out, normalised: for
         // oiiotool --convolve.
@@ -257,23 +296,23 @@ int main(int argc, char** argv)
                 double tm = 1e30;
                 for (int run = 0; run < std::max(1, tool_runs) + 2; ++run) {
                     const bool cold = run < std::max(1, tool_runs);
-                    OIIO::ImageBuf frame = img.copy(OIIO::TypeFloat);
                     if (cold) {
-                        // And the heap's free memory given back to the system
-                        // (glibc keeps what was freed): the next planes are
-                        // fresh pages, faulted in as the tool's are.
-                        bloom_release();
-                        malloc_trim(0);
+                        // In a process of its own (bench_bloom --once), as
+                        // the tool's only frame: in this one, after other
+                        // methods' runs, even bloom_release() and
+                        // malloc_trim(0) left fast 1.25-1.94x quicker than
+                        // the tool at 8K (docs/bloom.md).
+                        const double ms = once(argv[0], m, radius, argv[a]);
+                        if (ms >= 0)
+                            colds.push_back(ms);
+                    } else {
+                        OIIO::ImageBuf frame = img.copy(OIIO::TypeFloat);
+                        OIIO::Timer t;
+                        bloom(frame, frame, pm, &rep);
+                        tm = std::min(tm, t());
+                        if (m == BloomMethod::Auto)
+                            g = std::move(frame);  // its error is that of its output, below
                     }
-                    OIIO::Timer t;
-                    bloom(frame, frame, pm, &rep);
-                    const double s = t();
-                    if (cold)
-                        colds.push_back(1000 * s);
-                    else
-                        tm = std::min(tm, s);
-                    if (m == BloomMethod::Auto)
-                        g = std::move(frame);  // its error is that of its output, below
                     if (cold && run < tool_runs) {
                         const ToolTime one = tool_stage(bindir, argv[a], m, radius, 1);
                         if (one.median > 0)
@@ -284,6 +323,8 @@ int main(int argc, char** argv)
                     bloom_glow(g, img, p, m, 0, &rep);
                 std::sort(colds.begin(), colds.end());
                 std::sort(tools.begin(), tools.end());
+                if (colds.empty())
+                    colds.push_back(0);  // --once failed: shown as 0
                 const double cold = colds[colds.size() / 2];
                 const double tool = tools.empty() ? 0 : tools[tools.size() / 2];
                 char coldcol[64], toolcol[64] = "-";

@@ -169,27 +169,33 @@ std::vector<std::vector<double>> splat(const Source& s, const Cells& C,
                                        const std::vector<uint8_t>& is_bright, int nthreads)
 {
     const int cw = C.nx;
-    std::vector<double> rows(size_t(s.h) * cw * 3, 0.0);
+    // The rows' sums in float (each over about 4k pixels of one row, the
+    // bright ones left out: round-off 6e-8 of the sum, far inside fast's
+    // error), summed in double per row and then onto the cells: a row's
+    // sums are h x cw x 3 values, half the memory in float (12 MiB at
+    // 2048x1024 and k = 4; 200 MiB at 8K).
+    std::vector<float> rows(size_t(s.h) * cw * 3, 0.0f);
     parallel_rows(0, s.h, nthreads, [&](int64_t y) {
-        double* r = &rows[size_t(y) * cw * 3];
+        std::vector<double> acc(size_t(cw) * 3, 0.0);
         for (int x = 0; x < s.w; ++x) {
             const size_t i = size_t(y) * s.w + x;
             if (is_bright[i])
                 continue;
             const double v0 = s.c[0][i], v1 = s.c[1][i], v2 = s.c[2][i];
-            double* o = r + size_t(C.ax.first[x]) * 3;
+            double* o = acc.data() + size_t(C.ax.first[x]) * 3;
             for (int j = 0; j < 4; ++j, o += 3) {
                 const double wj = C.ax.w[x][j];
                 o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2;
             }
         }
+        std::copy(acc.begin(), acc.end(), &rows[size_t(y) * cw * 3]);
     });
     std::vector<std::vector<double>> low(3, std::vector<double>(size_t(cw) * C.ny, 0.0));
     parallel_rows(0, C.ny, nthreads, [&](int64_t Y) {
         const auto [y0, y1] = C.ay.pixels_of(int(Y));
         for (int y = y0; y < y1; ++y) {
             const double wy = C.ay.w[y][int(Y) - C.ay.first[y]];
-            const double* r = &rows[size_t(y) * cw * 3];
+            const float* r = &rows[size_t(y) * cw * 3];
             for (int X = 0; X < cw; ++X)
                 for (int c = 0; c < 3; ++c)
                     low[c][size_t(Y) * cw + X] += wy * r[X * 3 + c];

@@ -112,9 +112,8 @@ std::vector<float> bright_values(const Source& s, const std::vector<size_t>& bri
 namespace {
 
 // Row y of add_bright.
-void add_bright_row(int y, int w, const std::vector<size_t>& bright,
-                                   const std::vector<float>& values, int R, const KernelTable& K,
-                                   std::vector<float> num[3])
+void add_bright_row(int y, int w, const std::vector<size_t>& bright, const std::vector<float>& values,
+                    int R, const KernelTable& K, std::vector<float> num[3])
 {
     float* o0 = &num[0][size_t(y) * w];
     float* o1 = &num[1][size_t(y) * w];

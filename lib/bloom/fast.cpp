@@ -169,26 +169,29 @@ std::vector<std::vector<double>> splat(const Source& s, const Cells& C,
                                        const std::vector<uint8_t>& is_bright, int nthreads)
 {
     const int cw = C.nx;
-    // The rows' sums in float (each over about 4k pixels of one row, the
-    // bright ones left out: round-off 6e-8 of the sum, far inside fast's
-    // error), summed in double per row and then onto the cells: a row's
-    // sums are h x cw x 3 values, half the memory in float (12 MiB at
-    // 2048x1024 and k = 4; 200 MiB at 8K).
+    // Each row's sums along x are made in double and kept in float (each
+    // over about 4k pixels of one row, the bright ones left out: round-off
+    // 6e-8 of the sum, far inside fast's error), then summed in double onto
+    // the cells: the rows' sums are h x cw x 3 values, half the memory in
+    // float (12 MiB at 2048x1024 and k = 4; 200 MiB at 8K).
     std::vector<float> rows(size_t(s.h) * cw * 3, 0.0f);
-    parallel_rows(0, s.h, nthreads, [&](int64_t y) {
-        std::vector<double> acc(size_t(cw) * 3, 0.0);
-        for (int x = 0; x < s.w; ++x) {
-            const size_t i = size_t(y) * s.w + x;
-            if (is_bright[i])
-                continue;
-            const double v0 = s.c[0][i], v1 = s.c[1][i], v2 = s.c[2][i];
-            double* o = acc.data() + size_t(C.ax.first[x]) * 3;
-            for (int j = 0; j < 4; ++j, o += 3) {
-                const double wj = C.ax.w[x][j];
-                o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2;
+    parallel_chunks(0, s.h, nthreads, [&](int64_t yb, int64_t ye) {
+        std::vector<double> acc(size_t(cw) * 3);  // one row's sums, made once per chunk
+        for (int64_t y = yb; y < ye; ++y) {
+            std::fill(acc.begin(), acc.end(), 0.0);
+            for (int x = 0; x < s.w; ++x) {
+                const size_t i = size_t(y) * s.w + x;
+                if (is_bright[i])
+                    continue;
+                const double v0 = s.c[0][i], v1 = s.c[1][i], v2 = s.c[2][i];
+                double* o = acc.data() + size_t(C.ax.first[x]) * 3;
+                for (int j = 0; j < 4; ++j, o += 3) {
+                    const double wj = C.ax.w[x][j];
+                    o[0] += wj * v0, o[1] += wj * v1, o[2] += wj * v2;
+                }
             }
+            std::copy(acc.begin(), acc.end(), &rows[size_t(y) * cw * 3]);
         }
-        std::copy(acc.begin(), acc.end(), &rows[size_t(y) * cw * 3]);
     });
     std::vector<std::vector<double>> low(3, std::vector<double>(size_t(cw) * C.ny, 0.0));
     parallel_rows(0, C.ny, nthreads, [&](int64_t Y) {
@@ -269,9 +272,8 @@ std::vector<std::vector<int>> near_sources(const Source& s, double d, const Cell
 
 // Row y of add_near_field: every source within r0 = 2k rows, dk its
 // table.
-void add_near_row(int y, const Source& s, int k,
-                                 const std::vector<std::vector<int>>& near_src,
-                                 const std::vector<float>& dk, std::vector<float> add[3])
+void add_near_row(int y, const Source& s, int k, const std::vector<std::vector<int>>& near_src,
+                  const std::vector<float>& dk, std::vector<float> add[3])
 {
     const int r0 = 2 * k, nr = 2 * r0 + 1;
     float* o0 = &add[0][size_t(y) * s.w];

@@ -32,11 +32,11 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <string>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
-#include <string>
-#include <thread>
 
 namespace hdrfilm {
 

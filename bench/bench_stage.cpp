@@ -4,7 +4,11 @@
 // first call (cold, as `tool -v` times it) and as the best of three more
 // (warm).  bench/run prints these beside the tools' `-v` stage times on the
 // same image, so that the kernel figures and the user's agree or say why.
-//   bench_stage CONFIG IMAGE [THREADS]
+//   bench_stage CONFIG IMAGE [THREADS [STAGE]]
+// With STAGE ("statistics", "operator reinhard02", "display transform",
+// ...) that stage alone: its cold call is then the process's first, as the
+// tool's is (after the other stages, a stage's buffers came from memory
+// they had freed, without the page faults a tool's only frame pays).
 // Stages: hdrtonemap statistics and operator (reinhard02, durand02,
 // reinhard02-local), hdrgamma's display transform (sRGB), hdrdither's
 // dither (blue noise, 8 bits).
@@ -55,10 +59,12 @@ void print(const char* tool, const std::string& stage, Times t)
 int main(int argc, char** argv)
 {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: bench_stage CONFIG IMAGE [THREADS]\n");
+        std::fprintf(stderr, "usage: bench_stage CONFIG IMAGE [THREADS [STAGE]]\n");
         return 2;
     }
     const int nthreads = argc > 3 ? std::atoi(argv[3]) : 0;
+    const std::string only = argc > 4 ? argv[4] : "";
+    auto want = [&](const std::string& stage) { return only.empty() || only == stage; };
     ColorConfig cfg;
     std::string err, bad;
     if (!cfg.load(argv[1], err)) {
@@ -98,27 +104,32 @@ int main(int argc, char** argv)
             if (!shot.frame(img, w, 1, false, stats, L, bad, err, nthreads))
                 std::fprintf(stderr, "bench_stage: %s\n", err.c_str());
         };
-        if (op == ToneOp::Reinhard02)
+        if (op == ToneOp::Reinhard02 && want("statistics"))
             print("hdrtonemap", "statistics", time_stage(fresh, statistics));
+        const std::string stage = std::string("operator ") + tone_op_name(op);
+        if (!want(stage))
+            continue;
         Times t = time_stage([&] { fresh(), statistics(); }, [&] {
             if (!tonemap(img, img, p, w, &stats, {}, nthreads, L.Yr.empty() ? nullptr : &L))
                 std::fprintf(stderr, "bench_stage: %s\n", img.geterror().c_str());
         });
-        print("hdrtonemap", std::string("operator ") + tone_op_name(op), t);
+        print("hdrtonemap", stage, t);
     }
 
     // hdrgamma's "display transform": display_encode in place, sRGB.
     DisplayParams dp;
     dp.gamut = Gamut::Scale;
-    print("hdrgamma", "display transform", time_stage(fresh, [&] {
-        if (!display_encode(img, img, cfg, cs, dp, {}, nthreads))
-            std::fprintf(stderr, "bench_stage: %s\n", img.geterror().c_str());
-    }));
+    if (want("display transform"))
+        print("hdrgamma", "display transform", time_stage(fresh, [&] {
+            if (!display_encode(img, img, cfg, cs, dp, {}, nthreads))
+                std::fprintf(stderr, "bench_stage: %s\n", img.geterror().c_str());
+        }));
 
     // hdrdither's "dither": blue noise, 8 bits, in place.
     DitherParams q;
     q.max_value = 255;
     q.seed = 1;
-    print("hdrdither", "dither", time_stage(fresh, [&] { dither(img, img, q, {}, nthreads); }));
+    if (want("dither"))
+        print("hdrdither", "dither", time_stage(fresh, [&] { dither(img, img, q, {}, nthreads); }));
     return 0;
 }

@@ -860,6 +860,10 @@ TEST(Stream, WrittenStraightIntoThePipeIsTheEncodedFile)
         if (k.nch == 8)
             spec.channelnames = {"R", "G", "B", "A", "Z", "diffuse.R", "diffuse.G", "diffuse.B"};
         spec.attribute("Software", "test");
+        // OIIO's EXR writer stamps a frame without a DateTime with the time
+        // of the write (capDate), so two writes a second apart differed; a
+        // tool's frames carry their input's.
+        spec.attribute("DateTime", "2026:01:01 00:00:00");
         spec.attribute("hdrfilm:frame", 7);
         if (*k.order)
             spec.attribute("openexr:lineOrder", k.order);

@@ -1019,24 +1019,34 @@ bool write_file_atomic(const std::string& path,
         err = "path too long";
         return false;
     }
-    std::vector<char> name(tmpl.begin(), tmpl.end());
-    name.push_back('\0');
-    int fd = mkstemp(name.data());
-    if (fd < 0) {
-        err = std::string("cannot write in '") + dir + "': " + strerror(errno);
-        return false;
-    }
-    const std::string tmp(name.data());
+    // The name is made in the pending slot itself (mkstemp fills in the
+    // X's and then creates the file), so that a signal at any moment after
+    // the file exists finds it there to remove: named only after mkstemp
+    // returned, a SIGINT in between left an empty temporary behind.
     int slot = -1;
     for (int i = 0; i < kPendingSlots && slot < 0; ++i) {
         bool expected = false;
         if (g_pending_used[i].compare_exchange_strong(expected, true))
             slot = i;
     }
+    std::vector<char> local(tmpl.begin(), tmpl.end());
+    local.push_back('\0');
+    char* name = local.data();  // no free slot: unnamed to the signal handler, as before
     if (slot >= 0) {
         g_pending_temp[slot][0] = '\0';
-        strncpy(g_pending_temp[slot], tmp.c_str(), sizeof(g_pending_temp[slot]) - 1);
+        strncpy(g_pending_temp[slot], tmpl.c_str(), sizeof(g_pending_temp[slot]) - 1);
+        name = g_pending_temp[slot];
     }
+    int fd = mkstemp(name);
+    if (fd < 0) {
+        err = std::string("cannot write in '") + dir + "': " + strerror(errno);
+        if (slot >= 0) {
+            g_pending_temp[slot][0] = '\0';
+            g_pending_used[slot].store(false);
+        }
+        return false;
+    }
+    const std::string tmp(name);
     mode_t mask = umask(0);
     umask(mask);
     fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode

@@ -5,12 +5,9 @@
 //   gradient  L = 0.1 + 0.9 x / 256
 //   checker   squares of 16 pixels, 0.1 and 1.0
 //   sun       the gradient with a disc of radius 2 and L = 10^4 at (128.3, 128.7)
-//   sun+1     the same scene, scored one pixel farther (the stable
-//             normalisation's fallback reaches one pixel beyond the radius)
 // The answer a pixel should converge to: the gradient at the pixel's centre
 // (a linear function under a symmetric filter); for the sun, the gradient,
-// at pixels whose footprint cannot reach the disc (sun+1: nor their
-// neighbours' footprints).  For the checker, the
+// at pixels whose footprint cannot reach the disc.  For the checker, the
 // range of the scene over the pixel's footprint, [lo, hi] (its square's
 // value inside a square, [0.1, 1] across an edge): the error is how far
 // the pixel falls outside it, relative to the bound it passes, (lo - I) / lo
@@ -59,7 +56,7 @@ static float radiance(const std::string& scene, double x, double y)
 {
     if (scene == "checker")
         return square(x) == square(y) ? 1.0f : 0.1f;
-    if ((scene == "sun" || scene == "sun+1") && in_sun(x, y))
+    if (scene == "sun" && in_sun(x, y))
         return 1e4f;
     return float(gradient(x));
 }
@@ -82,11 +79,11 @@ static Reference reference(const std::string& scene, const Filter& f)
                 const double L = radiance(scene, cx, cy);
                 r.lo[size_t(j) * W + i] = inside ? L : 0.1, r.hi[size_t(j) * W + i] = inside ? L : 1.0;
                 continue;
-            } else if (scene == "sun" || scene == "sun+1") {
+            } else if (scene == "sun") {
                 // The footprint is the square within the radius of the pixel's
                 // centre: it misses the disc when farther than radius + 2.
                 const double cheb = std::max(std::abs(i + 0.5 - 128.3), std::abs(j + 0.5 - 128.7));
-                if (!(cheb - std::max(f.xwidth(), f.ywidth()) - (scene == "sun+1") > 2 + 1e-9))
+                if (!(cheb - std::max(f.xwidth(), f.ywidth()) > 2 + 1e-9))
                     v = -1;
             }
             r.lo[size_t(j) * W + i] = r.hi[size_t(j) * W + i] = v;
@@ -218,7 +215,7 @@ static int kappa_table()
     for (double k : kappas)
         std::printf(" %7g", k);
     std::printf(" %7s\n", "pbrt");
-    for (const char* scene : {"gradient", "checker", "sun", "sun+1"})
+    for (const char* scene : {"gradient", "checker", "sun"})
         for (const char* fn : scored) {
             auto f = make_filter(fn);
             const Reference ref = reference(scene, *f);

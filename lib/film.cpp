@@ -485,11 +485,114 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             }
         }
     };
+    // The robust neighbourhood estimate of level R (1: 3 x 3, 2: 5 x 5)
+    // around pixel x: the film with the filter k * f as above, each
+    // neighbour's sums weighted by how well its value agrees with the
+    // neighbourhood's median -- a one-step robust M-estimate about the
+    // median (Huber, "Robust Statistics", 1981, ch. 6; in images the
+    // median-guided weights of a robust bilateral filter).  With eps =
+    // kappa (k * |W|) / (k * 1):
+    //   y_q = sum over colour channels of S_q W_q / max(W_q^2, eps^2) (the
+    //     neighbour's value S_q / W_q, pulled to 0 as its own weights
+    //     cancel: bounded and continuous), m = the median of the y_q;
+    //   rho_q = 1 for |y_q - m| <= s / 8, 0 for |y_q - m| >= s / 4, smooth
+    //     between, with s = |m| + the median of |y_q - m|: a neighbour
+    //     across an edge, or one whose footprint holds a light the pixel's
+    //     does not, is left out (the band chosen by measurement: at s / 2
+    //     .. s a 10^4 sun's faint tail, +20 .. +90 % in the neighbours
+    //     around its reach, still came in; docs/samples.md);
+    //   out = (sum k rho S) / (sum k rho W): every channel, alpha too, takes
+    //     the same weights (one linear estimator); with rho = 1 everywhere
+    //     it is the film with the filter k * f exactly.
+    // Returns A = (sum k rho W) / (sum k W), the part of the neighbourhood's
+    // weight kept; out is set only where A > 0.
+    const int alpha = m_alpha;
+    auto robust = [&](const float* const* rows, int R, int x, double* out) {
+        static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+        const double* k = k1[R - 1];
+        struct N {
+            const float* px;
+            double k;
+        };
+        N nb[25];
+        int n = 0;
+        double ks = 0, kaw = 0, kw = 0;
+        for (int j = -R; j <= R; ++j) {
+            const float* row = rows[j + 2];
+            if (!row)
+                continue;
+            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
+                const float* p = row + size_t(i) * ps;
+                const double kk = k[j + 2] * k[i - x + 2];
+                nb[n++] = {p, kk};
+                ks += kk, kaw += kk * std::abs(double(p[nch])), kw += kk * p[nch];
+            }
+        }
+        const double eps = kappa * kaw / ks;
+        if (!(eps > 0) || kw == 0)
+            return 0.0;
+        double ys[25], sorted[25];
+        for (int q = 0; q < n; ++q) {
+            const double w = nb[q].px[nch];
+            double y = 0;
+            for (int c = 0; c < nch; ++c)
+                if (c != alpha || nch == 1)
+                    y += nb[q].px[c];
+            sorted[q] = ys[q] = y * w / std::max(w * w, eps * eps);
+        }
+        // The median (the mean of the middle two for an even count).
+        std::nth_element(sorted, sorted + n / 2, sorted + n);
+        double m = sorted[n / 2];
+        if (n % 2 == 0)
+            m = 0.5 * (m + *std::max_element(sorted, sorted + n / 2));
+        // The scale: |m| and the median absolute deviation about it (so that
+        // rho's band does not shrink to nothing where m passes 0).
+        for (int q = 0; q < n; ++q)
+            sorted[q] = std::abs(ys[q] - m);
+        std::nth_element(sorted, sorted + n / 2, sorted + n);
+        double mad = sorted[n / 2];
+        if (n % 2 == 0)
+            mad = 0.5 * (mad + *std::max_element(sorted, sorted + n / 2));
+        const double am = std::abs(m) + mad;
+        double sw = 0, acc[16] = {0};
+        std::vector<double> accv;
+        double* a = acc;
+        if (nch > 16) {
+            accv.assign(size_t(nch), 0.0);
+            a = accv.data();
+        }
+        for (int q = 0; q < n; ++q) {
+            const double d = std::abs(ys[q] - m);
+            double rho;
+            if (am > 0) {
+                const double u = std::clamp((0.25 * am - d) / (0.125 * am), 0.0, 1.0);
+                rho = u * u * (3 - 2 * u);
+            } else {
+                rho = d == 0 ? 1.0 : 0.0;
+            }
+            const double om = nb[q].k * rho;
+            if (om == 0)
+                continue;
+            sw += om * nb[q].px[nch];
+            for (int c = 0; c < nch; ++c)
+                a[c] += om * nb[q].px[c];
+        }
+        const double A = sw / kw;
+        if (A > 0)
+            for (int c = 0; c < nch; ++c)
+                out[c] = a[c] / sw;
+        return A;
+    };
+    // How far Q moves from the 3 x 3 estimate to the 5 x 5 one for the
+    // sums alone: all the way without 3 x 3 weight, not at all without 5 x 5.
+    auto t1_raw = [&](bool ok1, bool ok2, double Wn1, double Wn2) {
+        return !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
+    };
     // Row y, on its own (rows are converted in parallel): its counts of
     // pixels with no weight and treated into zero[y], treated[y].
     std::vector<int64_t> zero(size_t(ny), 0), treated(size_t(ny), 0);
     auto convert = [&](int y) {
-        std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(static_cast<size_t>(nch), 0.0);
+        std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(q), q3(q);
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
         // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
@@ -511,14 +614,18 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // is about 1 where the samples are uniform; below kappa the
                 // pixel's own sums have collapsed (its samples fell on the
                 // lobes, or none reached it), and it blends pbrt's S / W into
-                // Q = (k * S) / (k * W) by t rising smoothly from 0 at r =
-                // kappa to 1 at r = kappa / 2: |S / W| stays bounded by the
-                // neighbourhood's where it is still used.  Q is treated the
-                // same way in turn, against the 5 x 5 binomial kernel k * k:
-                // where the neighbourhood's own Wn collapses against the wider
-                // one's, Q blends into (k * k * S) / (k * k * W).  Every
-                // channel, alpha too, takes the same weights: one linear
-                // estimator per pixel.
+                // Q, the neighbourhood's robust estimate (`robust` above: k *
+                // S over k * W with each neighbour weighted by how near its
+                // value lies to the neighbourhood's median, so that a light
+                // in a neighbour's footprint, or the far side of an edge, is
+                // not carried into a pixel whose own footprint has none), by
+                // t rising smoothly from 0 at r = kappa to 1 at r = kappa /
+                // 2: |S / W| stays bounded by the neighbourhood's where it is
+                // still used.  Q is treated the same way in turn, against the
+                // 5 x 5 binomial kernel k * k: where the neighbourhood's own
+                // Wn collapses against the wider one's, Q blends into the 5 x
+                // 5 estimate.  Every channel, alpha too, takes the same
+                // weights: one linear estimator per pixel.
                 double kw1 = 2.0 * hsum(rows[2], x), ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
                 if (rows[1])
                     kw1 += hsum(rows[1], x);
@@ -538,18 +645,27 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                     if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
                         ++treated[size_t(y)];
                         t = smooth(r0);
-                        const double t1 = !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
-                        if (t1 < 1) {
-                            neighbourhood(rows, 1, x, kw1, ks1, q.data());
-                            for (int c = 0; c < nch; ++c)
-                                q[size_t(c)] = (1 - t1) * (q[size_t(c)] / kw1);
-                        } else {
-                            std::fill(q.begin(), q.end(), 0.0);
-                        }
+                        // Q: the 3 x 3 robust estimate, moved towards the 5 x 5
+                        // one by t1 where the 3 x 3 sums collapse against the
+                        // 5 x 5 ones (Wn1 / Wn2 below kappa) or the agreeing
+                        // neighbours keep too little of their weight (A1 below
+                        // kappa); the 5 x 5 robust estimate likewise towards
+                        // the plain (k * k * S) / (k * k * W) (A2): a light
+                        // in a neighbour's footprint is carried in only where
+                        // no agreeing estimate is left.
+                        const double A1 = t1_raw(ok1, ok2, Wn1, Wn2) < 1 ? robust(rows, 1, x, q.data()) : 0.0;
+                        const double t1 = 1 - (1 - t1_raw(ok1, ok2, Wn1, Wn2)) * (1 - smooth(A1));
                         if (t1 > 0) {
-                            neighbourhood(rows, 2, x, kw2, ks2, q2.data());
+                            // Without 5 x 5 weight (ok1 alone), the plain 3 x 3 sums.
+                            const double s2 = ok2 ? smooth(robust(rows, 2, x, q2.data())) : 1.0;
+                            if (s2 > 0) {
+                                double kw, ks;
+                                neighbourhood(rows, ok2 ? 2 : 1, x, kw, ks, q3.data());
+                                for (int c = 0; c < nch; ++c)
+                                    q2[size_t(c)] = (s2 < 1 ? (1 - s2) * q2[size_t(c)] : 0.0) + s2 * (q3[size_t(c)] / kw);
+                            }
                             for (int c = 0; c < nch; ++c)
-                                q[size_t(c)] += t1 * (q2[size_t(c)] / kw2);
+                                q[size_t(c)] = (t1 < 1 ? (1 - t1) * q[size_t(c)] : 0.0) + t1 * q2[size_t(c)];
                         }
                     }
                 }

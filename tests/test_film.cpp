@@ -386,8 +386,12 @@ std::vector<float> jittered(int k, int w, int h, double r, unsigned seed)
 // pbrt's sums S, W per pixel; k1 = [1 2 1]^T [1 2 1] and k2 = [1 4 6 4 1]^T
 // [1 4 6 4 1] over the pixels of the film around; Wn_i = (k_i * W) / (k_i * 1),
 // r = W / Wn1, r1 = Wn1 / Wn2; t = smoothstep((kappa - r) / (kappa / 2)), t1
-// likewise of r1; Q = (1 - t1) (k1 * S) / (k1 * W) + t1 (k2 * S) / (k2 * W);
-// I = (1 - t) S / W + t Q.
+// likewise of r1.  Each level i's estimate: eps = kappa (k_i * |W|) / (k_i * 1),
+// each neighbour's key y = (sum of its colour S) W / max(W^2, eps^2), m their
+// median, s = |m| + the median of |y - m|, rho = smoothstep((s / 4 - |y - m|)
+// / (s / 8)); R_i = (sum k rho S) / (sum k rho W), A_i = (sum k rho W) / (k_i * W);
+// T1 = 1 - (1 - t1) (1 - smooth(A_1)); L2 = (1 - smooth(A_2)) R_2 + smooth(A_2)
+// (k2 * S) / (k2 * W); Q = (1 - T1) R_1 + T1 L2; I = (1 - t) S / W + t Q.
 std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int w, int h, const Filter& f,
                                      double kappa, std::vector<double>* ratio)
 {
@@ -405,26 +409,60 @@ std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int
                     num[p * nch + c] += wt * rec[s + 2 + c];
             }
     }
-    // The binomial kernel of radius R around (x, y), over the film: sum k W,
-    // sum k, sum k S.
-    auto around = [&](int R, int x, int y, double& kw, double& ks, std::vector<double>& kn) {
+    auto smooth = [kappa](double r) {
+        const double u = std::clamp((kappa - r) / (kappa / 2), 0.0, 1.0);
+        return u * u * (3 - 2 * u);
+    };
+    auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        const size_t n = v.size();
+        return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    };
+    // Level R's robust estimate around (x, y) into q (its plain one into
+    // plain), its A into A; sum k W and sum k into kw, ks.
+    auto level = [&](int R, int x, int y, double& kw, double& ks, std::vector<double>& q,
+                     std::vector<double>& plain, double& A) {
         const double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+        std::vector<size_t> at;
+        std::vector<double> kk;
+        double kaw = 0;
         kw = 0, ks = 0;
-        kn.assign(size_t(nch), 0.0);
         for (int j = -R; j <= R; ++j)
             for (int i = -R; i <= R; ++i) {
                 if (x + i < 0 || x + i >= w || y + j < 0 || y + j >= h)
                     continue;
-                const double k = k1[R - 1][i + 2] * k1[R - 1][j + 2];
-                const size_t n = size_t(y + j) * w + x + i;
-                kw += k * den[n], ks += k;
-                for (int c = 0; c < nch; ++c)
-                    kn[size_t(c)] += k * num[n * nch + c];
+                at.push_back(size_t(y + j) * w + x + i);
+                kk.push_back(k1[R - 1][i + 2] * k1[R - 1][j + 2]);
+                kw += kk.back() * den[at.back()], ks += kk.back(), kaw += kk.back() * std::abs(den[at.back()]);
             }
-    };
-    auto smooth = [kappa](double r) {
-        const double u = std::clamp((kappa - r) / (kappa / 2), 0.0, 1.0);
-        return u * u * (3 - 2 * u);
+        const double eps = kappa * kaw / ks;
+        std::vector<double> ys;
+        for (size_t n : at) {
+            double sum = 0;
+            for (int c = 0; c < nch; ++c)
+                sum += num[n * nch + c];
+            ys.push_back(sum * den[n] / std::max(den[n] * den[n], eps * eps));
+        }
+        const double m = median(ys);
+        std::vector<double> dev;
+        for (double yv : ys)
+            dev.push_back(std::abs(yv - m));
+        const double sc = std::abs(m) + median(dev);
+        double rw = 0;
+        std::vector<double> rs(size_t(nch), 0.0);
+        plain.assign(size_t(nch), 0.0);
+        for (size_t a = 0; a < at.size(); ++a) {
+            const double u = std::clamp((sc / 4 - dev[a]) / (sc / 8), 0.0, 1.0), rho = u * u * (3 - 2 * u);
+            rw += kk[a] * rho * den[at[a]];
+            for (int c = 0; c < nch; ++c) {
+                rs[size_t(c)] += kk[a] * rho * num[at[a] * nch + c];
+                plain[size_t(c)] += kk[a] * num[at[a] * nch + c];
+            }
+        }
+        A = rw / kw;
+        q.resize(size_t(nch));
+        for (int c = 0; c < nch; ++c)
+            q[size_t(c)] = rs[size_t(c)] / rw, plain[size_t(c)] /= kw;
     };
     std::vector<double> out(num.size(), 0.0);
     ratio->assign(den.size(), 1.0);
@@ -432,16 +470,18 @@ std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int
         for (int x = 0; x < w; ++x) {
             const size_t p = size_t(y) * w + x;
             double kw1, ks1, kw2, ks2;
-            std::vector<double> kn1, kn2;
-            around(1, x, y, kw1, ks1, kn1);
-            around(2, x, y, kw2, ks2, kn2);
+            std::vector<double> q1, q2, p1, p2;
+            double A1, A2;
+            level(1, x, y, kw1, ks1, q1, p1, A1);
+            level(2, x, y, kw2, ks2, q2, p2, A2);
             // (The films of these tests have weight everywhere: the
             // neighbourhoods' sums are far from 0.)
             const double r = den[p] / (kw1 / ks1), r1 = (kw1 / ks1) / (kw2 / ks2);
             (*ratio)[p] = r;
-            const double t = smooth(r), t1 = smooth(r1);
+            const double t = smooth(r), T1 = 1 - (1 - smooth(r1)) * (1 - smooth(A1)), s2 = smooth(A2);
             for (int c = 0; c < nch; ++c) {
-                const double Q = (1 - t1) * kn1[size_t(c)] / kw1 + t1 * kn2[size_t(c)] / kw2;
+                const double L2 = (s2 < 1 ? (1 - s2) * q2[size_t(c)] : 0.0) + s2 * p2[size_t(c)];
+                const double Q = (T1 < 1 ? (1 - T1) * q1[size_t(c)] : 0.0) + T1 * L2;
                 out[p * nch + c] = (t > 0 ? t * Q : 0.0) + (t < 1 ? (1 - t) * num[p * nch + c] / den[p] : 0.0);
             }
         }
@@ -560,10 +600,51 @@ TEST(FilmStable, IsContinuousAsASampleMoves)
     const double s1 = worst(Normalize::Stable, 16000, &treated_steps), s2 = worst(Normalize::Stable, 32000, nullptr);
     const double p1 = worst(Normalize::Pbrt, 16000, nullptr), p2 = worst(Normalize::Pbrt, 32000, nullptr);
     EXPECT_GT(treated_steps, 40);  // the path goes through treated states
-    EXPECT_LT(s1, 0.02);           // values 0.2 .. 0.9
+    // Values 0.2 .. 0.9, steps of 1e-4 pixel: the steepest change on this
+    // path (0.049 a step) is where a neighbour's value, near its own
+    // cancellation, sweeps through the robust band about the median.
+    EXPECT_LT(s1, 0.06);
     EXPECT_LT(s2, 0.6 * s1);       // and the jump shrinks with the step
     EXPECT_GT(p1, 1.0);            // pbrt's sum w crossing 0
     EXPECT_GT(p2, 1.0);
+}
+
+TEST(FilmStable, KeepsALightWithinTheFilterRadius)
+{
+    // A 10^4 disc of radius 2 on the gradient 0.1 + 0.9 x / 96, random
+    // positions at 1 and 2 spp: every pixel whose footprint misses the disc
+    // (and lies whole inside the sampled film) is within the issue's
+    // bounds of the gradient at its centre, 0.5 and 0.25, under stable;
+    // a treated pixel's neighbours whose footprints do reach the disc are
+    // left out of its estimate.  pbrt's division is far off somewhere.
+    const int n = 96;
+    const double sx = 48.3, sy = 48.7;
+    for (const char* name : kNegativeLobed) {
+        auto f = make(name);
+        const double R = std::max(f->xwidth(), f->ywidth());
+        for (int spp : {1, 2})
+            for (unsigned seed : {1u, 2u, 3u, 4u}) {
+                auto rec = random_samples(spp * n * n, n, n, 1, seed + 10 * spp, [&](float x, float y, int) {
+                    return std::hypot(x - sx, y - sy) <= 2 ? 1e4f : float(0.1 + 0.9 * x / n);
+                });
+                double worst[2] = {0, 0};
+                for (int m = 0; m < 2; ++m) {
+                    OIIO::ImageBuf img = run_norm(rec, 1, n, n, *f, m ? Normalize::Pbrt : Normalize::Stable, 16);
+                    for (int y = int(R); y < n - int(R); ++y)
+                        for (int x = int(R); x < n - int(R); ++x) {
+                            const double cheb = std::max(std::abs(x + 0.5 - sx), std::abs(y + 0.5 - sy));
+                            if (cheb - R <= 2)
+                                continue;
+                            const double want = 0.1 + 0.9 * (x + 0.5) / n;
+                            worst[m] = std::max(worst[m], std::abs(px(img, x, y, 0) - want) / want);
+                        }
+                }
+                EXPECT_LE(worst[0], spp == 1 ? 0.5 : 0.25) << name << " " << spp << " spp, seed " << seed;
+                if (spp == 1) {
+                    EXPECT_GT(worst[1], 0.5) << name << " seed " << seed;  // the case is a hard one
+                }
+            }
+    }
 }
 
 TEST(FilmStable, AlphaAndColourTakeTheSameEstimator)

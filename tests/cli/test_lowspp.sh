@@ -39,7 +39,8 @@ stream() {
 }
 # maxerr PFM RADIUS SUN: the largest relative error of R against the
 # gradient (with SUN, over the pixels whose footprint, the square within
-# RADIUS of the centre, is farther than 3 pixels from (128, 128)).
+# RADIUS of the centre, misses the disc: the issue's "farther than the
+# filter radius from the sun").
 maxerr() {
     perl -e '
         my ($file, $r, $sun) = @ARGV;
@@ -55,7 +56,7 @@ maxerr() {
                 my ($cx, $cy) = ($i + 0.5, $j + 0.5);
                 if ($sun) {
                     my $cheb = abs($cx - 128) > abs($cy - 128) ? abs($cx - 128) : abs($cy - 128);
-                    next unless $cheb - $r > 3;
+                    next unless $cheb - $r > 2;
                 }
                 my $want = 0.1 + 0.9 * $cx / 256;
                 my $e = abs($v[3 * ($row * $w + $i)] - $want) / $want;

@@ -97,16 +97,22 @@ public:
     /// kernel [1 2 1]^T [1 2 1] / 16 over the pixel and its neighbours (those
     /// inside the film, k renormalised at its edges),
     ///   Wn = (k * W) / (k * 1),  r = W / Wn,
-    ///   Q = (k * S) / (k * W)    (the film reconstructed with the filter k * f),
     ///   I = (1 - t) S / W + t Q,
-    ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2).
-    /// Q is checked the same way in turn: with the 5 x 5 binomial k2 = k * k,
-    /// r1 = Wn / Wn2 gives t1, and Q blends towards (k2 * S) / (k2 * W)
-    /// where the 3 x 3 sums collapse too.  r is about 1 where the samples are uniform and falls to 0 (or below)
-    /// where the pixel's weights cancel.  Continuous in the samples; where
-    /// r >= kappa the pixel is computed as Normalize::Pbrt computes it, bit
-    /// for bit.  The accumulation is pbrt's, unchanged (nch + 1 floats a
-    /// pixel).
+    ///   t = smoothstep((kappa - r) / (kappa / 2)) (0 for r >= kappa, 1 for r <= kappa / 2),
+    /// and Q the neighbourhood's robust estimate: (sum k rho S) / (sum k rho
+    /// W), each neighbour's sums weighted by rho, how near its own value
+    /// lies to the neighbourhood's median (so that a neighbour across an
+    /// edge, or whose footprint holds a light the pixel's does not, is left
+    /// out; rho = 1 everywhere gives the film with the filter k * f), and
+    /// blended towards the plain (k * S) / (k * W) where the agreeing
+    /// neighbours hold too little of the weight (Film::make_image gives the
+    /// formulas).  Q is checked in turn: with the 5 x 5 binomial k2 = k * k,
+    /// r1 = Wn / Wn2 gives t1, and Q blends towards the 5 x 5 estimate made
+    /// the same way where the 3 x 3 sums collapse too.  r is about 1 where
+    /// the samples are uniform and falls to 0 (or below) where the pixel's
+    /// weights cancel.  Continuous in the samples; where r >= kappa the
+    /// pixel is computed as Normalize::Pbrt computes it, bit for bit.  The
+    /// accumulation is pbrt's, unchanged (nch + 1 floats a pixel).
     /// Rows are converted by `nthreads` threads (0: all), block by block;
     /// the image is the same for any count.
     OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,

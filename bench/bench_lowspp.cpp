@@ -15,6 +15,7 @@
 // edge even gaussian is off its converged value by more than 50 % at 1 spp:
 // which side the few samples fall on decides).
 //   bench_lowspp kappa                   where kappa puts the line (treated pixels, errors)
+//   bench_lowspp upsample                image mode beyond 2x up: treated pixels, pbrt's and stable's errors
 //   bench_lowspp stream SCENE SPP random|jittered FILTER [SEED] > stream
 //   bench_lowspp error SCENE FILTER IMAGE   median, 99.9th pct, max relative error, pixels > 0.5
 #include "hdrfilm/film.h"
@@ -237,11 +238,59 @@ static int kappa_table()
     return 0;
 }
 
+// Image mode beyond 2x up: a src x src gradient image resampled to 256 x
+// 256 (each pixel a sample at its centre); pixels treated, and the worst
+// relative error against the gradient at the pixel's centre, pbrt's and
+// stable's, over the pixels whose footprint lies inside the image's
+// samples (a margin of the radius plus one input pixel).
+static int upsample_table()
+{
+    std::printf("image mode, strong upsampling to 256 x 256 (table 16): treated pixels, max relative error "
+                "pbrt / stable\n");
+    for (const char* fn : {"mitchell", "sinc", "lanczos"}) {
+        auto f = make_filter(fn);
+        for (int src : {128, 100, 85, 64, 32}) {
+            std::vector<float> img(size_t(src) * src * 3);
+            for (int j = 0; j < src; ++j)
+                for (int i = 0; i < src; ++i)
+                    for (int c = 0; c < 3; ++c)
+                        img[(size_t(j) * src + i) * 3 + c] = float(gradient((i + 0.5) * W / src));
+            double worst[2] = {0, 0};
+            int64_t treated = 0;
+            for (int m = 0; m < 2; ++m) {
+                FilmParams p;
+                p.xres = W, p.yres = H;
+                p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
+                Film film;
+                std::string err;
+                film.init(p, *f, 3, -1, err);
+                film.add_image(img.data(), src, src, double(W) / src, double(H) / src, 1);
+                OIIO::ImageBuf out = film.image({"R", "G", "B"}, nullptr, m ? nullptr : &treated);
+                const float* px = static_cast<const float*>(out.localpixels());
+                const int margin = int(std::ceil(f->xwidth() + double(W) / src));
+                for (int y = margin; y < H - margin; ++y)
+                    for (int x = margin; x < W - margin; ++x) {
+                        // The resampled gradient converges to the input's
+                        // linear interpolation: the gradient itself.
+                        const double want = gradient(x + 0.5);
+                        const double e = std::abs(px[(size_t(y) * W + x) * 3] - want) / want;
+                        worst[m] = std::max(worst[m], std::isfinite(e) ? e : 1e30);
+                    }
+            }
+            std::printf("  %-9s %4d -> 256 (%.2fx up): treated %6lld, max error pbrt %-9.3g stable %.3g\n", fn,
+                        src, double(W) / src, (long long)treated, worst[1], worst[0]);
+        }
+    }
+    return 0;
+}
+
 int main(int argc, char** argv)
 {
     const std::string cmd = argc > 1 ? argv[1] : "";
     if (cmd == "kappa")
         return kappa_table();
+    if (cmd == "upsample")
+        return upsample_table();
     if (cmd == "stream" && argc >= 6) {
         auto f = make_filter(argv[5]);
         auto rec = samples(argv[2], std::atof(argv[3]), !std::strcmp(argv[4], "jittered"), *f,
@@ -263,7 +312,7 @@ int main(int argc, char** argv)
         std::printf("%.2g %.2g %.3g %lld\n", s.median, s.p999, s.max, (long long)s.over);
         return 0;
     }
-    std::fprintf(stderr, "usage: bench_lowspp kappa | stream SCENE SPP random|jittered FILTER [SEED] | "
+    std::fprintf(stderr, "usage: bench_lowspp kappa | upsample | stream SCENE SPP random|jittered FILTER [SEED] | "
                          "error SCENE FILTER IMAGE\n");
     return 2;
 }

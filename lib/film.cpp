@@ -64,6 +64,7 @@ bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::s
     for (int b = 0; b < nblocks; ++b)
         m_acc[b].assign(size_t(m_nx) * std::min(kBlockRows, m_ny - b * kBlockRows) * m_ps, 0.0f);
     m_samples = m_outside = m_nonfinite = 0;
+    m_grid_w = m_grid_h = 0;
     release_batch();
     return true;
 }
@@ -250,6 +251,8 @@ size_t Film::batch_records() const
 
 void Film::add_samples(const float* records, size_t n, int nthreads)
 {
+    if (n > 0)
+        m_grid_w = -1;  // not (only) an image's grid
     int nb = bands(nthreads);
     const int stride = m_nch + 2;
     // Binning: samples in random order make nearly every one a cache miss
@@ -385,6 +388,12 @@ void Film::add_samples(const float* records, size_t n, int nthreads)
 
 void Film::add_image(const float* pixels, int w, int h, double sx, double sy, int nthreads)
 {
+    // The film's only input a grid of samples: make_image knows each
+    // pixel's weights from the grid alone.
+    if (m_samples == 0 && m_grid_w == 0)
+        m_grid_w = w, m_grid_h = h, m_grid_sx = sx, m_grid_sy = sy;
+    else
+        m_grid_w = -1;
     int nb = bands(nthreads);
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
         const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
@@ -449,6 +458,50 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         const double u = std::clamp((kappa - r) / (0.5 * kappa), 0.0, 1.0);
         return u * u * (3 - 2 * u);
     };
+    // Image mode (the film's only input one image's grid of samples): each
+    // pixel's own conditioning, c = |sum w| / sum |w|, the measure,
+    // known from the grid alone.  The filters are separable and the grid a
+    // product, so c is the product of its column's and its row's, each a
+    // 1-D sum over the input pixels within the radius, with the film's own
+    // weights (its table's, or exact).  A pixel whose weights do not cancel
+    // (c >= kappa: a mean of its samples, with weights of one sign, or
+    // nearly) keeps pbrt's division even where its weight sum is small
+    // against its neighbours' (strong upsampling, where the output pixels'
+    // weight sums alternate with the input's grid).
+    const bool grid = m_stable && m_grid_w > 0;
+    std::vector<double> cx, cy;
+    if (grid) {
+        const int N = m_p.table;
+        auto axis = [&](int start, int count, int nsrc, double step, double width, bool xaxis) {
+            // (No input pixel within the radius: nothing to divide, c = 0.)
+            std::vector<double> c(size_t(count), 0.0);
+            for (int k = 0; k < count; ++k) {
+                const int X = start + k;
+                const int i0 = std::max(0, int(std::floor((X - width + 0.5) / step - 0.5)) - 1);
+                const int i1 = std::min(nsrc - 1, int(std::ceil((X + width + 0.5) / step - 0.5)) + 1);
+                double sum = 0, sabs = 0;
+                for (int i = i0; i <= i1; ++i) {
+                    const double d = X - (float((i + 0.5) * step) - 0.5f);
+                    if (std::abs(d) > width)
+                        continue;
+                    double w1;
+                    if (N > 0) {
+                        const int ix = std::min(int(std::abs(d) * (N / width)), N - 1);
+                        const double u = (ix + 0.5) * width / N;
+                        w1 = xaxis ? m_f->fx(u) : m_f->fy(u);
+                    } else {
+                        w1 = xaxis ? m_f->fx(d) : m_f->fy(d);
+                    }
+                    sum += w1, sabs += std::abs(w1);
+                }
+                if (sabs > 0)
+                    c[size_t(k)] = std::abs(sum) / sabs;
+            }
+            return c;
+        };
+        cx = axis(m_x0, nx, m_grid_w, m_grid_sx, m_xw, true);
+        cy = axis(m_y0, ny, m_grid_h, m_grid_sy, m_yw, false);
+    }
     // Every pixel's k * W (the test), made separably: 1 2 1 along x in each
     // of the three rows, then 1 2 1 down them; k * 1 likewise (hs, hv).  The
     // sums of a treated pixel (rare where samples are dense) are made
@@ -637,14 +690,17 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // with weight of its own is left to pbrt's rule; one without
                 // is treated.
                 const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
-                if (r0 < kappa) {
+                // (Image mode: t is also 0 where the pixel's own weights
+                // do not cancel, and blends in as c falls below kappa.)
+                const double tc = grid ? smooth(cx[size_t(x)] * cy[size_t(y)]) : 1.0;
+                if (r0 < kappa && tc > 0) {
                     double kw2, ks2;
                     neighbourhood(rows, 2, x, kw2, ks2, nullptr);
                     const double Wn2 = kw2 / ks2;
                     const bool ok2 = std::abs(Wn2) >= min_weight;
                     if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
                         ++treated[size_t(y)];
-                        t = smooth(r0);
+                        t = smooth(r0) * tc;
                         // Q: the 3 x 3 robust estimate, moved towards the 5 x 5
                         // one by t1 where the 3 x 3 sums collapse against the
                         // 5 x 5 ones (Wn1 / Wn2 below kappa) or the agreeing

@@ -538,12 +538,18 @@ TEST(FilmStable, IsPbrtBitForBitWhereWellConditioned)
 
 TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
 {
-    // Resampling to 24 x 18 from 96 x 72 (4x down) .. 12 x 9 (2x up).
+    // Resampling to 24 x 18 from 96 x 72 (4x down) .. 12 x 9 (2x up): no
+    // pixel treated.  Then 8 x 6 .. 4 x 3 (3x .. 6x up), where the output
+    // pixels' weight sums alternate with the input's grid: every pixel
+    // whose own weights do not cancel, c = |sum w| / sum |w| >= kappa
+    // (computed here from the grid, exactly), is still pbrt's bit for bit.
     std::vector<std::string> filters(std::begin(kFilters), std::end(kFilters));
     for (const char* o : {"oiio:catmull-rom", "oiio:lanczos3", "oiio:sinc", "oiio:mitchell"})
         filters.push_back(o);
+    const double kappa = FilmParams().kappa;
+    int64_t strong = 0;
     for (const auto& name : filters)
-        for (int sw : {96, 48, 36, 32, 24, 16, 12}) {
+        for (int sw : {96, 48, 36, 32, 24, 16, 12, 8, 6, 5, 4}) {
             const int sh = sw * 3 / 4;
             OIIO::ImageBuf src = make_image(sw, sh, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
             auto f = make(name);
@@ -552,6 +558,8 @@ TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
             for (int m = 0; m < 2; ++m) {
                 FilmParams p;
                 p.xres = 24, p.yres = 18;
+                if (sw < 12)
+                    p.table = 0;  // exact weights, as the test computes c
                 p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
                 Film film;
                 std::string err;
@@ -559,9 +567,35 @@ TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
                 film.add_image(src, 2);
                 out[m] = film.image({"R", "G", "B"}, nullptr, m ? nullptr : &treated);
             }
-            EXPECT_EQ(treated, 0) << name << " from " << sw;
-            expect_same_pixels(out[0], out[1]);
+            if (sw >= 12) {
+                EXPECT_EQ(treated, 0) << name << " from " << sw;
+                expect_same_pixels(out[0], out[1]);
+                continue;
+            }
+            // 1-D conditioning of output index X over n input pixels of step s.
+            auto cond = [&](int X, int n, double s, bool xaxis) {
+                double sum = 0, sabs = 0;
+                for (int i = 0; i < n; ++i) {
+                    const double d = X - ((i + 0.5) * s - 0.5);
+                    if (std::abs(d) > (xaxis ? f->xwidth() : f->ywidth()))
+                        continue;
+                    const double w1 = xaxis ? f->fx(d) : f->fy(d);
+                    sum += w1, sabs += std::abs(w1);
+                }
+                return sabs > 0 ? std::abs(sum) / sabs : 0.0;
+            };
+            for (int y = 0; y < 18; ++y)
+                for (int x = 0; x < 24; ++x) {
+                    const double c = cond(x, sw, 24.0 / sw, true) * cond(y, sh, 18.0 / sh, false);
+                    if (c < kappa + 1e-6)
+                        continue;
+                    ++strong;
+                    for (int ch = 0; ch < 3; ++ch)
+                        ASSERT_EQ(px(out[0], x, y, ch), px(out[1], x, y, ch))
+                            << name << " from " << sw << " at " << x << "," << y << " c " << c;
+                }
         }
+    EXPECT_GT(strong, 1000);
 }
 
 TEST(FilmStable, IsContinuousAsASampleMoves)

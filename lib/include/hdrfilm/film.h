@@ -185,6 +185,10 @@ private:
     std::unique_ptr<float[]> m_sorted;
     size_t m_sorted_size = 0;
     void release_batch();
+    // The grid of add_image's samples, where it is the film's only input
+    // (w > 0; 0: none yet; -1: samples too): make_image's image-mode test.
+    int m_grid_w = 0, m_grid_h = 0;
+    double m_grid_sx = 0, m_grid_sy = 0;
 };
 
 /// Parses --crop's "X0,X1,Y0,Y1" (NDC, 0 <= X0 < X1 <= 1, likewise Y)

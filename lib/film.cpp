@@ -22,6 +22,20 @@ namespace hdrfilm {
 
 using namespace OIIO;
 
+// The median of 9 values (reordered): A. W. Paeth's median-of-9 exchange
+// network (Graphics Gems, 1990, "Median finding on a 3 x 3 grid"), each
+// exchange a min and a max, so that it runs without branches.
+static inline double median9(double* p)
+{
+    auto x = [p](int a, int b) {
+        const double lo = std::min(p[a], p[b]), hi = std::max(p[a], p[b]);
+        p[a] = lo, p[b] = hi;
+    };
+    x(1, 2), x(4, 5), x(7, 8), x(0, 1), x(3, 4), x(6, 7), x(1, 2), x(4, 5), x(7, 8);
+    x(0, 3), x(5, 8), x(4, 7), x(3, 6), x(1, 4), x(2, 5), x(4, 7), x(4, 2), x(6, 4), x(4, 2);
+    return p[4];
+}
+
 bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::string& err)
 {
     if (p.xres < 1 || p.yres < 1 || nch < 1 || nch > 16) {
@@ -584,7 +598,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         const double eps = kappa * kaw / ks;
         if (!(eps > 0) || kw == 0)
             return 0.0;
-        double ys[25], sorted[25];
+        double ys[25], sorted[25] = {};
         for (int q = 0; q < n; ++q) {
             const double w = nb[q].px[nch];
             double y = 0;
@@ -593,32 +607,32 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                     y += nb[q].px[c];
             sorted[q] = ys[q] = y * w / std::max(w * w, eps * eps);
         }
-        // The median (the mean of the middle two for an even count).
-        std::nth_element(sorted, sorted + n / 2, sorted + n);
-        double m = sorted[n / 2];
-        if (n % 2 == 0)
-            m = 0.5 * (m + *std::max_element(sorted, sorted + n / 2));
+        // The median (the mean of the middle two for an even count): of 9 by
+        // a sorting network, without branches; of fewer (at the film's
+        // edges) or 25 (the 5 x 5 level, rare) by insertion sort.
+        // std::nth_element's introselect cost more than the rest of the
+        // estimate.
+        auto median = [n](double* v) {
+            if (n == 9)  // the interior: Paeth's 19-exchange network
+                return median9(v);
+            for (int i = 1; i < n; ++i)
+                for (int j = i; j > 0 && v[j] < v[j - 1]; --j)
+                    std::swap(v[j], v[j - 1]);
+            return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+        };
+        const double m = median(sorted);
         // The scale: |m| and the median absolute deviation about it (so that
         // rho's band does not shrink to nothing where m passes 0).
         for (int q = 0; q < n; ++q)
             sorted[q] = std::abs(ys[q] - m);
-        std::nth_element(sorted, sorted + n / 2, sorted + n);
-        double mad = sorted[n / 2];
-        if (n % 2 == 0)
-            mad = 0.5 * (mad + *std::max_element(sorted, sorted + n / 2));
-        const double am = std::abs(m) + mad;
-        double sw = 0, acc[16] = {0};
-        std::vector<double> accv;
-        double* a = acc;
-        if (nch > 16) {
-            accv.assign(size_t(nch), 0.0);
-            a = accv.data();
-        }
+        const double am = std::abs(m) + median(sorted);
+        double sw = 0, a[16] = {0};  // nch <= 16 (init)
+        const double inv = am > 0 ? 8 / am : 0;
         for (int q = 0; q < n; ++q) {
             const double d = std::abs(ys[q] - m);
             double rho;
-            if (am > 0) {
-                const double u = std::clamp((0.25 * am - d) / (0.125 * am), 0.0, 1.0);
+            if (am > 0) {  // (s / 4 - d) / (s / 8)
+                const double u = std::clamp(2 - d * inv, 0.0, 1.0);
                 rho = u * u * (3 - 2 * u);
             } else {
                 rho = d == 0 ? 1.0 : 0.0;

@@ -38,7 +38,7 @@ int main(int argc, const char** argv)
     ap.arg("--keep-negative", &film_p.keep_negative).help("Keep negative pixels (pbrt clamps them to 0)");
     ap.arg("--straight-alpha", &film_p.straight_alpha).help("Do not premultiply by alpha (pbrt does)");
     tool.choice_arg("--normalize", "MODE", &film_p.normalize, kNormalizeModes)
-        .help("stable (default): where negative lobes cancel (sum w below 0.3 of its 3x3 neighbourhood's), blend towards the neighbourhood's sums; pbrt: plain sum w L / sum w");
+        .help("stable (default): where negative lobes cancel (sum w below 0.3 of its 3x3 neighbourhood's), blend towards its neighbourhood's robust estimate; pbrt: plain sum w L / sum w");
     tool.num_arg("--write-every", "N", &every, 1, 9.2e18).help("Stream: rewrite OUTPUT every N samples (a file)");
     ap.arg("--to %s:COLORSPACE", &to).help("Convert the result, e.g. to CIE-XYZ-D65 (pbrt's XYZ output)");
     tool.list_values("--filter", Filter::names());

@@ -15,6 +15,7 @@
 // edge even gaussian is off its converged value by more than 50 % at 1 spp:
 // which side the few samples fall on decides).
 //   bench_lowspp kappa                   where kappa puts the line (treated pixels, errors)
+//   bench_lowspp imagetime               image() at 4096 x 2048, 1 spp: stable against pbrt
 //   bench_lowspp upsample                image mode beyond 2x up: treated pixels, pbrt's and stable's errors
 //   bench_lowspp stream SCENE SPP random|jittered FILTER [SEED] > stream
 //   bench_lowspp error SCENE FILTER IMAGE   median, 99.9th pct, max relative error, pixels > 0.5
@@ -23,6 +24,7 @@
 #include <OpenImageIO/imagebuf.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -284,6 +286,43 @@ static int upsample_table()
     return 0;
 }
 
+// The film's image() alone at 4096 x 2048, 1 random sample a pixel (the
+// values of gen_samples), mitchell, table 16, 2 threads: stable and pbrt,
+// best of 5 -- what stable adds to making the image where it treats most.
+static int imagetime()
+{
+    const int w = 4096, h = 2048;
+    auto f = make_filter("mitchell");
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0, 1);
+    std::vector<float> rec;
+    const size_t n = size_t(w) * h;
+    rec.reserve(n * 5);
+    for (size_t i = 0; i < n; ++i) {
+        const float x = u(rng) * w, y = u(rng) * h;
+        rec.insert(rec.end(), {x, y, 1 + std::sin(x * 0.05f) * std::cos(y * 0.03f),
+                               1 + std::sin(x * 0.11f + y * 0.07f), u(rng) * 0.1f + 0.5f});
+    }
+    for (Normalize norm : {Normalize::Pbrt, Normalize::Stable}) {
+        FilmParams p;
+        p.xres = w, p.yres = h, p.normalize = norm;
+        Film film;
+        std::string err;
+        film.init(p, *f, 3, -1, err);
+        film.add_samples(rec.data(), n, 2);
+        double best = 1e30;
+        int64_t treated = 0;
+        for (int r = 0; r < 5; ++r) {
+            const auto t0 = std::chrono::steady_clock::now();
+            OIIO::ImageBuf img = film.image({"R", "G", "B"}, nullptr, &treated, 2);
+            best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::printf("image() %dx%d, 1 spp, %-6s best of 5: %6.1f ms, %lld pixels treated\n", w, h,
+                    norm == Normalize::Pbrt ? "pbrt" : "stable", best * 1e3, (long long)treated);
+    }
+    return 0;
+}
+
 int main(int argc, char** argv)
 {
     const std::string cmd = argc > 1 ? argv[1] : "";
@@ -291,6 +330,8 @@ int main(int argc, char** argv)
         return kappa_table();
     if (cmd == "upsample")
         return upsample_table();
+    if (cmd == "imagetime")
+        return imagetime();
     if (cmd == "stream" && argc >= 6) {
         auto f = make_filter(argv[5]);
         auto rec = samples(argv[2], std::atof(argv[3]), !std::strcmp(argv[4], "jittered"), *f,
@@ -312,7 +353,7 @@ int main(int argc, char** argv)
         std::printf("%.2g %.2g %.3g %lld\n", s.median, s.p999, s.max, (long long)s.over);
         return 0;
     }
-    std::fprintf(stderr, "usage: bench_lowspp kappa | upsample | stream SCENE SPP random|jittered FILTER [SEED] | "
+    std::fprintf(stderr, "usage: bench_lowspp kappa | upsample | imagetime | stream SCENE SPP random|jittered FILTER [SEED] | "
                          "error SCENE FILTER IMAGE\n");
     return 2;
 }

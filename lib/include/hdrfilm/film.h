@@ -111,8 +111,13 @@ public:
     /// the same way where the 3 x 3 sums collapse too.  r is about 1 where
     /// the samples are uniform and falls to 0 (or below) where the pixel's
     /// weights cancel.  Continuous in the samples; where r >= kappa the
-    /// pixel is computed as Normalize::Pbrt computes it, bit for bit.  The
-    /// accumulation is pbrt's, unchanged (nch + 1 floats a pixel).
+    /// pixel is computed as Normalize::Pbrt computes it, bit for bit.  Where
+    /// add_image() was the film's only input, each pixel's own conditioning
+    /// c = |sum w| / sum |w| is known from the input's grid, and t is
+    /// multiplied by smoothstep((kappa - c) / (kappa / 2)): a pixel whose
+    /// weights do not cancel keeps pbrt's division at any resampling
+    /// factor.  The accumulation is pbrt's, unchanged (nch + 1 floats a
+    /// pixel).
     /// Rows are converted by `nthreads` threads (0: all), block by block;
     /// the image is the same for any count.
     OIIO::ImageBuf image(const std::vector<std::string>& names, int64_t* zero_weight = nullptr,

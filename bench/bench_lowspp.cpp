@@ -15,6 +15,7 @@
 // edge even gaussian is off its converged value by more than 50 % at 1 spp:
 // which side the few samples fall on decides).
 //   bench_lowspp kappa                   where kappa puts the line (treated pixels, errors)
+//   bench_lowspp conditioning SCENE FILTER STREAM IMAGE   pixels over 0.5, and how many with sum w < kappa sum |w|
 //   bench_lowspp imagetime               image() at 4096 x 2048, 1 spp: stable against pbrt
 //   bench_lowspp upsample                image mode beyond 2x up: treated pixels, pbrt's and stable's errors
 //   bench_lowspp stream SCENE SPP random|jittered FILTER [SEED] > stream
@@ -323,6 +324,58 @@ static int imagetime()
     return 0;
 }
 
+// Of the pixels of IMAGE (made from STREAM, a stream of this program) more
+// than 0.5 off, how many are ill-conditioned by the measure, sum w
+// below kappa sum |w| (computed here from the stream's records, exact
+// weights): the pixels a rule that leaves the others to pbrt can change.
+static int conditioning(const std::string& scene, const std::string& fname, const char* stream, const char* image)
+{
+    auto f = make_filter(fname);
+    FILE* in = std::fopen(stream, "rb");
+    if (!in) {
+        std::fprintf(stderr, "bench_lowspp: %s: cannot open\n", stream);
+        return 1;
+    }
+    char line[256];
+    while (std::fgets(line, sizeof line, in) && std::strcmp(line, "end\n") != 0) {
+    }
+    std::vector<float> rec(5);
+    std::vector<double> sw(size_t(W) * H, 0.0), sa(size_t(W) * H, 0.0);
+    while (std::fread(rec.data(), sizeof(float), 5, in) == 5) {
+        const double dx = rec[0] - 0.5, dy = rec[1] - 0.5;
+        for (int y = int(std::ceil(dy - f->ywidth())); y <= int(std::floor(dy + f->ywidth())); ++y)
+            for (int x = int(std::ceil(dx - f->xwidth())); x <= int(std::floor(dx + f->xwidth())); ++x) {
+                if (x < 0 || y < 0 || x >= W || y >= H)
+                    continue;
+                const double w = f->fx(x - dx) * f->fy(y - dy);
+                sw[size_t(y) * W + x] += w, sa[size_t(y) * W + x] += std::abs(w);
+            }
+    }
+    std::fclose(in);
+    OIIO::ImageBuf img(image);
+    if (!img.read(0, 0, true, OIIO::TypeFloat) || img.spec().width != W || img.spec().height != H) {
+        std::fprintf(stderr, "bench_lowspp: %s: not a %dx%d image\n", image, W, H);
+        return 1;
+    }
+    const float* px = static_cast<const float*>(img.localpixels());
+    const Reference ref = reference(scene, *f);
+    const double kappa = FilmParams().kappa;
+    int64_t over = 0, ill = 0;
+    for (size_t i = 0; i < ref.lo.size(); ++i) {
+        if (ref.lo[i] < 0)
+            continue;
+        const double v = px[i * img.nchannels()];
+        const double d = v < ref.lo[i] ? (ref.lo[i] - v) / ref.lo[i] : v > ref.hi[i] ? (v - ref.hi[i]) / ref.hi[i] : 0.0;
+        if (d > 0.5) {
+            ++over;
+            ill += !(sw[i] >= kappa * sa[i]);
+        }
+    }
+    std::printf("%lld pixels over 0.5, %lld of them with sum w < %g sum |w|\n", (long long)over, (long long)ill,
+                kappa);
+    return 0;
+}
+
 int main(int argc, char** argv)
 {
     const std::string cmd = argc > 1 ? argv[1] : "";
@@ -332,6 +385,8 @@ int main(int argc, char** argv)
         return upsample_table();
     if (cmd == "imagetime")
         return imagetime();
+    if (cmd == "conditioning" && argc == 6)
+        return conditioning(argv[2], argv[3], argv[4], argv[5]);
     if (cmd == "stream" && argc >= 6) {
         auto f = make_filter(argv[5]);
         auto rec = samples(argv[2], std::atof(argv[3]), !std::strcmp(argv[4], "jittered"), *f,
@@ -353,7 +408,7 @@ int main(int argc, char** argv)
         std::printf("%.2g %.2g %.3g %lld\n", s.median, s.p999, s.max, (long long)s.over);
         return 0;
     }
-    std::fprintf(stderr, "usage: bench_lowspp kappa | upsample | imagetime | stream SCENE SPP random|jittered FILTER [SEED] | "
+    std::fprintf(stderr, "usage: bench_lowspp kappa | upsample | imagetime | conditioning SCENE FILTER STREAM IMAGE | stream SCENE SPP random|jittered FILTER [SEED] | "
                          "error SCENE FILTER IMAGE\n");
     return 2;
 }

@@ -409,6 +409,7 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
     else
         m_grid_w = -1;
     int nb = bands(nthreads);
+    std::atomic<bool> nonfinite{false};  // a pixel add_band skips: not the whole grid
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
         const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
         // Input rows j whose footprint can reach [yb0, yb1): sample y is
@@ -423,10 +424,18 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
                 std::copy(px, px + m_nch, r + 2);
             }
+            if (m_stable && !nonfinite)
+                for (size_t k = 0; k < size_t(w) * m_nch; ++k)
+                    if (!std::isfinite(pixels[size_t(j) * w * m_nch + k])) {
+                        nonfinite = true;
+                        break;
+                    }
             add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true);
         }
     }, coarse(nb));
     m_samples += int64_t(w) * h;
+    if (nonfinite)
+        m_grid_w = -1;
 }
 
 void Film::add_image(const ImageBuf& src, int nthreads)
@@ -563,7 +572,11 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     //     neighbour's value S_q / W_q, pulled to 0 as its own weights
     //     cancel: bounded and continuous), m = the median of the y_q;
     //   rho_q = 1 for |y_q - m| <= s / 8, 0 for |y_q - m| >= s / 4, smooth
-    //     between, with s = |m| + the median of |y_q - m|: a neighbour
+    //     between, with s = |m| + the median of |y_q - m| + tau, tau =
+    //     10^-3 of the film's mean value (sum |colour S| / sum |W| over the
+    //     film: without a floor the band shrinks to nothing where most
+    //     neighbours are exactly black, and a lit sample entering one's
+    //     footprint would drop it at once): a neighbour
     //     across an edge, or one whose footprint holds a light the pixel's
     //     does not, is left out (the band chosen by measurement: at s / 2
     //     .. s a 10^4 sun's faint tail, +20 .. +90 % in the neighbours
@@ -573,7 +586,35 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     //     it is the film with the filter k * f exactly.
     // Returns A = (sum k rho W) / (sum k W), the part of the neighbourhood's
     // weight kept; out is set only where A > 0.
-    const int alpha = m_alpha;
+    // The key's channels: the colour ones (neither alpha nor data), or every
+    // channel where there are none.
+    std::vector<char> key(size_t(nch), 0);
+    for (int c = 0; c < nch; ++c)
+        key[size_t(c)] = c != m_alpha && !m_data[size_t(c)];
+    if (std::find(key.begin(), key.end(), 1) == key.end())
+        std::fill(key.begin(), key.end(), 1);
+    // tau, the band's floor: over the whole film, once (its rows in
+    // parallel; only where some pixel may be treated).
+    double tau = 0;
+    if (m_stable) {
+        std::vector<double> vs(size_t(ny), 0.0), ws(size_t(ny), 0.0);
+        parallel_for(int64_t(0), int64_t(ny), [&](int64_t y) {
+            const float* px = acc_row(int(y));
+            double v = 0, w = 0;
+            for (int x = 0; x < nx; ++x, px += ps) {
+                double sum = 0;
+                for (int c = 0; c < nch; ++c)
+                    if (key[size_t(c)])
+                        sum += px[c];
+                v += std::abs(sum), w += std::abs(px[nch]);
+            }
+            vs[size_t(y)] = v, ws[size_t(y)] = w;
+        }, coarse(nthreads));
+        double v = 0, w = 0;
+        for (int y = 0; y < ny; ++y)
+            v += vs[size_t(y)], w += ws[size_t(y)];
+        tau = w > 0 ? 1e-3 * v / w : 0.0;
+    }
     auto robust = [&](const float* const* rows, int R, int x, double* out) {
         static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
         const double* k = k1[R - 1];
@@ -603,7 +644,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             const double w = nb[q].px[nch];
             double y = 0;
             for (int c = 0; c < nch; ++c)
-                if (c != alpha || nch == 1)
+                if (key[size_t(c)])
                     y += nb[q].px[c];
             sorted[q] = ys[q] = y * w / std::max(w * w, eps * eps);
         }
@@ -625,7 +666,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         // rho's band does not shrink to nothing where m passes 0).
         for (int q = 0; q < n; ++q)
             sorted[q] = std::abs(ys[q] - m);
-        const double am = std::abs(m) + median(sorted);
+        const double am = std::abs(m) + median(sorted) + tau;
         double sw = 0, a[16] = {0};  // nch <= 16 (init)
         const double inv = am > 0 ? 8 / am : 0;
         for (int q = 0; q < n; ++q) {
@@ -645,9 +686,10 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 a[c] += om * nb[q].px[c];
         }
         const double A = sw / kw;
-        if (A > 0)
-            for (int c = 0; c < nch; ++c)
-                out[c] = a[c] / sw;
+        if (!(A > 0))
+            return 0.0;  // (NaN too: sums past float's range)
+        for (int c = 0; c < nch; ++c)
+            out[c] = a[c] / sw;
         return A;
     };
     // How far Q moves from the 3 x 3 estimate to the 5 x 5 one for the

@@ -388,8 +388,8 @@ std::vector<float> jittered(int k, int w, int h, double r, unsigned seed)
 // r = W / Wn1, r1 = Wn1 / Wn2; t = smoothstep((kappa - r) / (kappa / 2)), t1
 // likewise of r1.  Each level i's estimate: eps = kappa (k_i * |W|) / (k_i * 1),
 // each neighbour's key y = (sum of its colour S) W / max(W^2, eps^2), m their
-// median, s = |m| + the median of |y - m|, rho = smoothstep((s / 4 - |y - m|)
-// / (s / 8)); R_i = (sum k rho S) / (sum k rho W), A_i = (sum k rho W) / (k_i * W);
+// median, s = |m| + the median of |y - m| + tau (tau = 10^-3 sum |sum S| / sum
+// |W| over the film), rho = smoothstep((s / 4 - |y - m|) / (s / 8)); R_i = (sum k rho S) / (sum k rho W), A_i = (sum k rho W) / (k_i * W);
 // T1 = 1 - (1 - t1) (1 - smooth(A_1)); L2 = (1 - smooth(A_2)) R_2 + smooth(A_2)
 // (k2 * S) / (k2 * W); Q = (1 - T1) R_1 + T1 L2; I = (1 - t) S / W + t Q.
 std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int w, int h, const Filter& f,
@@ -418,6 +418,14 @@ std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int
         const size_t n = v.size();
         return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
     };
+    double tv = 0, tw = 0;
+    for (size_t n = 0; n < den.size(); ++n) {
+        double sum = 0;
+        for (int c = 0; c < nch; ++c)
+            sum += num[n * nch + c];
+        tv += std::abs(sum), tw += std::abs(den[n]);
+    }
+    const double tau = 1e-3 * tv / tw;
     // Level R's robust estimate around (x, y) into q (its plain one into
     // plain), its A into A; sum k W and sum k into kw, ks.
     auto level = [&](int R, int x, int y, double& kw, double& ks, std::vector<double>& q,
@@ -447,7 +455,7 @@ std::vector<double> stable_reference(const std::vector<float>& rec, int nch, int
         std::vector<double> dev;
         for (double yv : ys)
             dev.push_back(std::abs(yv - m));
-        const double sc = std::abs(m) + median(dev);
+        const double sc = std::abs(m) + median(dev) + tau;
         double rw = 0;
         std::vector<double> rs(size_t(nch), 0.0);
         plain.assign(size_t(nch), 0.0);
@@ -542,60 +550,99 @@ TEST(FilmStable, ImageModeIsPbrtBitForBitForEveryFilter)
     // pixel treated.  Then 8 x 6 .. 4 x 3 (3x .. 6x up), where the output
     // pixels' weight sums alternate with the input's grid: every pixel
     // whose own weights do not cancel, c = |sum w| / sum |w| >= kappa
-    // (computed here from the grid, exactly), is still pbrt's bit for bit.
+    // (computed here from the grid with the film's weights: exact, or the
+    // table's, entry i of N holding f((i + 0.5) width / N)), is still
+    // pbrt's bit for bit.
     std::vector<std::string> filters(std::begin(kFilters), std::end(kFilters));
     for (const char* o : {"oiio:catmull-rom", "oiio:lanczos3", "oiio:sinc", "oiio:mitchell"})
         filters.push_back(o);
     const double kappa = FilmParams().kappa;
     int64_t strong = 0;
     for (const auto& name : filters)
-        for (int sw : {96, 48, 36, 32, 24, 16, 12, 8, 6, 5, 4}) {
-            const int sh = sw * 3 / 4;
-            OIIO::ImageBuf src = make_image(sw, sh, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
-            auto f = make(name);
-            OIIO::ImageBuf out[2];
-            int64_t treated = -1;
-            for (int m = 0; m < 2; ++m) {
-                FilmParams p;
-                p.xres = 24, p.yres = 18;
-                if (sw < 12)
-                    p.table = 0;  // exact weights, as the test computes c
-                p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
-                Film film;
-                std::string err;
-                ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
-                film.add_image(src, 2);
-                out[m] = film.image({"R", "G", "B"}, nullptr, m ? nullptr : &treated);
-            }
-            if (sw >= 12) {
-                EXPECT_EQ(treated, 0) << name << " from " << sw;
-                expect_same_pixels(out[0], out[1]);
-                continue;
-            }
-            // 1-D conditioning of output index X over n input pixels of step s.
-            auto cond = [&](int X, int n, double s, bool xaxis) {
-                double sum = 0, sabs = 0;
-                for (int i = 0; i < n; ++i) {
-                    const double d = X - ((i + 0.5) * s - 0.5);
-                    if (std::abs(d) > (xaxis ? f->xwidth() : f->ywidth()))
-                        continue;
-                    const double w1 = xaxis ? f->fx(d) : f->fy(d);
-                    sum += w1, sabs += std::abs(w1);
+        for (int sw : {96, 48, 36, 32, 24, 16, 12, 8, 6, 5, 4})
+            for (int N : {16, 0}) {
+                if (sw >= 12 && N == 0)
+                    continue;
+                const int sh = sw * 3 / 4;
+                OIIO::ImageBuf src = make_image(sw, sh, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
+                auto f = make(name);
+                OIIO::ImageBuf out[2];
+                int64_t treated = -1;
+                for (int m = 0; m < 2; ++m) {
+                    FilmParams p;
+                    p.xres = 24, p.yres = 18, p.table = N;
+                    p.normalize = m ? Normalize::Pbrt : Normalize::Stable;
+                    Film film;
+                    std::string err;
+                    ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+                    film.add_image(src, 2);
+                    out[m] = film.image({"R", "G", "B"}, nullptr, m ? nullptr : &treated);
                 }
-                return sabs > 0 ? std::abs(sum) / sabs : 0.0;
-            };
-            for (int y = 0; y < 18; ++y)
-                for (int x = 0; x < 24; ++x) {
-                    const double c = cond(x, sw, 24.0 / sw, true) * cond(y, sh, 18.0 / sh, false);
-                    if (c < kappa + 1e-6)
-                        continue;
-                    ++strong;
-                    for (int ch = 0; ch < 3; ++ch)
-                        ASSERT_EQ(px(out[0], x, y, ch), px(out[1], x, y, ch))
-                            << name << " from " << sw << " at " << x << "," << y << " c " << c;
+                if (sw >= 12) {
+                    EXPECT_EQ(treated, 0) << name << " from " << sw;
+                    expect_same_pixels(out[0], out[1]);
+                    continue;
                 }
+                // 1-D conditioning of output index X over n input pixels of step s.
+                auto cond = [&](int X, int n, double s, bool xaxis) {
+                    const double width = xaxis ? f->xwidth() : f->ywidth();
+                    double sum = 0, sabs = 0;
+                    for (int i = 0; i < n; ++i) {
+                        const double d = X - ((i + 0.5) * s - 0.5);
+                        if (std::abs(d) > width)
+                            continue;
+                        const double e = N > 0 ? (std::min(int(std::abs(d) * N / width), N - 1) + 0.5) * width / N : d;
+                        const double w1 = xaxis ? f->fx(e) : f->fy(e);
+                        sum += w1, sabs += std::abs(w1);
+                    }
+                    return sabs > 0 ? std::abs(sum) / sabs : 0.0;
+                };
+                for (int y = 0; y < 18; ++y)
+                    for (int x = 0; x < 24; ++x) {
+                        const double c = cond(x, sw, 24.0 / sw, true) * cond(y, sh, 18.0 / sh, false);
+                        if (c < kappa + 1e-6)
+                            continue;
+                        ++strong;
+                        for (int ch = 0; ch < 3; ++ch)
+                            ASSERT_EQ(px(out[0], x, y, ch), px(out[1], x, y, ch))
+                                << name << " from " << sw << ", table " << N << " at " << x << "," << y << " c " << c;
+                    }
+            }
+    EXPECT_GT(strong, 2000);
+}
+
+TEST(FilmStable, ImageModeTestNeedsTheWholeGrid)
+{
+    // 6 x 6 to 24 x 24 with mitchell (4x up): every output pixel's own
+    // weights are of one sign, none treated, though their weight sums
+    // alternate with the grid.  The same image after a sample (outside
+    // the film), or with a NaN pixel (dropped), is not the grid alone:
+    // the neighbourhood test alone, which treats them.
+    auto f = make("mitchell");
+    OIIO::ImageBuf src = make_image(6, 6, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
+    auto treated_with = [&](int how) {
+        FilmParams p;
+        p.xres = 24, p.yres = 24;
+        Film film;
+        std::string err;
+        EXPECT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+        OIIO::ImageBuf in = src;
+        if (how == 1) {
+            const float rec[] = {-50.0f, -50.0f, 1.0f, 1.0f, 1.0f};
+            film.add_samples(rec, 1, 1);
         }
-    EXPECT_GT(strong, 1000);
+        if (how == 2) {
+            float nan = std::numeric_limits<float>::quiet_NaN();
+            in.setpixel(5, 5, &nan, 1);
+        }
+        film.add_image(in, 2);
+        int64_t treated = -1;
+        film.image({"R", "G", "B"}, nullptr, &treated);
+        return treated;
+    };
+    EXPECT_EQ(treated_with(0), 0);
+    EXPECT_GT(treated_with(1), 0);
+    EXPECT_GT(treated_with(2), 0);
 }
 
 TEST(FilmStable, IsContinuousAsASampleMoves)

@@ -22,6 +22,9 @@ namespace hdrfilm {
 
 using namespace OIIO;
 
+// The binomial kernels of radius 1 (1 2 1) and 2 (1 4 6 4 1), centred in 5.
+static constexpr double kBinomial[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
+
 // The median of 9 values (reordered): A. W. Paeth's median-of-9 exchange
 // network (Graphics Gems, 1990, "Median finding on a 3 x 3 grid"), each
 // exchange a min and a max, so that it runs without branches.
@@ -155,7 +158,7 @@ static inline int floor_within(double a, int lo, int hi)
 // pbrt's AddSample for a band of the film: each pixel of the footprint adds
 // w L per channel and w.
 template<int NCH>
-void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
+size_t Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     const int nch = NCH > 0 ? NCH : m_nch;
     // A pixel's sums: ps floats apart.
@@ -166,14 +169,17 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
     std::vector<float> wx(fx_max);
     std::vector<int> ifx(fx_max);
     const int xend = m_x0 + m_nx - 1, yend = m_y0 + m_ny - 1;
+    size_t skipped = 0;
     for (size_t s = 0; s < n; ++s, rec += stride) {
         const float sx = rec[0], sy = rec[1];
         if (validate) {  // add_samples validates its records while binning
             bool finite = std::isfinite(sx) && std::isfinite(sy);
             for (int c = 0; c < nch && finite; ++c)
                 finite = std::isfinite(rec[2 + c]);
-            if (!finite)
+            if (!finite) {
+                ++skipped;
                 continue;
+            }
         }
         // pbrt: dimage = image - 0.5; x0 = Ceil(d - w), x1 = Floor(d + w),
         // clipped to the film.
@@ -234,15 +240,16 @@ void Film::add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int y
             }
         }
     }
+    return skipped;
 }
 
-void Film::add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
+size_t Film::add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate)
 {
     // 3 and 4 channels unrolled; any count otherwise.
     switch (m_nch) {
-    case 3: add_band<3>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    case 4: add_band<4>(rec, n, xb0, xb1, yb0, yb1, validate); break;
-    default: add_band<0>(rec, n, xb0, xb1, yb0, yb1, validate); break;
+    case 3: return add_band<3>(rec, n, xb0, xb1, yb0, yb1, validate);
+    case 4: return add_band<4>(rec, n, xb0, xb1, yb0, yb1, validate);
+    default: return add_band<0>(rec, n, xb0, xb1, yb0, yb1, validate);
     }
 }
 
@@ -409,7 +416,7 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
     else
         m_grid_w = -1;
     int nb = bands(nthreads);
-    std::atomic<bool> nonfinite{false};  // a pixel add_band skips: not the whole grid
+    std::atomic<bool> nonfinite{false};  // a pixel add_band skipped: not the whole grid
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
         const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
         // Input rows j whose footprint can reach [yb0, yb1): sample y is
@@ -424,13 +431,8 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
                 std::copy(px, px + m_nch, r + 2);
             }
-            if (m_stable && !nonfinite)
-                for (size_t k = 0; k < size_t(w) * m_nch; ++k)
-                    if (!std::isfinite(pixels[size_t(j) * w * m_nch + k])) {
-                        nonfinite = true;
-                        break;
-                    }
-            add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true);
+            if (add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true) > 0)
+                nonfinite = true;
         }
     }, coarse(nb));
     m_samples += int64_t(w) * h;
@@ -537,27 +539,19 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             v += a[size_t(x + 1) * ps + nch];
         return v;
     };
-    // The binomial kernel of radius R (1: 1 2 1, 2: 1 4 6 4 1; a product of
-    // two along x and y) around pixel x of row y, over the pixels inside the
-    // film: sum k W into w, sum k into ks, and, with `sums`, sum k S per
-    // channel into sums.
-    auto neighbourhood = [&](const float* const* rows, int R, int x, double& w, double& ks, double* sums) {
-        static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
-        const double* k = k1[R - 1];
+    // The binomial kernel of radius R (kBinomial: a product of two along x
+    // and y) around pixel x of row y, over the pixels inside the film: sum
+    // k W into w, sum k into ks.
+    auto neighbourhood = [&](const float* const* rows, int R, int x, double& w, double& ks) {
+        const double* k = kBinomial[R - 1];
         w = 0, ks = 0;
-        if (sums)
-            std::fill(sums, sums + nch, 0.0);
         for (int j = -R; j <= R; ++j) {
             const float* row = rows[j + 2];
             if (!row)
                 continue;
             for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
-                const double kk = k[j + 2] * k[i - x + 2];
-                const float* n = row + size_t(i) * ps;
-                w += kk * n[nch], ks += kk;
-                if (sums)
-                    for (int c = 0; c < nch; ++c)
-                        sums[c] += kk * n[c];
+                w += k[j + 2] * k[i - x + 2] * row[size_t(i) * ps + nch];
+                ks += k[j + 2] * k[i - x + 2];
             }
         }
     };
@@ -585,7 +579,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     //     the same weights (one linear estimator); with rho = 1 everywhere
     //     it is the film with the filter k * f exactly.
     // Returns A = (sum k rho W) / (sum k W), the part of the neighbourhood's
-    // weight kept; out is set only where A > 0.
+    // weight kept; out is set only where A > 0.  Where A < kappa (the
+    // caller then blends towards them), `plain` is set to the plain
+    // estimate (k * S) / (k * W), from the same neighbours.
     // The key's channels: the colour ones (neither alpha nor data), or every
     // channel where there are none.
     std::vector<char> key(size_t(nch), 0);
@@ -615,9 +611,8 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             v += vs[size_t(y)], w += ws[size_t(y)];
         tau = w > 0 ? 1e-3 * v / w : 0.0;
     }
-    auto robust = [&](const float* const* rows, int R, int x, double* out) {
-        static constexpr double k1[2][5] = {{0, 1, 2, 1, 0}, {1, 4, 6, 4, 1}};
-        const double* k = k1[R - 1];
+    auto robust = [&](const float* const* rows, int R, int x, double* out, double* plain) {
+        const double* k = kBinomial[R - 1];
         struct N {
             const float* px;
             double k;
@@ -636,9 +631,21 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 ks += kk, kaw += kk * std::abs(double(p[nch])), kw += kk * p[nch];
             }
         }
+        // (k * S) / (k * W), in the neighbours' order.
+        auto set_plain = [&] {
+            for (int c = 0; c < nch; ++c) {
+                double a = 0;
+                for (int q = 0; q < n; ++q)
+                    a += nb[q].k * nb[q].px[c];
+                plain[c] = a / kw;
+            }
+        };
         const double eps = kappa * kaw / ks;
-        if (!(eps > 0) || kw == 0)
+        if (!(eps > 0) || kw == 0) {
+            if (kw != 0)
+                set_plain();
             return 0.0;
+        }
         double ys[25], sorted[25] = {};
         for (int q = 0; q < n; ++q) {
             const double w = nb[q].px[nch];
@@ -686,6 +693,8 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 a[c] += om * nb[q].px[c];
         }
         const double A = sw / kw;
+        if (!(A >= kappa))
+            set_plain();
         if (!(A > 0))
             return 0.0;  // (NaN too: sums past float's range)
         for (int c = 0; c < nch; ++c)
@@ -751,7 +760,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 const double tc = grid ? smooth(cx[size_t(x)] * cy[size_t(y)]) : 1.0;
                 if (r0 < kappa && tc > 0) {
                     double kw2, ks2;
-                    neighbourhood(rows, 2, x, kw2, ks2, nullptr);
+                    neighbourhood(rows, 2, x, kw2, ks2);
                     const double Wn2 = kw2 / ks2;
                     const bool ok2 = std::abs(Wn2) >= min_weight;
                     if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
@@ -765,17 +774,16 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                         // the plain (k * k * S) / (k * k * W) (A2): a light
                         // in a neighbour's footprint is carried in only where
                         // no agreeing estimate is left.
-                        const double A1 = t1_raw(ok1, ok2, Wn1, Wn2) < 1 ? robust(rows, 1, x, q.data()) : 0.0;
-                        const double t1 = 1 - (1 - t1_raw(ok1, ok2, Wn1, Wn2)) * (1 - smooth(A1));
+                        const double t1r = t1_raw(ok1, ok2, Wn1, Wn2);
+                        const double A1 = t1r < 1 ? robust(rows, 1, x, q.data(), q3.data()) : 0.0;
+                        const double t1 = 1 - (1 - t1r) * (1 - smooth(A1));
                         if (t1 > 0) {
-                            // Without 5 x 5 weight (ok1 alone), the plain 3 x 3 sums.
-                            const double s2 = ok2 ? smooth(robust(rows, 2, x, q2.data())) : 1.0;
-                            if (s2 > 0) {
-                                double kw, ks;
-                                neighbourhood(rows, ok2 ? 2 : 1, x, kw, ks, q3.data());
+                            // Without 5 x 5 weight (ok1 alone), the plain 3 x 3
+                            // sums (robust() left them in q3: A1 < kappa here).
+                            const double s2 = ok2 ? smooth(robust(rows, 2, x, q2.data(), q3.data())) : 1.0;
+                            if (s2 > 0)
                                 for (int c = 0; c < nch; ++c)
-                                    q2[size_t(c)] = (s2 < 1 ? (1 - s2) * q2[size_t(c)] : 0.0) + s2 * (q3[size_t(c)] / kw);
-                            }
+                                    q2[size_t(c)] = (s2 < 1 ? (1 - s2) * q2[size_t(c)] : 0.0) + s2 * q3[size_t(c)];
                             for (int c = 0; c < nch; ++c)
                                 q[size_t(c)] = (t1 < 1 ? (1 - t1) * q[size_t(c)] : 0.0) + t1 * q2[size_t(c)];
                         }

@@ -154,11 +154,11 @@ private:
     int bands(int nthreads) const;  // bands of rows, one per thread
     // Adds the records to columns [xb0, xb1) of rows [yb0, yb1), skipping
     // those that miss them; `validate`: skip NaN/Inf (add_samples drops and
-    // counts them while binning).  add_records picks add_band's instance
-    // for the channel count.
-    void add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
+    // counts them while binning), returning how many were.  add_records
+    // picks add_band's instance for the channel count.
+    size_t add_records(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
     template<int NCH>
-    void add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
+    size_t add_band(const float* rec, size_t n, int xb0, int xb1, int yb0, int yb1, bool validate);
     FilmParams m_p;
     const Filter* m_f = nullptr;
     int m_nch = 0, m_alpha = -1;

@@ -994,7 +994,14 @@ bool write_image(const ImageBuf& img, const std::string& path,
             std::vector<unsigned char> bytes;
             return encode_pfm(img, bytes, e) && write_all(fd, bytes.data(), bytes.size(), e);
         }
-        return encode_with_oiio(img, fmt, opt, tmp, nullptr, e);
+        // OIIO's writers open the temporary again by name.  Through the
+        // descriptor's /proc link they reopen the file mkstemp made, and a
+        // late open after a signal handler has removed the name makes no
+        // new file (by name, it made an empty temporary again, which the
+        // dying process left behind: cli_bad_input, SIGINT while writing).
+        char via[64];
+        std::snprintf(via, sizeof via, "/proc/self/fd/%d", fd);
+        return encode_with_oiio(img, fmt, opt, ::access(via, F_OK) == 0 ? std::string(via) : tmp, nullptr, e);
     }, err);
 }
 

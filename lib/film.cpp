@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <numeric>
 #include <thread>
 
 #include <sys/mman.h>
@@ -416,13 +417,21 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
     else
         m_grid_w = -1;
     int nb = bands(nthreads);
-    std::atomic<bool> nonfinite{false};  // a pixel add_band skipped: not the whole grid
+    // Input rows j whose footprint can reach band b's rows [yb0, yb1): sample
+    // y is (j + 0.5) sy, footprint within +-yw of y - 0.5.
+    auto rows = [&](int64_t b, int& yb0, int& yb1, int& j0, int& j1) {
+        yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
+        j0 = std::max(0, int(std::floor((yb0 + 0.5 - m_yw) / sy - 0.5)) - 1);
+        j1 = std::min(h - 1, int(std::ceil((yb1 - 0.5 + m_yw) / sy - 0.5)) + 1);
+    };
+    // Pixels add_band skipped (NaN/Inf), each counted by the first band that
+    // reads its row; any at all: not the whole grid.
+    std::vector<int64_t> skipped(size_t(nb), 0);
     parallel_for(int64_t(0), int64_t(nb), [&](int64_t b) {
-        const int yb0 = m_y0 + int(int64_t(m_ny) * b / nb), yb1 = m_y0 + int(int64_t(m_ny) * (b + 1) / nb);
-        // Input rows j whose footprint can reach [yb0, yb1): sample y is
-        // (j + 0.5) sy, footprint within +-yw of y - 0.5.
-        const int j0 = std::max(0, int(std::floor((yb0 + 0.5 - m_yw) / sy - 0.5)) - 1);
-        const int j1 = std::min(h - 1, int(std::ceil((yb1 - 0.5 + m_yw) / sy - 0.5)) + 1);
+        int yb0, yb1, j0, j1, q0, q1, qj0, prev = -1;  // prev: the band before's last row
+        rows(b, yb0, yb1, j0, j1);
+        if (b > 0)
+            rows(b - 1, q0, q1, qj0, prev);
         std::vector<float> row(size_t(w) * (m_nch + 2));
         for (int j = j0; j <= j1; ++j) {
             const float* px = pixels + size_t(j) * w * m_nch;
@@ -431,12 +440,15 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 r[0] = float((i + 0.5) * sx), r[1] = float((j + 0.5) * sy);
                 std::copy(px, px + m_nch, r + 2);
             }
-            if (add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true) > 0)
-                nonfinite = true;
+            const size_t bad = add_records(row.data(), size_t(w), m_x0, m_x0 + m_nx, yb0, yb1, true);
+            if (j > prev)
+                skipped[size_t(b)] += int64_t(bad);
         }
     }, coarse(nb));
     m_samples += int64_t(w) * h;
-    if (nonfinite)
+    const int64_t bad = std::accumulate(skipped.begin(), skipped.end(), int64_t(0));
+    m_nonfinite += bad;
+    if (bad > 0)
         m_grid_w = -1;
 }
 

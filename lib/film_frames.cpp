@@ -65,6 +65,7 @@ void FilmFrames::image_frame(Frame& fr)
     m_ff.film().add_image(fr.image, m_tool.threads());
     m_tool.mark(format("{} samples", m_ff.film().samples()));
     fr.image = result(&fr.image.spec(), true);
+    m_tool.mark("image");
 }
 
 // A sample stream's frame: its records added as they arrive, the film
@@ -85,6 +86,7 @@ void FilmFrames::sample_frame(Frame& fr, SampleReader& reader)
         m_tool.fail(in, err);
     m_tool.mark(format("{}{} samples", m_vlabel, m_ff.film().samples()));
     fr.image = result(nullptr, true);
+    m_tool.mark(m_vlabel + "image");
 }
 
 void FilmFrames::run()

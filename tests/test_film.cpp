@@ -645,6 +645,30 @@ TEST(FilmStable, ImageModeTestNeedsTheWholeGrid)
     EXPECT_GT(treated_with(2), 0);
 }
 
+TEST(Film, ImageModeCountsEachNonFinitePixelOnce)
+{
+    // Bands of output rows read the input rows that can reach them, so the
+    // rows near a band's edge are read by two bands: each NaN/Inf pixel is
+    // still counted once (the -v line's "NaN/Inf, skipped"), whatever the
+    // thread count, and the rest of the image is filtered.
+    auto f = make("mitchell");
+    OIIO::ImageBuf src = make_image(9, 12, 3, [](int x, int y, int c) { return 0.05f + hash01(x, y, c); });
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    const int bad[][2] = {{0, 0}, {4, 3}, {8, 5}, {2, 6}, {3, 6}, {7, 11}};
+    for (auto& b : bad)
+        src.setpixel(b[0], b[1], (b[1] % 2) ? &inf : &nan, 1);
+    for (int threads : {1, 2, 3, 5, 12}) {
+        FilmParams p;
+        p.xres = 27, p.yres = 36;
+        Film film;
+        std::string err;
+        ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+        film.add_image(src, threads);
+        EXPECT_EQ(film.nonfinite(), int64_t(std::size(bad))) << threads << " threads";
+        EXPECT_EQ(film.samples(), int64_t(9 * 12));
+    }
+}
+
 TEST(FilmStable, IsContinuousAsASampleMoves)
 {
     // A 5 x 5 film (exact mitchell), the pixel (2, 2) centred at (2.5, 2.5):

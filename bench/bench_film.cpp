@@ -123,13 +123,9 @@ int main(int argc, char** argv)
             std::sort(v.begin(), v.end());
             return v[v.size() / 2];
         };
-        FilmParams p;
-        std::printf("%-10s %12.1f %12.1f %12.3f %8.0f -> %.0f\n", name, n / median(tp) / 1e6,
-                    n / median(ts) / 1e6, median(ratio), [&] {
-                        FilmParams q = p;
-                        q.normalize = Normalize::Pbrt;
-                        return Film::bytes_per_pixel(q, *f, 3);
-                    }(), Film::bytes_per_pixel(p, *f, 3));
+        // (The film's bytes a pixel: pbrt's sums in both modes.)
+        std::printf("%-10s %12.1f %12.1f %12.3f %14.0f\n", name, n / median(tp) / 1e6,
+                    n / median(ts) / 1e6, median(ratio), Film::bytes_per_pixel(3));
     }
     std::printf("\ntable size against exact evaluation (mitchell; pixel error relative to the mean)\n");
     std::printf("%-8s %12s %12s %14s\n", "table", "max err", "RMS err", "2 threads M/s");

@@ -101,11 +101,6 @@ bool Film::has_negative_lobes(const Filter& f, int table)
     return false;
 }
 
-double Film::bytes_per_pixel(const FilmParams&, const Filter&, int nch)
-{
-    return 4.0 * (nch + 1);
-}
-
 // Gives the whole pages of [p, p + bytes) back to the system (their
 // contents read as 0 afterwards).  The tools keep the heap's freed memory
 // for the next frame (Tool::Tool: buffers up to 32 MiB come from the heap,
@@ -897,7 +892,7 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
     // weight, in float, whatever the normalisation), the image made from
     // it, a batch of records.
     const double px = double(xres) * yres, nch = double(channels.size());
-    if (!memory_allows(px * Film::bytes_per_pixel(m_p, *m_f, int(channels.size())) + px * 4 * nch
+    if (!memory_allows(px * Film::bytes_per_pixel(int(channels.size())) + px * 4 * nch
                            + 64.0 * (1 << 20),
                        Strutil::fmt::format("a {}x{} film of {} channels", xres, yres, channels.size()),
                        err))

@@ -803,16 +803,22 @@ TEST(FilmStable, TakeImageAndAnyThreadCountGiveTheSameImage)
     }
 }
 
-TEST(FilmStable, AccumulatesPbrtsSumsOnly)
+TEST(FilmStable, TreatsOnlyFiltersWithNegativeLobes)
 {
-    // The stable normalisation is made from pbrt's sums: the same film,
-    // nch + 1 floats a pixel, whatever the normalisation and filter.
-    FilmParams p;
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("box"), 3), 16);
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 16);
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("lanczos"), 4), 20);
-    p.normalize = Normalize::Pbrt;
-    EXPECT_EQ(Film::bytes_per_pixel(p, *make("mitchell"), 3), 16);
+    // The stable normalisation applies where the filter (as tabulated, or
+    // exactly) goes negative somewhere; a positive filter keeps pbrt's rule.
     EXPECT_TRUE(Film::has_negative_lobes(*make("sinc"), 16));
+    EXPECT_TRUE(Film::has_negative_lobes(*make("lanczos"), 0));
+    EXPECT_TRUE(Film::has_negative_lobes(*make("mitchell"), 16));
     EXPECT_FALSE(Film::has_negative_lobes(*make("triangle"), 0));
+    EXPECT_FALSE(Film::has_negative_lobes(*make("gaussian"), 16));
+    EXPECT_FALSE(Film::has_negative_lobes(*make("box"), 16));
+    // Mitchell-Netravali with B = 1, C = 0 is the cubic B-spline: positive.
+    FilterParams fp;
+    fp.name = "mitchell", fp.B = 1, fp.C = 0;
+    std::string err;
+    auto bspline = Filter::create(fp, err);
+    ASSERT_TRUE(bspline) << err;
+    EXPECT_FALSE(Film::has_negative_lobes(*bspline, 16));
+    EXPECT_FALSE(Film::has_negative_lobes(*bspline, 0));
 }

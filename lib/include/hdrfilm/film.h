@@ -138,7 +138,7 @@ public:
     bool stable() const { return m_stable; }
     /// Bytes per pixel of the accumulation: pbrt's sums, nch + 1 floats,
     /// whatever the normalisation and filter.
-    static double bytes_per_pixel(const FilmParams& p, const Filter& f, int nch);
+    static double bytes_per_pixel(int nch) { return 4.0 * (nch + 1); }
     /// Whether `f` (as tabulated by `table`, or exactly for 0) has negative values.
     static bool has_negative_lobes(const Filter& f, int table);
     /// The data channels (channels.h: neither colour nor alpha): filtered

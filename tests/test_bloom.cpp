@@ -573,10 +573,12 @@ TEST(Bloom, LongStripsMatchTheDefinition)
             const double bound = m == BloomMethod::FFT ? 1e-6 : 1e-3;
             EXPECT_LT(worst, bound) << w << "x" << h << " " << name_of(kBloomMethods, m)
                                     << " (used " << name_of(kBloomMethods, rep.used) << ")";
-            if (m == BloomMethod::Fast)
+            if (m == BloomMethod::Fast) {
                 EXPECT_GE(rep.factor, 2);
-            if (m != BloomMethod::Auto)
+            }
+            if (m != BloomMethod::Auto) {
                 EXPECT_EQ(rep.splatted, 2) << name_of(kBloomMethods, m);
+            }
         }
     }
 }

@@ -520,8 +520,9 @@ TEST(WriteOptions, ImpossibleCombinationsAreRefused)
     auto ok = [](const std::string& fmt, const std::string& type, const std::string& comp,
                  int quality = 0) {
         WriteOptions o;
-        if (!type.empty())
+        if (!type.empty()) {
             EXPECT_TRUE(parse_data_type(type, o.dtype, o.bits));
+        }
         o.compression = comp;
         o.quality = quality;
         std::string err;

@@ -247,9 +247,22 @@ for tool in $tools; do
             rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
             continue
         fi
-        kill -s "$1" "$pid"
+        # Alive when signalled (not yet a zombie: /proc's state, read
+        # without a fork just before the kill), a tool must die by the
+        # signal (or fail with one line), even if its write had ended.
+        alive=0
+        if read -r stat < "/proc/$pid/stat" 2>/dev/null; then
+            stat=${stat##*) }; [ "${stat%% *}" != Z ] && alive=1
+        fi
+        kill -s "$1" "$pid" 2>/dev/null || alive=0
         wait "$pid"
         rc=$?
+        if [ "$alive" = 1 ] && [ "$rc" -eq 0 ]; then
+            wrong=$((wrong + 1)); tried=$((tried + 1))
+            echo "FAIL: $tool, SIG$1 while writing: exit 0, the signal ignored" >&2
+            rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
+            continue
+        fi
         if [ -e "$out" ] && cmp -s "$out" "$T/whole.$x" && ! ls -A "$O" | grep -q '^\.'; then
             finished_first=$((finished_first + 1)); tried=$((tried + 1))
             rm -rf "${O:?}"/* 2>/dev/null

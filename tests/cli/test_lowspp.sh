@@ -133,8 +133,9 @@ inrange() {
 export -f inrange
 check "--write-every: the first image is written" first stable
 check "--write-every: its pixels within [0.05, 1.5] ($(inrange "$T/first.pfm"))" inrange "$T/first.pfm"
-first pbrt > /dev/null 2>&1
-check "--write-every: pbrt's first image is not ($(inrange "$T/first.pfm"))" bash -c "! inrange '$T/first.pfm'"
+check "--write-every: pbrt's first image is written too" first pbrt
+# (inrange exits 1 for a range outside the bounds, otherwise for a file it cannot read.)
+check "--write-every: pbrt's first image is not ($(inrange "$T/first.pfm"))" bash -c "inrange '$T/first.pfm' >/dev/null; [ \$? -eq 1 ]"
 
 expect_error 2 "^hdrfilter: --normalize: 'exact' is not stable or pbrt" "$T/o.exr" -- \
     hdrfilter --normalize exact "$T/m1.bin" -o "$T/o.exr"

@@ -104,7 +104,7 @@ oiiotool --colorconfig "$CG" "$T/green.exr" --ociodisplay:from=ACEScg "sRGB - Di
 hdrgamma --colorconfig "$CG" --colorspace ACEScg --display "sRGB - Display" --view "ACES 1.0 - SDR Video" \
     "$T/green.exr" -o "$T/green-h.exr"
 check "ACES SDR view: OCIO gives a negative red for ACEScg green" \
-    bash -c "oiiotool '$T/green-oiio.exr' --printstats 2>/dev/null | grep 'Stats Min' | awk '{ exit !(\$3 < -0.01) }'"
+    bash -c "oiiotool '$T/green-oiio.exr' --printstats 2>/dev/null | grep 'Stats Min' | awk '{ n++; neg = \$3 < -0.01 } END { exit !(n == 1 && neg) }'"
 check "ACES SDR view default: that red is 0, green and blue OCIO's" bash -c \
     "oiiotool '$T/green-oiio.exr' --clamp:min=0:max=1 -d float -o '$T/green-clamped.exr' 2>/dev/null \
      && idiff -q -fail 2e-4 -failpercent 0 '$T/green-h.exr' '$T/green-clamped.exr' >/dev/null"
@@ -121,8 +121,9 @@ check "defaults: the config's display and view (sRGB - Display, ACES 1.0 - SDR V
 check "untagged input is the config's scene_linear (ACEScg)" bash -c \
     "hdrgamma --colorconfig '$CG' '$IMG' -o '$T/d3.exr' && hdrgamma --colorconfig '$CG' --colorspace ACEScg \
      '$IMG' -o '$T/d4.exr' && idiff -q -a '$T/d3.exr' '$T/d4.exr' \
-     && hdrtonemap --colorconfig '$CG' '$IMG' | iinfo -v - 2>/dev/null | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"' \
-     || (hdrtonemap --colorconfig '$CG' '$IMG' -o '$T/tm.exr' && iinfo -v '$T/tm.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"')"
+     && hdrtonemap --colorconfig '$CG' '$IMG' -o '$T/tm.exr' && iinfo -v '$T/tm.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"'"
+check "an untagged input read as lin_rec709 is not (the check above can fail)" bash -c \
+    "hdrgamma --colorconfig '$CG' --colorspace lin_rec709 '$IMG' -o '$T/d5.exr' && ! idiff -q -a '$T/d3.exr' '$T/d5.exr' >/dev/null"
 check "a role names a colour space (--colorspace scene_linear, --to compositing_log)" bash -c \
     "hdrgamma --colorconfig '$CG' --colorspace scene_linear --to compositing_log '$IMG' -o '$T/r1.exr' \
      && hdrgamma --colorconfig '$CG' --colorspace ACEScg --to ACEScct '$IMG' -o '$T/r2.exr' && idiff -q -a '$T/r1.exr' '$T/r2.exr' \
@@ -172,7 +173,8 @@ check "the config is read once (strace)" bash -c \
     "! command -v strace >/dev/null || [ \$(strace -f -e trace=openat hdrgamma --colorconfig '$STUDIO' '$IMG' '$IMG' -o '$T/s.#.exr' 2>&1 \
        | grep -c 'studio-config-v1.0.0_aces-v1.3_ocio-v2.1.ocio\".*= [0-9]') -eq 1 ]"
 check "hdrdither does not load a config" bash -c \
-    "hdrgamma --colorconfig '$CG' '$IMG' | hdrdither -v --colorconfig '$T/none.ocio' 2>&1 >/dev/null | grep -vq 'colour config'"
+    "hdrgamma --colorconfig '$CG' '$IMG' | hdrdither -v --colorconfig '$T/none.ocio' 2> '$T/dv.txt' >/dev/null \
+     && grep -q '^hdrdither: dither ' '$T/dv.txt' && ! grep -q 'colour config' '$T/dv.txt'"
 
 # --- --colorconfig-info -------------------------------------------------------
 for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do

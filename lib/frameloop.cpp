@@ -103,7 +103,8 @@ struct ReadItem {
 
 struct InputFile {
     std::string path;
-    int number = 0;  // 0: from the image's hdrfilm:Frame, else the index
+    int number = 0;
+    bool numbered = false;  // else from the image's hdrfilm:Frame, else the index
 };
 
 double now_seconds()
@@ -113,50 +114,101 @@ double now_seconds()
 }
 
 /// The self-updating line on stderr: frame i of N, frames/s, time left.
+/// Drawn as frames are written, and by a ticker every half second, so that
+/// a run whose frame takes long (a render's sample stream, a large frame)
+/// shows its line after about 2 s and keeps it moving.
 class Progress {
 public:
+    ~Progress() { end(); }
     void init(const std::string& tool, bool forced, bool allowed, int total)
     {
+        end();
         m_tool = tool;
         m_forced = forced;
         m_allowed = forced || (allowed && isatty(2));
         m_total = total;
         m_start = now_seconds();
+        m_done = 0;
+        m_stop = false;
+        if (m_allowed)
+            m_ticker = std::thread([this] {
+                std::unique_lock<std::mutex> lock(m_mutex);
+                while (!m_cv.wait_for(lock, std::chrono::milliseconds(500), [this] { return m_stop; }))
+                    draw(false);
+            });
     }
     void frame_done(int done)
     {
         if (!m_allowed)
             return;
-        const double t = now_seconds(), elapsed = t - m_start;
-        // Shown for a run of several frames, or one that lasts; then at
-        // most about 8 times a second, and always for the last frame.
-        if (!m_forced && !(m_total > 1 || done > 1 || elapsed > 2))
-            return;
-        if (t - m_last < 0.125 && done != m_total)
-            return;
-        m_last = t;
-        const double fps = done / std::max(elapsed, 1e-9);
-        std::string line = format("{}: frame {}", m_tool, done);
-        if (m_total > 0)
-            line += format(" of {}", m_total);
-        line += format(", {:.2f} frames/s", fps);
-        if (m_total > 0 && done < m_total)
-            line += format(", {:.0f} s left", (m_total - done) / std::max(fps, 1e-9));
-        std::fprintf(stderr, "\r%s\033[K", line.c_str());
-        m_shown = true;
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_done = done;
+        draw(true);
     }
+    /// Prints `line` (and a newline) on stderr, above the progress line.
+    void say(const std::string& line)
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        if (m_shown)
+            std::fputs("\r\033[K", stderr);
+        m_shown = false;
+        std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    /// Ends the line (and the ticker).
     void end()
     {
+        if (m_ticker.joinable()) {
+            {
+                std::lock_guard<std::mutex> lock(m_mutex);
+                m_stop = true;
+            }
+            m_cv.notify_all();
+            m_ticker.join();
+        }
         if (m_shown)
             std::fputc('\n', stderr);
         m_shown = false;
     }
 
 private:
+    // (m_mutex held.)  `frame`: a frame has just been written.
+    void draw(bool frame)
+    {
+        const double t = now_seconds(), elapsed = t - m_start;
+        // Shown for a run of several frames, or one that lasts; then at
+        // most about 8 times a second, and always for the last frame.
+        if (!m_forced && !(m_total > 1 || m_done > 1 || elapsed > 2))
+            return;
+        if (frame && t - m_last < 0.125 && m_done != m_total)
+            return;
+        m_last = t;
+        std::string line;
+        if (m_done == 0) {  // the first frame still under way
+            line = format("{}: frame 1", m_tool);
+            if (m_total > 0)
+                line += format(" of {}", m_total);
+            line += format(", {:.0f} s", elapsed);
+        } else {
+            const double fps = m_done / std::max(elapsed, 1e-9);
+            line = format("{}: frame {}", m_tool, m_done);
+            if (m_total > 0)
+                line += format(" of {}", m_total);
+            line += format(", {:.2f} frames/s", fps);
+            if (m_total > 0 && m_done < m_total)
+                line += format(", {:.0f} s left", (m_total - m_done) / std::max(fps, 1e-9));
+        }
+        std::fprintf(stderr, "\r%s\033[K", line.c_str());
+        std::fflush(stderr);
+        m_shown = true;
+    }
+
     std::string m_tool;
-    bool m_forced = false, m_allowed = false, m_shown = false;
-    int m_total = 0;
+    bool m_forced = false, m_allowed = false, m_shown = false, m_stop = false;
+    int m_total = 0, m_done = 0;
     double m_start = 0, m_last = 0;
+    std::mutex m_mutex;
+    std::condition_variable m_cv;
+    std::thread m_ticker;
 };
 
 }  // namespace
@@ -257,17 +309,21 @@ private:
             ++index;
             const double t0 = now_seconds();
             ReadItem it;
-            std::string err;
-            if (!read_image(in.path, it.frame.image, err, read_options())) {
+            std::string err, warning;
+            ReadOptions ro = read_options();
+            ro.warning = &warning;
+            if (!read_image(in.path, it.frame.image, err, ro)) {
                 give_error(in.path, err);
                 break;
             }
+            if (!warning.empty())
+                tool.warn(in.path + ": " + warning);
             stage("read " + in.path, now_seconds() - t0);
             it.frame.index = index;
             const bool tagged = it.frame.image.spec().find_attribute(kFrameAttr) != nullptr;
-            it.frame.number = in.number ? in.number
-                                        : it.frame.image.spec().get_int_attribute(kFrameAttr, index);
-            it.frame.numbered = in.number != 0 || tagged || files.size() > 1;
+            it.frame.number = in.numbered ? in.number
+                                          : it.frame.image.spec().get_int_attribute(kFrameAttr, index);
+            it.frame.numbered = in.numbered || tagged || files.size() > 1;
             it.frame.label = in.path;
             give(std::move(it));
         }
@@ -358,6 +414,11 @@ private:
     bool m_pfm_warned = false;
 };
 
+void loop_warn(FrameLoop* loop, const std::string& line)
+{
+    loop->progress.say(line);
+}
+
 void loop_exit(FrameLoop* loop, const std::string& message, int code)
 {
     // Every frame before this one is written whole (the writer finishes
@@ -384,20 +445,6 @@ std::string several_frames(const std::string& output, int n = 0)
                                 n ? Strutil::fmt::format("{} frames", n) : "several frames", output);
 }
 
-bool readable_file(const std::string& path, std::string& err)
-{
-    struct stat st;
-    if (::stat(path.c_str(), &st) != 0) {
-        err = errno == ENOENT ? "no such file" : std::strerror(errno);
-        return false;
-    }
-    if (::access(path.c_str(), R_OK) != 0) {
-        err = std::strerror(errno);
-        return false;
-    }
-    return true;
-}
-
 }  // namespace
 
 bool Tool::output_is_pattern() const { return m_output != "-" && has_frame_pattern(m_output); }
@@ -415,13 +462,18 @@ void Tool::set_output(Frame& f, const WriteOptions& opt) const
 }
 
 
+void Tool::own_loop()
+{
+    if (m_loop)
+        return;
+    m_own_loop = new FrameLoop(*this);
+    m_loop = m_own_loop;
+    m_loop->progress.init(m_name, m_progress, !m_no_progress && !m_verbose, 0);
+}
+
 void Tool::emit(Frame f, const WriteOptions& opt)
 {
-    if (!m_loop) {
-        m_own_loop = new FrameLoop(*this);
-        m_loop = m_own_loop;
-        m_loop->progress.init(m_name, m_progress, !m_no_progress && !m_verbose, 0);
-    }
+    own_loop();
     set_output(f, opt);
     if (f.label.empty())
         f.label = m_input;
@@ -445,6 +497,7 @@ int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
                    const WriteOptions& opt)
 {
     const bool one_file = m_output != "-" && !output_is_pattern();
+    own_loop();  // the progress line's clock starts with the first frame's making
     int n = 0;
     for (bool more = true; more; ++n) {
         Frame f;
@@ -499,10 +552,13 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         if (!expand_names(m_inputs, m_frames, named, bad, err))
             fail(bad, err);
         for (const auto& f : named)
-            files.push_back({f.path, f.number});
+            files.push_back({f.path, f.number, f.numbered});
         for (size_t i = 0; i < files.size(); ++i) {
-            std::string err;
-            if (!readable_file(files[i].path, err))
+            // Whether it opens, and what its header says, for every frame
+            // (its pixels are read when its turn comes: a frame found
+            // damaged then ends the run as in a stream).
+            std::string err, fmt;
+            if (!check_image_file(files[i].path, fmt, err))
                 fail(files[i].path, files.size() > 1
                                         ? Strutil::fmt::format("{} (frame {} of {})", err, i + 1, files.size())
                                         : err);

@@ -1,5 +1,6 @@
 // Image I/O through files and pipes.  See imageio.h.
 #include "hdrfilm/imageio.h"
+#include "hdrfilm/framestream.h"
 #include "hdrfilm/inputcheck.h"
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
@@ -616,22 +617,8 @@ bool read_image_from_memory(const std::vector<unsigned char>& bytes,
     return decode(proxy, bytes.data(), bytes.size(), dst, err, opt, true);
 }
 
-bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
-                const ReadOptions& opt)
+bool check_image_file(const std::string& path, std::string& fmt, std::string& err)
 {
-    if (path == "-") {
-        if (isatty(0)) {
-            err = "no input: standard input is a terminal "
-                  "(give a file name, or pipe an image in)";
-            return false;
-        }
-        if (!read_image_from_fd(0, "", dst, err, opt)) {
-            if (err == "empty input")
-                err = "empty input (nothing on standard input)";
-            return false;
-        }
-        return true;
-    }
     struct stat st;
     if (::stat(path.c_str(), &st) != 0) {
         err = errno == ENOENT ? "no such file" : strerror(errno);
@@ -655,26 +642,65 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
         err = strerror(errno);
         return false;
     }
-    std::string fmt = detect_format(head, got);
+    fmt = detect_format(head, got);
     if (fmt.empty()) {
         err = "not an image (unrecognised data: expected OpenEXR, Radiance HDR, "
               "PFM, TIFF, PNG, JPEG, PNM or DPX)";
         return false;
     }
-    {
-        // check_extent() knows which formats it checks (others pass).
-        Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
-        if (!check_extent(fmt, file, err))
+    // check_extent() knows which formats it checks (others pass).
+    Filesystem::IOFile file(path, Filesystem::IOProxy::Read);
+    return check_extent(fmt, file, err);
+}
+
+bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
+                const ReadOptions& opt)
+{
+    if (path == "-") {
+        if (isatty(0)) {
+            err = "no input: standard input is a terminal "
+                  "(give a file name, or pipe an image in)";
             return false;
+        }
+        if (!read_image_from_fd(0, "", dst, err, opt)) {
+            if (err == "empty input")
+                err = "empty input (nothing on standard input)";
+            return false;
+        }
+        return true;
+    }
+    std::string fmt;
+    if (!check_image_file(path, fmt, err))
+        return false;
+    if (fmt == "pfm") {
+        // As a stream's frame (framestream.h): its header checked, and a
+        // file cut short said to be so, with the bytes it holds.
+        const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (fd < 0) {
+            err = strerror(errno);
+            return false;
+        }
+        FrameReader reader(fd, "", opt);
+        FrameBytes bytes;
+        const int r = reader.next(bytes, err);
+        ::close(fd);
+        const std::string first = "frame 1 (byte 0): ";
+        if (r < 0 && err.compare(0, first.size(), first) == 0)
+            err = err.substr(first.size());
+        return r > 0 && read_image_from_memory(bytes.bytes, dst, err, opt);
     }
     LibpngStderr quiet(fmt == "png");
     auto in = open_input(fmt, path, nullptr, err);
     if (!in)
         return false;
+    const int parts = in->spec().get_int_attribute("oiio:subimages", 1);
+    if (parts > 1 && opt.warning)
+        *opt.warning = Strutil::fmt::format("{} parts (subimages): only the first is read", parts);
     // ZIP-compressed OpenEXR: the whole file for exr::decode_zip (it
     // reads the chunks from memory; a short read leaves it to OIIO).
     std::vector<unsigned char> bytes;
-    if (zip_exr(*in, fmt) && S_ISREG(st.st_mode)) {
+    struct stat st;
+    if (zip_exr(*in, fmt) && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
         if (FILE* f = fopen(path.c_str(), "rb")) {
             bytes.resize(size_t(st.st_size));
             if (fread(bytes.data(), 1, bytes.size(), f) != bytes.size())
@@ -1005,9 +1031,7 @@ bool write_image(const ImageBuf& img, const std::string& path,
     }, err);
 }
 
-bool write_file_atomic(const std::string& path,
-                       const std::function<bool(int, const std::string&, std::string&)>& fill,
-                       std::string& err)
+bool check_output_path(const std::string& path, std::string& err)
 {
     if (Filesystem::is_directory(path)) {
         err = "is a folder";
@@ -1020,6 +1044,22 @@ bool write_file_atomic(const std::string& path,
         err = "cannot write: folder '" + dir + "' does not exist";
         return false;
     }
+    if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+        err = "cannot write in folder '" + dir + "': " + strerror(errno);
+        return false;
+    }
+    return true;
+}
+
+bool write_file_atomic(const std::string& path,
+                       const std::function<bool(int, const std::string&, std::string&)>& fill,
+                       std::string& err)
+{
+    if (!check_output_path(path, err))
+        return false;
+    std::string dir = Filesystem::parent_path(path);
+    if (dir.empty())
+        dir = ".";
     // A hidden temporary beside the target, renamed over it when complete.
     std::string tmpl = dir + "/." + Filesystem::filename(path) + ".XXXXXX";
     if (tmpl.size() >= sizeof(g_pending_temp[0])) {

@@ -2,12 +2,14 @@
 #include "hdrfilm/sequence.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <dirent.h>
 #include <limits>
+#include <set>
 #include <sys/stat.h>
 
 namespace hdrfilm {
@@ -328,13 +330,31 @@ bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::
     return true;
 }
 
+bool number_in_name(const std::string& path, int& number)
+{
+    const size_t slash = path.find_last_of('/');
+    const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+    const size_t dot = base.find_last_of('.');
+    const std::string stem = dot == std::string::npos || dot == 0 ? base : base.substr(0, dot);
+    size_t k = stem.size();
+    while (k > 0 && std::isdigit(static_cast<unsigned char>(stem[k - 1])))
+        --k;
+    const size_t digits = stem.size() - k;
+    if (digits == 0 || digits > 9)
+        return false;
+    number = std::stoi(stem.substr(k));
+    return true;
+}
+
 bool expand_names(const std::vector<std::string>& names, const std::vector<int>& frames,
                   std::vector<SequenceFile>& files, std::string& bad, std::string& err)
 {
     files.clear();
+    std::vector<size_t> plain;  // the files named without a pattern
     for (const auto& name : names) {
         if (!has_frame_pattern(name)) {
-            files.push_back({name, 0});
+            plain.push_back(files.size());
+            files.push_back({name, 0, false});
             continue;
         }
         std::vector<int> numbers = frames;
@@ -348,7 +368,22 @@ bool expand_names(const std::vector<std::string>& names, const std::vector<int>&
             }
         }
         for (int n : numbers)
-            files.push_back({frame_name(name, n), n});
+            files.push_back({frame_name(name, n), n, true});
+    }
+    // Several plain names: numbered by their names if every one gives a
+    // number of its own.
+    if (plain.size() > 1) {
+        std::set<int> seen;
+        std::vector<int> numbers;
+        for (size_t i : plain) {
+            int n;
+            if (!number_in_name(files[i].path, n) || !seen.insert(n).second)
+                break;
+            numbers.push_back(n);
+        }
+        if (numbers.size() == plain.size())
+            for (size_t k = 0; k < plain.size(); ++k)
+                files[plain[k]].number = numbers[k], files[plain[k]].numbered = true;
     }
     bad.clear();
     return true;

@@ -307,7 +307,11 @@ void Tool::usage_error(const std::string& what) const
 
 void Tool::warn(const std::string& what) const
 {
-    std::fprintf(stderr, "%s: warning: %s\n", m_name.c_str(), what.c_str());
+    const std::string line = m_name + ": warning: " + what;
+    if (m_loop)
+        loop_warn(m_loop, line);  // above the progress line, if shown
+    else
+        std::fprintf(stderr, "%s\n", line.c_str());
 }
 
 void Tool::mark(const std::string& stage)
@@ -510,17 +514,18 @@ bool Tool::fit_channels(const ImageBuf& img, ImageBuf& kept, const std::string& 
     return true;
 }
 
-void Tool::write_output(const ImageBuf& input, WriteOptions opt)
+void Tool::write_output(const ImageBuf& input, WriteOptions opt, const std::string& path)
 {
-    opt = write_options(std::move(opt), m_output);
-    std::string fmt = opt.format.empty() ? (m_output == "-" ? "exr" : format_from_extension(m_output))
+    const std::string& to = path.empty() ? m_output : path;
+    opt = write_options(std::move(opt), to);
+    std::string fmt = opt.format.empty() ? (to == "-" ? "exr" : format_from_extension(to))
                                          : opt.format;
     ImageBuf kept;
-    const ImageBuf& img = fit_channels(input, kept, fmt, opt, m_output) ? kept : input;
+    const ImageBuf& img = fit_channels(input, kept, fmt, opt, to) ? kept : input;
     if (fmt == "pfm" && img.nchannels() > 3)
         warn(Strutil::fmt::format("PFM holds 1 or 3 channels: writing the first 3 of {}",
                                   img.nchannels()));
-    describe("output " + m_output, img);
+    describe("output " + to, img);
     m_last_mark = m_timer();  // -v's write time: the encoding
     std::string err;
     ImageBuf fitted;
@@ -531,9 +536,9 @@ void Tool::write_output(const ImageBuf& input, WriteOptions opt)
             fail(m_input, err);
         out = &fitted;
     }
-    if (!write_image(*out, m_output, opt, err))
-        fail(m_output, err);
-    mark("write " + m_output);
+    if (!write_image(*out, to, opt, err))
+        fail(to, err);
+    mark("write " + to);
 }
 
 }  // namespace hdrfilm

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <string>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
@@ -334,9 +335,71 @@ TEST(ExistingFrames, RelativePatternAndErrors)
     EXPECT_NE(err.find("more than one"), std::string::npos) << err;
     EXPECT_FALSE(existing_frames(dir + "/shot#/f.exr", frames, err));
     EXPECT_NE(err.find("folder name"), std::string::npos) << err;
-    if (geteuid() != 0) {  // root reads any folder
-        ASSERT_EQ(mkdir((dir + "/locked").c_str(), 0), 0);
-        EXPECT_FALSE(existing_frames(dir + "/locked/f.#.exr", frames, err));
-        EXPECT_NE(err.find("cannot read"), std::string::npos) << err;
+    // A folder that cannot be read.  Root reads any folder, so as root the
+    // check runs in a child that has given root up (to nobody, 65534).
+    ASSERT_EQ(mkdir((dir + "/locked").c_str(), 0), 0);
+    auto unreadable = [&](std::string& e) {
+        std::vector<int> fr;
+        return !existing_frames(dir + "/locked/f.#.exr", fr, e) && fr.empty()
+               && e.find("cannot read the folder") != std::string::npos;
+    };
+    if (geteuid() != 0) {
+        EXPECT_TRUE(unreadable(err)) << err;
+    } else {
+        ASSERT_EQ(chmod(dir.c_str(), 0755), 0);  // (mkdtemp's 0700 would stop nobody first)
+        const pid_t pid = fork();
+        ASSERT_GE(pid, 0);
+        if (pid == 0) {
+            std::string e;
+            if (setgid(65534) != 0 || setuid(65534) != 0)
+                _exit(3);
+            _exit(unreadable(e) ? 0 : 1);
+        }
+        int status = 0;
+        ASSERT_EQ(waitpid(pid, &status, 0), pid);
+        EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "child status " << status;
     }
+}
+
+TEST(NumberInName, TheDigitsThatEndTheName)
+{
+    int n = -1;
+    EXPECT_TRUE(number_in_name("f.1001.exr", n));
+    EXPECT_EQ(n, 1001);
+    EXPECT_TRUE(number_in_name("/shots/sc01/shot_0007.tif", n));
+    EXPECT_EQ(n, 7);
+    EXPECT_TRUE(number_in_name("render0000.exr", n));
+    EXPECT_EQ(n, 0);
+    EXPECT_TRUE(number_in_name("12", n));
+    EXPECT_EQ(n, 12);
+    for (const char* none : {"a.exr", "v2_final.exr", "dir7/a.exr", "f.1001.exr.bak0x", "f.1234567890.exr"})
+        EXPECT_FALSE(number_in_name(none, n)) << none;
+}
+
+TEST(ExpandNames, SeveralPlainNamesAreNumberedByTheirNames)
+{
+    std::vector<SequenceFile> files;
+    std::string bad, err;
+    ASSERT_TRUE(expand_names({"h.0007.exr", "h.0008.exr", "x/h.0010.exr"}, {}, files, bad, err)) << err;
+    ASSERT_EQ(files.size(), 3u);
+    EXPECT_EQ(files[0].number, 7);
+    EXPECT_EQ(files[2].number, 10);
+    EXPECT_TRUE(files[0].numbered && files[1].numbered && files[2].numbered);
+    // One name without a number, or two with the same: none numbered (the
+    // reader numbers them by their place).
+    for (std::vector<std::string> names : {std::vector<std::string>{"h.0007.exr", "b.exr"},
+                                           std::vector<std::string>{"a/f.0001.exr", "b/f.0001.exr"}}) {
+        ASSERT_TRUE(expand_names(names, {}, files, bad, err)) << err;
+        ASSERT_EQ(files.size(), 2u);
+        EXPECT_FALSE(files[0].numbered || files[1].numbered) << names[0] << " " << names[1];
+    }
+    // A lone plain name is not a sequence; a pattern's frames are numbered,
+    // frame 0 too.
+    ASSERT_TRUE(expand_names({"f.1001.exr"}, {}, files, bad, err));
+    EXPECT_FALSE(files[0].numbered);
+    ASSERT_TRUE(expand_names({"f.#.exr"}, {0, 3}, files, bad, err));
+    ASSERT_EQ(files.size(), 2u);
+    EXPECT_TRUE(files[0].numbered);
+    EXPECT_EQ(files[0].number, 0);
+    EXPECT_EQ(files[0].path, "f.0000.exr");
 }

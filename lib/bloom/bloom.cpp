@@ -17,7 +17,7 @@ using namespace OIIO;
 
 double bloom_radius_px(const BloomParams& p, int w, int h)
 {
-    return p.radius_px > 0 ? p.radius_px : p.radius * std::max(w, h) / 2.0;
+    return p.radius_px >= 0 ? p.radius_px : p.radius * std::max(w, h) / 2.0;
 }
 
 namespace bloom_pvt {
@@ -241,7 +241,11 @@ bool run(ImageBuf& dst, const ImageBuf& src, const BloomParams& p, BloomMethod m
         dst.errorfmt("{}: {}", name, err);
         return false;
     }
-    write_result(dst, roi, s, g, p, blend, nthreads);
+    // Without weight anywhere the blend would give the input back but for
+    // float rounding ((1 - w) in + w in): dst, which prep() made a copy of
+    // the input, is left exactly so.
+    if (!blend || glows(p, bloom_radius_px(p, s.w, s.h), s.w, s.h))
+        write_result(dst, roi, s, g, p, blend, nthreads);
     for (int c = 0; c < 3; ++c)
         keep_plane(std::move(s.c[c])), keep_plane(std::move(g[c]));
     if (report)

@@ -1,4 +1,5 @@
 // The statistics of a shot's frames (hdrtonemap over a stream or sequence).
+#include "hdrfilm/imageio.h"
 #include "hdrfilm/sequence.h"
 #include "hdrfilm/tonemap.h"
 
@@ -20,6 +21,14 @@ bool ShotStats::open(const ToneParams& p, const std::vector<std::string>& stats_
     if (m_have_shot && adapt_frames > 0) {
         bad.clear();
         err = "--stats-in and --adapt-frames are alternatives; give one";
+        return false;
+    }
+    // Where --stats-out goes, before any image is written (the merged file
+    // is written after the last frame).
+    if (!stats_out.empty()
+        && !check_output_path(has_frame_pattern(stats_out) ? frame_name(stats_out, 1) : stats_out, err)) {
+        bad = stats_out;
+        err = "cannot write the statistics: " + err;
         return false;
     }
     if (!m_have_shot)

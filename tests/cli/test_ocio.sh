@@ -169,9 +169,13 @@ check "hdrgamma -v: OCIO's lines, each once" bash -c \
      && [ \$(grep '^hdrgamma: OCIO:' '$T/v.txt' | sort | uniq -d | wc -l) -eq 0 ]"
 check "the config is loaded once in a run of several frames" bash -c \
     "[ \$(grep -c '^hdrgamma: colour config .* loaded in' '$T/v.txt') -eq 1 ]"
-check "the config is read once (strace)" bash -c \
-    "! command -v strace >/dev/null || [ \$(strace -f -e trace=openat hdrgamma --colorconfig '$STUDIO' '$IMG' '$IMG' -o '$T/s.#.exr' 2>&1 \
-       | grep -c 'studio-config-v1.0.0_aces-v1.3_ocio-v2.1.ocio\".*= [0-9]') -eq 1 ]"
+if command -v strace >/dev/null && strace -f -o /dev/null true 2>/dev/null; then
+    check "the config is read once (strace)" bash -c \
+        "[ \$(strace -f -e trace=openat hdrgamma --colorconfig '$STUDIO' '$IMG' '$IMG' -o '$T/s.#.exr' 2>&1 \
+           | grep -c 'studio-config-v1.0.0_aces-v1.3_ocio-v2.1.ocio\".*= [0-9]') -eq 1 ]"
+else
+    echo "SKIP: the config is read once (strace): no strace here, or it cannot trace" >&2
+fi
 check "hdrdither does not load a config" bash -c \
     "hdrgamma --colorconfig '$CG' '$IMG' | hdrdither -v --colorconfig '$T/none.ocio' 2> '$T/dv.txt' >/dev/null \
      && grep -q '^hdrdither: dither ' '$T/dv.txt' && ! grep -q 'colour config' '$T/dv.txt'"

@@ -103,8 +103,18 @@ hdrgamma 'pat/h.%04d.exr' --frames 7-9x2 -o 'pat/o3.#.exr'
 check "--frames with a step" bash -c "[ -f pat/o3.0007.exr ] && [ -f pat/o3.0009.exr ] && ! [ -e pat/o3.0008.exr ]"
 hdrgamma 'pat/h.#.exr' --frames 9,7 -o 'pat/o4.#.exr'
 check "--frames as a list" bash -c "[ -f pat/o4.0007.exr ] && [ -f pat/o4.0009.exr ] && ! [ -e pat/o4.0008.exr ]"
-hdrgamma pat/h.0007.exr pat/h.0008.exr -o 'pat/o5.#.exr'
-check "several names are a sequence, numbered by their frames" bash -c "[ -f pat/o5.0001.exr ] && [ -f pat/o5.0002.exr ]"
+hdrgamma 'pat/h.#.exr' --frames 7-8 -o 'pat/o6.#.exr'
+check "--frames as a range" bash -c "[ -f pat/o6.0007.exr ] && [ -f pat/o6.0008.exr ] && ! [ -e pat/o6.0009.exr ]"
+hdrgamma pat/h.0008.exr pat/h.0007.exr -o 'pat/o5.#.exr'
+check "several names are a sequence, numbered by the numbers their names end in" bash -c \
+    "[ -f pat/o5.0007.exr ] && [ -f pat/o5.0008.exr ] && ! ls pat/o5.000[12].exr 2>/dev/null \
+     && iinfo -v pat/o5.0008.exr | grep -q 'hdrfilm:Frame: 8' && idiff -q pat/o5.0008.exr pat/o6.0008.exr >/dev/null"
+# (Copies without the hdrfilm:Frame the shot's frames carry, which would number them.)
+oiiotool pat/h.0007.exr --eraseattrib hdrfilm:Frame -d float -o pat/first.exr
+oiiotool pat/h.0008.exr --eraseattrib hdrfilm:Frame -d float -o pat/second.exr
+hdrgamma pat/second.exr pat/first.exr -o 'pat/o7.#.exr'
+check "several names without numbers: numbered by their place" bash -c \
+    "[ -f pat/o7.0001.exr ] && [ -f pat/o7.0002.exr ] && idiff -q pat/o7.0001.exr pat/o6.0008.exr >/dev/null"
 hdrtonemap --stats-in 'st-none.#.json' "$IMG" > /dev/null 2> nomatch.txt
 check "--stats-in pattern matching nothing is an error" grep -q "no file matches" nomatch.txt
 for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x"; do
@@ -113,10 +123,37 @@ done
 expect_error 2 "^hdrgamma: --frames selects frames of a pattern" "" -- hdrgamma "$IMG" --frames 1-3
 expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" "" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
 check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
+# A frame that is there but not an image, or cut short: found before anything
+# is written too (its header and offsets checked, every tool alike).
+mkdir -p bad
+for i in 1 2 4; do cp "shot/f.000$i.exr" "bad/b.$i.exr"; done
+echo garbage > bad/b.3.exr
+head -c 2000 shot/f.0005.exr > bad/b.5.exr
+for tool in hdrgamma hdrtonemap hdrbloom hdrdither hdrfilter; do
+    x=exr; [ "$tool" = hdrdither ] && x=png
+    expect_error 1 "^$tool: bad/b.3.exr: not an image .* \(frame 3 of 5\)$" "" -- $tool 'bad/b.@.exr' -o "bad/o.$tool.#.$x"
+done
+expect_error 1 "^hdrgamma: bad/b.5.exr: .*(truncated|past its end|short).* \(frame 4 of 4\)$" "" -- \
+    hdrgamma 'bad/b.@.exr' --frames 1,2,4,5 -o 'bad/o.t.#.exr'
+check "an unreadable frame: nothing written" bash -c "! ls bad/o.* 2>/dev/null | grep -q ."
 expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" "" -- hdrgamma 'pat/z.#.exr' -o 'x.#.exr'
 expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" "" -- hdrgamma 'pat/h.#.exr' -o one1.exr
 expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" "" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
 check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"
+
+# --- each frame written as soon as it is done ---------------------------------
+# Frame 1's result is on the output while the input's frame 2 is held back.
+early() {
+    local tool=$1 x=exr
+    rm -f "early.$tool" "early.$tool.seen"
+    { cat shot/f.0001.exr
+      for _ in $(seq 100); do [ -s "early.$tool" ] && break; sleep 0.1; done
+      [ -s "early.$tool" ] && touch "early.$tool.seen"
+      cat shot/f.0002.exr; } | $tool > "early.$tool" && [ -f "early.$tool.seen" ]
+}
+for tool in hdrbloom hdrtonemap hdrgamma hdrdither hdrfilter; do
+    check "$tool writes frame 1 before frame 2 arrives" early $tool
+done
 
 # --- bad input in the middle of a stream -------------------------------------
 head -c 5000 shot/f.0002.exr > trunc.exr
@@ -131,6 +168,16 @@ check "truncated frame 2: frame 1 written whole, nothing else" \
 expect_error 1 "^hdrgamma: -: frame 2 \(byte [0-9]+\): not an OpenEXR or PFM frame" "" -- bash -c "(cat shot/f.0001.exr; echo garbage; cat shot/f.0002.exr) | hdrgamma > bad/s.exr"
 hdrgamma shot/f.0001.exr > want1.exr
 check "garbage after frame 1: the stream ends after frame 1, complete" same bad/s.exr want1.exr
+# The other tools alike: frame 1 whole in its file, then one line, exit 1.
+# (hdrdither's noise comes from the output's name: the same name both times.)
+for tool in hdrbloom hdrtonemap hdrdither hdrfilter; do
+    x=exr; [ "$tool" = hdrdither ] && x=png
+    rm -rf bad; mkdir bad
+    $tool shot/f.0001.exr -o "bad/o.0001.$x" && mv "bad/o.0001.$x" "want.$x"
+    expect_error 1 "^$tool: -: frame 2 \(byte [0-9]+\): truncated" "" -- bash -c "cat shot/f.0001.exr trunc.exr | $tool -o 'bad/o.#.$x'"
+    check "$tool: truncated frame 2: frame 1 written whole, nothing else" \
+        bash -c "cmp -s 'bad/o.0001.$x' 'want.$x' && [ \$(ls -A bad | wc -l) = 1 ]"
+done
 
 # --- bounded memory: 200 frames hold no more than 20 ---------------------------
 oiiotool --nosoftwareattrib "$IMG" --resize 64x32 -d float --compression none -o tiny.exr
@@ -178,6 +225,13 @@ if command -v script > /dev/null; then
     check "--progress forces it" grep -q "frame 6 of 6" forced.txt
     script -qec "hdrgamma 'shot/f.#.exr' -o 'pg.#.exr' --no-progress" /dev/null > tty2.txt 2>&1
     check "--no-progress on a terminal" bash -c "! grep -q 'frames/s' tty2.txt"
+    # One frame that takes 3 s (a sample stream that pauses): the line shows
+    # while it is made, from about 2 s, and not for a quick one-frame run.
+    script -qec "bash -c '( printf \"HDRSAMPLES 1\nresolution 4 2\nchannels R G B\nend\n0.5 0.5 1 1 1\n\"; sleep 3; \
+        echo 1.5 0.5 2 2 2 ) | hdrfilter --filter box -o slow.exr'" /dev/null > tty3.txt 2>&1
+    check "progress while one long frame is made" bash -c "grep -q 'hdrfilter: frame 1, [23] s' tty3.txt && [ -f slow.exr ]"
+    script -qec "hdrgamma shot/f.0001.exr -o quick.exr" /dev/null > tty4.txt 2>&1
+    check "no progress for one quick frame" bash -c "[ -f quick.exr ] && ! grep -q 'frame 1' tty4.txt"
 else
     bad "script(1) is missing: the progress tests need it (bsdutils)"
 fi

@@ -97,6 +97,8 @@ check "NaN input blooms finite" bash -c "hdrbloom --radius-px 3 '$T/nan.pfm' -o 
 check "-v names the method" bash -c "hdrbloom -v '$IMG' 2>&1 >/dev/null | grep -q 'method .* (auto)'"
 # fast against fft on the demo image: within 1e-3 of its mean luminance (0.54).
 check "bloom fast is close to fft" bash -c "hdrbloom --method fast '$IMG' -o '$T/b_fast.exr' && hdrbloom --method fft '$IMG' -o '$T/b_fft2.exr' && idiff -q -fail 5.4e-4 -failpercent 0 '$T/b_fft2.exr' '$T/b_fast.exr' >/dev/null"
+check "--radius-px 0 is d = 0: the output is the input" bash -c "hdrbloom -v --radius-px 0 '$IMG' -o '$T/b0.exr' 2> '$T/b0.txt' \
+    && grep -q 'd = 0 px' '$T/b0.txt' && idiff -q -a '$IMG' '$T/b0.exr' >/dev/null"
 check "a radius far beyond the image, every method but direct" bash -c "for m in fast fft auto; do hdrbloom --method \$m --radius-px 1000000 '$IMG' -o '$T/huge.exr' || exit 1; done"
 check "-v reports fast's corrections" bash -c "hdrbloom -v --method fast '$IMG' 2>&1 >/dev/null | grep -q 'factor 2, .* near fields corrected'"
 
@@ -111,7 +113,8 @@ check "text stream through a pipe" bash -c "cat '$T/s.txt' | hdrfilter --filter 
 check "a constant stays constant" bash -c "oiiotool '$T/s.exr' --printstats | grep -q 'Stats Avg: 0.250000 0.500000 0.750000 1.000000'"
 check "binary stream equals text stream" bash -c "hdrfilter --filter mitchell '$T/s.bin' -o '$T/b.exr' && idiff -q -a '$T/s.exr' '$T/b.exr' >/dev/null"
 check "--extent" bash -c "[ \"\$(hdrfilter --extent --filter mitchell '$T/s.txt')\" = '-2 35 -2 27' ]"
-check "--crop sets the data window" bash -c "hdrfilter --crop 0.25,0.75,0,0.5 '$T/s.txt' -o '$T/c.exr' && iinfo -v '$T/c.exr' | grep -q 'oiio:subimages\|16 x   12' && oiiotool --info -v '$T/c.exr' | grep -qi 'full/display size: 32 x 24'"
+check "--crop sets the data window" bash -c "hdrfilter --crop 0.25,0.75,0,0.5 '$T/s.txt' -o '$T/c.exr' && oiiotool --info -v '$T/c.exr' > '$T/c.txt' \
+    && grep -q ':   16 x   12, 4 channel' '$T/c.txt' && grep -q 'pixel data origin: x=8, y=0' '$T/c.txt' && grep -qi 'full/display size: 32 x 24' '$T/c.txt'"
 check "--write-every ends with the full image" bash -c "hdrfilter --write-every 5000 --filter mitchell '$T/s.txt' -o '$T/w.exr' && idiff -q -a '$T/s.exr' '$T/w.exr' >/dev/null"
 # A renderer still rendering: the progressive file appears before the stream ends.
 progressive() {
@@ -165,7 +168,23 @@ expect_error 1 "^hdrgamma: $T: is a folder" "" -- hdrgamma "$IMG" -o "$T"
 printf 'precious' > "$T/keep.png"
 expect_error 1 "no such file" "" -- hdrgamma "$T/nope.exr" -o "$T/keep.png"
 expect_error 1 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/keep.png"
-check "existing output untouched" bash -c "[ \"\$(cat '$T/keep.png')\" = precious ]"
+# (hdrtonemap's --stats-out, written after the image, is checked before it.)
+printf 'precious' > "$T/keep.exr"
+expect_error 1 "^hdrtonemap: $T/nodir/s.json: cannot write the statistics: cannot write: folder '$T/nodir' does not exist" "" -- \
+    hdrtonemap "$IMG" -o "$T/keep.exr" --stats-out "$T/nodir/s.json"
+check "existing output untouched" bash -c "[ \"\$(cat '$T/keep.png')\" = precious ] && [ \"\$(cat '$T/keep.exr')\" = precious ]"
+# A PFM cut short, named or on standard input: the same words.
+hdrgamma "$IMG" -o "$T/full.pfm"
+head -c 1000 "$T/full.pfm" > "$T/cut.pfm"
+expect_error 1 "^hdrgamma: $T/cut.pfm: truncated PFM file \(1000 of [0-9]+ bytes\)$" "$T/o.exr" -- hdrgamma "$T/cut.pfm" -o "$T/o.exr"
+expect_error 1 "^hdrgamma: -: truncated PFM file \(1000 of [0-9]+ bytes\)$" "" -- bash -c "hdrgamma < '$T/cut.pfm' > /dev/null"
+check "a whole PFM by name reads as on standard input" bash -c "hdrtonemap '$T/full.pfm' -o '$T/pfm.exr' && hdrtonemap < '$T/full.pfm' > '$T/ref.exr' \
+    && idiff -q -a '$T/pfm.exr' '$T/ref.exr' >/dev/null"
+# A multi-part EXR by name: its first part, with a warning saying so.
+oiiotool --pattern constant:color=1,0,0 16x8 3 --pattern constant:color=0,1,0 16x8 3 --siappend -o "$T/mp.exr"
+check "a multi-part EXR: the first part, and a warning" bash -c "hdrgamma --to lin_rec709 '$T/mp.exr' -o '$T/mp1.exr' 2> '$T/mp.txt' \
+    && grep -q '^hdrgamma: warning: $T/mp.exr: 2 parts (subimages): only the first is read$' '$T/mp.txt' \
+    && oiiotool '$T/mp1.exr' --printstats | grep -q 'Stats Avg: 1.000000 0.000000 0.000000'"
 check "no temporaries left" no_temporaries "$T"
 
 # A closed pipe: a clear error, exit 1, not a crash.
@@ -196,9 +215,8 @@ _, status = os.waitpid(pid, 0)
 sys.exit(0 if os.WEXITSTATUS(status) == 1 and want in out and len(out) < 300 else 1)
 PY
 }
-if command -v python3 >/dev/null 2>&1; then
-    check "refuses binary to a terminal" on_tty "refusing to write image data to a terminal" "$BIN/hdrgamma" "$IMG"
-    check "no input from a terminal" on_tty "standard input is a terminal" "$BIN/hdrgamma" -o "$T/tty.exr"
-fi
+# (python3 opens the terminal; scripts/install-deps installs it.)
+check "refuses binary to a terminal" on_tty "refusing to write image data to a terminal" "$BIN/hdrgamma" "$IMG"
+check "no input from a terminal" on_tty "standard input is a terminal" "$BIN/hdrgamma" -o "$T/tty.exr"
 
 finish cli

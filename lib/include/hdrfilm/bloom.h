@@ -30,7 +30,7 @@ inline constexpr Name<BloomMethod> kBloomMethods[] = {{BloomMethod::Direct, "dir
 
 struct BloomParams {
     double radius = 0.2;     ///< d as a fraction of max(width, height) / 2 (pbrt's)
-    double radius_px = 0;    ///< if > 0: d in pixels, overriding radius
+    double radius_px = -1;   ///< if >= 0: d in pixels, overriding radius
     double weight = 0.2;     ///< w (pbrt exrtotiff's default)
     bool include_center = false;
     double threshold = -1;   ///< T in relative luminance; < 0 = off (every pixel glows)

@@ -36,6 +36,9 @@ struct ReadOptions {
     /// The float copies of the frame the work holds at once, the frame
     /// itself included: --max-memory (memory.h) weighs the frame times this.
     double frame_copies = 1;
+    /// If given, set to a one-line remark about what was left out (the
+    /// other parts of a multi-part file: the first is read).
+    std::string* warning = nullptr;
 };
 
 /// Detect an image format from its first bytes: "openexr", "hdr", "pfm",
@@ -48,6 +51,14 @@ std::string detect_format(const unsigned char* bytes, size_t size);
 /// sets `err` to a one-line reason (without the file name).
 bool read_image(const std::string& path, OIIO::ImageBuf& dst, std::string& err,
                 const ReadOptions& opt = {});
+
+/// What can be known of the image file `path` without decoding it: that it
+/// is a readable file, not empty, of a recognised format, and (for OpenEXR,
+/// TIFF, PNG and DPX) that its header is sound and its data lies within the
+/// file (inputcheck.h).  Sets `format` (detect_format's name).  On failure
+/// false and `err` a one-line reason, as read_image() gives it.  A sequence
+/// checks every frame so before it writes anything.
+bool check_image_file(const std::string& path, std::string& format, std::string& err);
 
 /// Read an image from file descriptor `fd` to its end, `prefix` holding bytes
 /// already read from it (a tool that peeked at the first bytes).  Held in
@@ -140,6 +151,12 @@ bool write_image(const OIIO::ImageBuf& img, const std::string& path,
 /// their first three; 2-channel images are refused.
 bool encode_pfm(const OIIO::ImageBuf& img, std::vector<unsigned char>& bytes,
                 std::string& err);
+
+/// Whether a file can be written at `path`: not a folder, in a folder that
+/// exists and can be written (a check before a run writes anything, for a
+/// file it writes at the end); else false and `err` the reason.
+bool check_output_path(const std::string& path, std::string& err);
+
 
 /// The atomic writer behind write_image(), for any file: `fill` writes the
 /// contents to `fd` (open on a hidden temporary `tmp` beside `path`, which

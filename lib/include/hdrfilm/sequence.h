@@ -91,17 +91,27 @@ bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string
 /// be read.
 bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err);
 
-/// A named file of a sequence: its path and frame number (0: the name has
-/// no pattern, so the number is not known from it).
+/// A named file of a sequence: its path and frame number, if its name
+/// gives one (`numbered`).
 struct SequenceFile {
     std::string path;
     int number = 0;
+    bool numbered = false;
 };
 
+/// The frame number a file's name ends in: the digits (at most 9) that end
+/// its name before the extension, as in f.1001.exr or shot_0007.tif; false
+/// if there are none (a.exr, v2_final.exr).
+bool number_in_name(const std::string& path, int& number);
+
 /// `names` as files: a name without a pattern as itself, one with a pattern
-/// as its frames `frames` (or, if empty, the existing files that match).
-/// False with `bad` the name and `err` the reason when a pattern matches
-/// no file or cannot be read.
+/// as its frames `frames` (or, if empty, the existing files that match),
+/// numbered by them.  Several names without a pattern are a sequence too:
+/// numbered by the numbers their names end in, if each has one and no two
+/// are the same (f.1001.exr f.1002.exr are 1001, 1002), else not numbered
+/// (a.exr b.exr: the reader numbers them by their place, or the frame's
+/// own hdrfilm:Frame).  False with `bad` the name and `err` the reason when
+/// a pattern matches no file or cannot be read.
 bool expand_names(const std::vector<std::string>& names, const std::vector<int>& frames,
                   std::vector<SequenceFile>& files, std::string& bad, std::string& err);
 

@@ -64,6 +64,7 @@ struct SniffedInput;  // samples.h
 /// Within run(): the frames before the current one written, `message`
 /// printed, exit with `code` (tool.cpp's fail and usage_error call it).
 [[noreturn]] void loop_exit(FrameLoop* loop, const std::string& message, int code);
+void loop_warn(FrameLoop* loop, const std::string& line);
 
 /// hdrfilm's version, "MAJOR.MINOR.PATCH".
 const char* version();
@@ -192,8 +193,10 @@ public:
     void set_frame_copies(double n) { m_frame_copies = n; }
     double frame_copies() const { return m_frame_copies; }
 
-    /// Writes OUTPUT (--format applies to standard output).  Exits 1 on failure.
-    void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {});
+    /// Writes OUTPUT, or `path` if given (a frame's file of an OUTPUT
+    /// pattern: output_for()); --format applies to standard output.  Exits 1
+    /// on failure.
+    void write_output(const OIIO::ImageBuf& img, WriteOptions opt = {}, const std::string& path = "");
 
     /// How `output` is written: `opt` (the tool's own choice) with -d,
     /// --compression and --quality over it, and --format on standard
@@ -270,6 +273,7 @@ private:
     // already (sample_input()'s), and the queue of run_made().
     int run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string head);
     std::string m_head;
+    void own_loop();  // emit()'s loop, made if none is under way
     void emit(Frame f, const WriteOptions& opt);
     void finish();
     FrameLoop* m_loop = nullptr;        // the loop under way, for fail()

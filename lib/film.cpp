@@ -812,7 +812,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                     v = std::clamp(v, 0.0, 1.0);
                 else if (!m_p.keep_negative && !m_data[size_t(c)])
                     v = std::max(0.0, v);  // pbrt clamps negative pixels
-                out[c] = std::isfinite(v) ? float(std::clamp(v, -3.0e38, 3.0e38)) : 0.0f;
+                // (A sum past float's range, Inf, is the largest float, not
+                // black; a NaN, Inf - Inf from lobes of both signs, is 0.)
+                out[c] = std::isnan(v) ? 0.0f : float(std::clamp(v, -3.0e38, 3.0e38));
             }
             if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
                 for (int c = 0; c < nch; ++c)

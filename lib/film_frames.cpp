@@ -2,11 +2,18 @@
 #include "hdrfilm/film_frames.h"
 
 #include "hdrfilm/color.h"
+#include "hdrfilm/imageio.h"
 
 #include <OpenImageIO/strutil.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace hdrfilm {
 
@@ -79,14 +86,83 @@ void FilmFrames::sample_frame(Frame& fr, SampleReader& reader)
     fr.numbered = fr.index > 1 || h.samples >= 0;
     fr.label = m_label = fr.index > 1 ? format("{} (frame {})", in, fr.index) : in;
     m_vlabel = reader.frame_label();
-    start(h.width, h.height, h.channels, h.alpha_channel(), h.colorspace);
+    // A colour space the header names must be the config's (the default,
+    // hdrfilm's own name, is left to the tools that convert).
+    std::string cs = h.colorspace;
+    if (cs != SampleHeader().colorspace) {
+        cs = m_tool.colors().find(h.colorspace);
+        if (cs.empty())
+            m_tool.fail(in, format("{}header: unknown colour space '{}' (not in {})", m_vlabel, h.colorspace,
+                                   m_tool.colors().path()));
+    }
+    start(h.width, h.height, h.channels, h.alpha_channel(), cs);
     std::string err;
-    if (!add_frame(reader, m_ff.film(), m_tool.threads(), err, m_p.every,
-                   [&] { m_tool.write_output(result(nullptr, false)); }))
+    // --write-every rewrites the frame's own file (OUTPUT, or its frame's
+    // file of a pattern) while the records arrive.
+    const std::string out = m_tool.output_for(fr.number);
+    if (m_p.every && fr.index == 1 && out != "-" && !m_tool.output_is_pattern())
+        keep_output(out);
+    if (!add_frame(reader, m_ff.film(), m_tool.threads(), err, m_p.every, [&] {
+            m_tool.write_output(result(nullptr, false), {}, out);
+            m_rewritten = true;
+        }))
         m_tool.fail(in, err);
     m_tool.mark(format("{}{} samples", m_vlabel, m_ff.film().samples()));
     fr.image = result(nullptr, true);
     m_tool.mark(m_vlabel + "image");
+}
+
+// The file at `path` as it is before --write-every's first rewrite: kept
+// open, so that restore_output() can put it back (a regular file), or
+// remove what the rewrites made (none there).
+void FilmFrames::keep_output(const std::string& path)
+{
+    m_kept_path = path;
+    m_kept = true;
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) {
+        m_kept_fd = -1;  // none: a rewrite's file is removed again
+        return;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        m_kept = false;  // a device or pipe: nothing to put back
+        return;
+    }
+    m_kept_fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (m_kept_fd < 0)
+        m_kept = false;
+}
+
+void FilmFrames::restore_output()
+{
+    m_kept = false;
+    if (!m_rewritten)
+        return;
+    std::string err;
+    if (m_kept_fd < 0) {
+        ::unlink(m_kept_path.c_str());
+        return;
+    }
+    std::string bytes;
+    char buf[1 << 16];
+    for (off_t at = 0;;) {
+        const ssize_t n = ::pread(m_kept_fd, buf, sizeof buf, at);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            if (n < 0)
+                err = std::strerror(errno);
+            break;
+        }
+        bytes.append(buf, size_t(n));
+        at += n;
+    }
+    if (err.empty())
+        write_file_atomic(m_kept_path, bytes, err);
+    if (!err.empty())
+        m_tool.warn(m_kept_path + ": cannot put back what it held before --write-every: " + err);
+    ::close(m_kept_fd);
+    m_kept_fd = -1;
 }
 
 void FilmFrames::run()
@@ -110,6 +186,10 @@ void FilmFrames::run()
                         bool more = false;
                         if (!reader.next_frame(more, err))
                             m_tool.fail(m_tool.input(), err);
+                        // A second frame for one plain OUTPUT is a usage
+                        // error (run_made's): nothing is to have been written.
+                        if (more && m_kept)
+                            restore_output();
                         return more;
                     });
 }

@@ -47,9 +47,14 @@ static std::string count(int64_t n, const char* what)
     return format("{} {}{}", n, what, n == 1 ? "" : "s");
 }
 
+std::string SampleReader::frame_label() const
+{
+    return m_named ? format("frame {}: ", m_index) : "";
+}
+
 std::string SampleReader::where(int64_t line) const
 {
-    std::string s = m_named ? format("frame {}", m_index) : "";
+    std::string s = m_named ? format("frame {} (byte {})", m_index, m_frame_at) : "";
     if (line >= 0)
         s += (s.empty() ? "" : ", ") + format("line {}", line);
     return s.empty() ? s : s + ": ";
@@ -61,6 +66,7 @@ bool SampleReader::fill()
         return false;
     if (m_pos > 0 && m_pos >= m_buf.size() / 2) {  // drop what was consumed
         m_buf.erase(0, m_pos);
+        m_dropped += int64_t(m_pos);
         m_pos = 0;
     }
     // Read straight into the buffer's end, up to 1 MiB at a time (a
@@ -131,6 +137,7 @@ bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
     widen_pipe(fd);  // a renderer's pipe: turns every 1 MiB, not 64 KiB
     m_buf = prefix;
     m_pos = 0;
+    m_dropped = 0;
     m_eof = false;
     m_index = 1;
     return read_header(err);
@@ -140,6 +147,7 @@ bool SampleReader::open(int fd, const std::string& prefix, std::string& err)
 bool SampleReader::read_header(std::string& err)
 {
     m_header = SampleHeader();
+    m_frame_at = m_dropped + int64_t(m_pos);
     m_line = 0;
     m_read = 0;
     m_ended = false;
@@ -196,6 +204,12 @@ bool SampleReader::read_header(std::string& err)
                 return false;
             }
             m_header.channels.assign(words.begin() + 1, words.end());
+            for (size_t i = 0; i < m_header.channels.size(); ++i)
+                for (size_t j = 0; j < i; ++j)
+                    if (m_header.channels[i] == m_header.channels[j]) {
+                        err = where(m_line) + format("'channels' names '{}' twice", m_header.channels[i]);
+                        return false;
+                    }
             have_ch = true;
         } else if (key == "colorspace") {
             if (words.size() != 2) {
@@ -306,6 +320,7 @@ bool SampleReader::read_records(float* out, size_t max, size_t& got, bool& end, 
                 // Nothing buffered: read straight into `out` (no copy
                 // through the buffer); a last partial record's bytes go
                 // to the buffer, to be completed by the next read.
+                m_dropped += int64_t(m_buf.size());  // (all consumed: have == 0)
                 m_buf.clear();
                 m_pos = 0;
                 char* dst = reinterpret_cast<char*>(out + got * nf);
@@ -320,6 +335,7 @@ bool SampleReader::read_records(float* out, size_t max, size_t& got, bool& end, 
                 if (!OIIO::littleendian())
                     OIIO::swap_endian(out + got * nf, int(k * nf));
                 m_buf.assign(dst + k * rec, size_t(r) - k * rec);
+                m_dropped += int64_t(k * rec);  // read past the buffer
                 got += k;
                 continue;
             }
@@ -466,6 +482,12 @@ bool sniff_input(const std::string& path, SniffedInput& in, std::string& err)
         ssize_t got = ::read(in.fd, buf, n - in.head.size());
         if (got < 0 && errno == EINTR)
             continue;
+        if (got < 0 && in.head.empty()) {  // a folder (EISDIR), or a read error
+            err = errno == EISDIR && path != "-" ? std::string("is a folder, not an image")
+                                                 : std::string("cannot read: ") + std::strerror(errno);
+            in.close();
+            return false;
+        }
         if (got <= 0)
             break;
         in.head.append(buf, size_t(got));

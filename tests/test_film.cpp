@@ -299,6 +299,27 @@ TEST(Film, BadSamplesAreSkippedAndCounted)
     EXPECT_EQ(px(film.image({"Y"}), 2, 2, 0), 1.0f);
 }
 
+TEST(Film, SumsPastFloatsRangeStayTheLargestFloat)
+{
+    // Two samples of 3e38 on one pixel (box): the pixel's float sum
+    // overflows to Inf.  The image holds the largest value a float pixel
+    // keeps (3e38), not black; in both normalisations; and never Inf.
+    const float big = 3e38f;
+    const std::vector<float> rec = {2.4f, 2.4f, big, 2.6f, 2.6f, big, 0.5f, 0.5f, 1.0f};
+    for (Normalize norm : {Normalize::Pbrt, Normalize::Stable}) {
+        auto f = make("box");
+        FilmParams p;
+        p.xres = 5, p.yres = 5, p.normalize = norm;
+        Film film;
+        std::string err;
+        ASSERT_TRUE(film.init(p, *f, 1, -1, err));
+        film.add_samples(rec.data(), rec.size() / 3);
+        const OIIO::ImageBuf img = film.image({"Y"});
+        EXPECT_EQ(px(img, 2, 2, 0), 3.0e38f);
+        EXPECT_EQ(px(img, 0, 0, 0), 1.0f);
+    }
+}
+
 TEST(Film, ImageModeIdentity)
 {
     OIIO::ImageBuf src = make_image(13, 7, 3, [](int x, int y, int c) { return hash01(x, y, c) - 0.2f; });

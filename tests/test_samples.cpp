@@ -364,24 +364,28 @@ TEST(Samples, BadFramesAreErrorsNamingTheFrame)
     for (std::string* s : {&b20t, &b20b})
         s->replace(s->find("samples 10"), 10, "samples 20");
     // Lines count from the frame's first: 7 header lines, then the records.
+    // A frame is named with its first byte's offset in the stream: frame 2's
+    // is the size of frame 1 (at, at_b: text and binary).
     struct Case { std::string text, want; };
+    const std::string at = OIIO::Strutil::fmt::format("frame 2 (byte {})", frame(h, a, false).size()),
+                      at_b = OIIO::Strutil::fmt::format("frame 2 (byte {})", frame(h, a, true).size());
     const Case cases[] = {
-        {frame(h, a, false) + b20t, "frame 2: the stream ends after 10 of 20 records"},
-        {frame(h, a, true) + b20b, "frame 2: the stream ends after 10 of 20 records"},
-        {frame(h, a, false) + "1 2 3\n", "frame 1, line 28: 6 bytes after its 20 records are not a new header"},
-        {frame(h, a, true) + "xyz", "frame 1: 3 bytes after its 20 records are not a new header"},
-        {frame(h, a, true) + "HDRSAMPLES 1\nresolution 4 4\nend\n", "frame 2: the header lacks 'channels'"},
+        {frame(h, a, false) + b20t, at + ": the stream ends after 10 of 20 records"},
+        {frame(h, a, true) + b20b, at_b + ": the stream ends after 10 of 20 records"},
+        {frame(h, a, false) + "1 2 3\n", "frame 1 (byte 0), line 28: 6 bytes after its 20 records are not a new header"},
+        {frame(h, a, true) + "xyz", "frame 1 (byte 0): 3 bytes after its 20 records are not a new header"},
+        {frame(h, a, true) + "HDRSAMPLES 1\nresolution 4 4\nend\n", at_b + ": the header lacks 'channels'"},
         {frame(h, a, false) + "HDRSAMPLES 1\nresolution 4 4\nchannels R\nfoo 1\nend\n",
-         "frame 2, line 4: unknown header key 'foo'"},
-        {frame(h, a, false) + "HDRSAMPLES 2\n", "frame 2: sample stream version 2 is not supported"},
-        {frame(h, a, false) + "HDRSAMPLESX\n", "frame 2, line 1: not a frame's header"},
+         at + ", line 4: unknown header key 'foo'"},
+        {frame(h, a, false) + "HDRSAMPLES 2\n", at + ": sample stream version 2 is not supported"},
+        {frame(h, a, false) + "HDRSAMPLESX\n", at + ", line 1: not a frame's header"},
         {frame(h, a, false) + frame(h, b, false).insert(frame(h, b, false).find("end\n") + 4, "1 2 x 4 5\n"),
-         "frame 2, line 8: 'x' is not a number"},
-        {b20t + frame(h, a, false), "frame 1, line 18: a new header after 10 of 20 records"},
+         at + ", line 8: 'x' is not a number"},
+        {b20t + frame(h, a, false), "frame 1 (byte 0), line 18: a new header after 10 of 20 records"},
         {frame(h, b, false, false) + frame(h, a, false),
          "line 17: a new header, but this frame's has no 'samples N'"},
         {frame(h, a, true) + frame(h, b, true).substr(0, frame(h, b, true).size() - 3),
-         "frame 2: truncated last record (17 of 20 bytes)"},
+         at_b + ": truncated last record (17 of 20 bytes)"},
         {"HDRSAMPLES 1\nresolution 4 4\nchannels R\nsamples -1\nend\n", "line 4: 'samples' needs"},
         {"HDRSAMPLES 1\nresolution 4 4\nchannels R\nframe x\nend\n", "line 4: 'frame' needs"},
     };

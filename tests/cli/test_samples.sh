@@ -67,9 +67,29 @@ check "the tiny renderer's two frames" bash -c "python3 '$SRC/docs/examples/tiny
     && iinfo '$T/t2.exr' | grep -q '320 x  200' && ! same '$T/t1.exr' '$T/t2.exr'"
 
 expect_error 2 "^hdrfilter: several frames to one file '.*o.exr': give -o a frame pattern" "$T/o.exr" -- hdrfilter "$T/two.txt" -o "$T/o.exr"
+# The same with --write-every, whose rewrites of frame 1 came first: the file
+# the user had is put back (and none is left where there was none).
+printf 'precious\n' > "$T/keep.exr"; cp "$T/keep.exr" "$T/keep.ref"
+expect_error 2 "^hdrfilter: several frames to one file '.*keep.exr'" "" -- hdrfilter --write-every 1000 "$T/two.txt" -o "$T/keep.exr"
+check "--write-every, several frames to one file: the file as it was" cmp "$T/keep.exr" "$T/keep.ref"
+expect_error 2 "^hdrfilter: several frames to one file '.*new.exr'" "$T/new.exr" -- hdrfilter --write-every 1000 "$T/two.txt" -o "$T/new.exr"
+check "--write-every, several frames to one file: no temporary left" bash -c "! ls -A '$T' | grep -q '^\.'"
+# --write-every to a pattern: each frame's rewrites go to its own file.
+mkdir -p "$T/wp"
+check "--write-every with a pattern" bash -c "hdrfilter --filter mitchell --write-every 1000 '$T/two.txt' -o '$T/wp/f.#.exr' \
+    && [ \"\$(ls -A '$T/wp' | tr '\n' ' ')\" = 'f.0001.exr f.0002.exr ' ] && same '$T/wp/f.0001.exr' '$T/a.exr' && same '$T/wp/f.0002.exr' '$T/b.exr'"
+# Header checks: a colour space the config lacks, a channel named twice.
+{ printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\ncolorspace nonsense\nend\n0.5 0.5 1 2 3\n'; } > "$T/cs.txt"
+expect_error 1 "^hdrfilter: .*cs.txt: header: unknown colour space 'nonsense' \(not in " "$T/cs.exr" -- hdrfilter "$T/cs.txt" -o "$T/cs.exr"
+{ printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\ncolorspace ACEScg\nend\n0.5 0.5 1 2 3\n'; } > "$T/cs2.txt"
+check "a colour space of the config" bash -c "hdrfilter '$T/cs2.txt' -o '$T/cs2.exr' && iinfo -v '$T/cs2.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"'"
+{ printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B R\nend\n0.5 0.5 1 2 3 4\n'; } > "$T/dup.txt"
+expect_error 1 "^hdrfilter: .*dup.txt: line 3: 'channels' names 'R' twice" "$T/dup.exr" -- hdrfilter "$T/dup.txt" -o "$T/dup.exr"
+mkdir -p "$T/adir.exr"
+expect_error 1 "^hdrfilter: .*adir.exr: is a folder, not an image" "" -- hdrfilter "$T/adir.exr" -o "$T/ad.exr"
 { header text 8000; cat "$T/a.rec"; header text 7000; cat "$T/b.rec"; } > "$T/short.txt"
-expect_error 1 "^hdrfilter: $T/short.txt: frame 2: the stream ends after 6000 of 7000 records" "" -- hdrfilter "$T/short.txt"
+expect_error 1 "^hdrfilter: $T/short.txt: frame 2 \(byte [0-9]+\): the stream ends after 6000 of 7000 records" "" -- hdrfilter "$T/short.txt"
 { header binary 8000; tobin < "$T/a.rec"; printf 'oops'; } > "$T/junk.bin"
-expect_error 1 "^hdrfilter: -: frame 1: 4 bytes after its 8000 records are not a new header" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/junk.bin'"
+expect_error 1 "^hdrfilter: -: frame 1 \(byte 0\): 4 bytes after its 8000 records are not a new header" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/junk.bin'"
 
 finish cli_samples

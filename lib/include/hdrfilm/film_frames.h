@@ -37,11 +37,19 @@ private:
     void start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
                const std::string& colorspace);
     OIIO::ImageBuf result(const OIIO::ImageSpec* source, bool report);
+    void keep_output(const std::string& path);
+    void restore_output();
 
     Tool& m_tool;
     FrameFilm m_ff;
     FilmFramesParams m_p;
     std::string m_label, m_vlabel;  // the frame's, for messages; "frame 2: " in -v lines
+    // --write-every to one plain OUTPUT: what the file held before the first
+    // rewrite, open (kept_fd, -1 if there was no file), for the usage error a
+    // second frame makes (restore_output).
+    std::string m_kept_path;
+    int m_kept_fd = -1;
+    bool m_kept = false, m_rewritten = false;
 };
 
 }  // namespace hdrfilm

@@ -56,9 +56,9 @@ public:
     const SampleHeader& header() const { return m_header; }
     /// The current frame's index: 1, 2, ...
     int frame_index() const { return m_index; }
-    /// How messages about the current frame begin, as the reader's own:
-    /// "frame 2: " in a stream of several frames, else "".
-    std::string frame_label() const { return where(); }
+    /// How -v's lines about the current frame begin: "frame 2: " in a
+    /// stream of several frames, else "".
+    std::string frame_label() const;
 
     /// Appends up to `max` records (record_floats() floats each; at most
     /// 2^16 at a call) to `out`;
@@ -85,10 +85,13 @@ private:
     bool read_header(std::string& err);  // from the frame's first line
     bool read_records(float* out, size_t max, size_t& got, bool& end, std::string& err);
     void skip_blank_lines();      // text: blank and comment lines after a frame
-    std::string where(int64_t line = -1) const;  // "frame 2, line 57: ", "line 3: ", ""
+    // How errors begin: "frame 2 (byte 1234), line 57: ", "line 3: ", "".
+    std::string where(int64_t line = -1) const;
     int m_fd = -1;
     std::string m_buf;
     size_t m_pos = 0;
+    int64_t m_dropped = 0;        // bytes of the stream erased from m_buf's front
+    int64_t m_frame_at = 0;       // the current frame's first byte in the stream
     bool m_eof = false;
     int64_t m_line = 0;           // in the current frame
     int m_index = 1;              // the current frame's

@@ -16,7 +16,7 @@ using namespace OIIO;
 
 uint64_t seed_from_string(const std::string& s)
 {
-    uint64_t h = 1469598103934665603ull;  // FNV-1a
+    uint64_t h = 14695981039346656037ull;  // FNV-1a, 64-bit: its offset basis and prime
     for (unsigned char c : s)
         h = (h ^ c) * 1099511628211ull;
     return h;

@@ -169,7 +169,11 @@ TEST(Dither, SameSeedSameBytesAnyThreadCount)
             diff += px(a, x, y, 0) != px(b, x, y, 0);
     EXPECT_GT(diff, 100);
     EXPECT_NE(seed_from_string("a.png"), seed_from_string("b.png"));
-    EXPECT_EQ(seed_from_string("a.png"), seed_from_string("a.png"));
+    // The seed is 64-bit FNV-1a of the name, so that a name gives the same
+    // noise in every version: the published test vectors (Fowler, Noll, Vo).
+    EXPECT_EQ(seed_from_string(""), 0xcbf29ce484222325ull);
+    EXPECT_EQ(seed_from_string("a"), 0xaf63dc4c8601ec8cull);
+    EXPECT_EQ(seed_from_string("foobar"), 0x85944171f73967e8ull);
 }
 
 TEST(BlueNoise, ShippedTableIsTheGeneratorsOutput)

@@ -565,7 +565,7 @@ TEST(WriteOptions, DefaultCompressions)
     EXPECT_EQ(default_compression("exr", true, OIIO::TypeHalf), "none");
     EXPECT_EQ(default_compression("exr", false), "none");  // float files
     EXPECT_EQ(default_compression("exr", false, OIIO::TypeHalf), "piz");
-    EXPECT_EQ(default_compression("tiff", false), kDefaultTiffCompression);
+    EXPECT_EQ(default_compression("tiff", false), "none");  // docs/formats.md says why
     EXPECT_EQ(default_compression("png", false), "rle");
     EXPECT_EQ(default_compression("dpx", false), "");
 }

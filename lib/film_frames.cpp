@@ -4,6 +4,7 @@
 #include "hdrfilm/color.h"
 #include "hdrfilm/imageio.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
 
 #include <cerrno>
@@ -112,57 +113,70 @@ void FilmFrames::sample_frame(Frame& fr, SampleReader& reader)
     m_tool.mark(m_vlabel + "image");
 }
 
-// The file at `path` as it is before --write-every's first rewrite: kept
-// open, so that restore_output() can put it back (a regular file), or
-// remove what the rewrites made (none there).
+// The file at `path` as it is before --write-every's first rewrite: a
+// second name for it beside it (a hard link), so that restore_output() can
+// rename it back, the same file (its contents, mode, owner, times and other
+// links); or, if there was none, the rewrites' file to remove.  A device or
+// pipe is written straight into, with nothing to put back.
 void FilmFrames::keep_output(const std::string& path)
 {
-    m_kept_path = path;
+    m_kept_path = output_target(path);
     m_kept = true;
+    m_existed = false;
     struct stat st;
-    if (::stat(path.c_str(), &st) != 0) {
-        m_kept_fd = -1;  // none: a rewrite's file is removed again
+    if (::stat(m_kept_path.c_str(), &st) != 0)
         return;
-    }
+    m_existed = true;
     if (!S_ISREG(st.st_mode)) {
-        m_kept = false;  // a device or pipe: nothing to put back
+        m_kept = false;
         return;
     }
-    m_kept_fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (m_kept_fd < 0)
-        m_kept = false;
+    std::string dir = OIIO::Filesystem::parent_path(m_kept_path);
+    if (dir.empty())
+        dir = ".";
+    for (int i = 0; i < 100 && m_backup.empty(); ++i) {
+        const std::string b = format("{}/.{}.kept.{}.{}", dir, OIIO::Filesystem::filename(m_kept_path),
+                                     ::getpid(), i);
+        if (::link(m_kept_path.c_str(), b.c_str()) == 0) {
+            m_backup = b;
+            m_backup_slot = hold_pending(b);  // removed by a signal or a failure's exit
+        } else if (errno != EEXIST) {
+            break;
+        }
+    }
+}
+
+void FilmFrames::drop_backup()
+{
+    if (m_backup.empty())
+        return;
+    ::unlink(m_backup.c_str());
+    release_pending(m_backup_slot);
+    m_backup.clear();
+    m_backup_slot = -1;
 }
 
 void FilmFrames::restore_output()
 {
     m_kept = false;
-    if (!m_rewritten)
+    if (!m_rewritten) {  // the file is as it was
+        drop_backup();
         return;
-    std::string err;
-    if (m_kept_fd < 0) {
+    }
+    if (!m_existed) {
         ::unlink(m_kept_path.c_str());
         return;
     }
-    std::string bytes;
-    char buf[1 << 16];
-    for (off_t at = 0;;) {
-        const ssize_t n = ::pread(m_kept_fd, buf, sizeof buf, at);
-        if (n < 0 && errno == EINTR)
-            continue;
-        if (n <= 0) {
-            if (n < 0)
-                err = std::strerror(errno);
-            break;
-        }
-        bytes.append(buf, size_t(n));
-        at += n;
+    if (m_backup.empty() || ::rename(m_backup.c_str(), m_kept_path.c_str()) != 0) {
+        m_tool.warn(m_kept_path + ": cannot put back what it held before --write-every"
+                    + (m_backup.empty() ? std::string(" (no second name for it could be made here)")
+                                        : ": " + std::string(std::strerror(errno))));
+        drop_backup();
+        return;
     }
-    if (err.empty())
-        write_file_atomic(m_kept_path, bytes, err);
-    if (!err.empty())
-        m_tool.warn(m_kept_path + ": cannot put back what it held before --write-every: " + err);
-    ::close(m_kept_fd);
-    m_kept_fd = -1;
+    release_pending(m_backup_slot);
+    m_backup.clear();
+    m_backup_slot = -1;
 }
 
 void FilmFrames::run()
@@ -192,6 +206,7 @@ void FilmFrames::run()
                             restore_output();
                         return more;
                     });
+    drop_backup();  // the run is done: the rewrites stand
 }
 
 }  // namespace hdrfilm

@@ -13,6 +13,7 @@
 // stage; here each process's stages also overlap.
 #include "hdrfilm/channels.h"
 #include "hdrfilm/framestream.h"
+#include "hdrfilm/imageio.h"
 #include "hdrfilm/samples.h"
 #include "hdrfilm/sequence.h"
 #include "hdrfilm/tool.h"
@@ -426,6 +427,7 @@ void loop_exit(FrameLoop* loop, const std::string& message, int code)
     // process ends without running destructors.
     if (!loop->write_failed())
         loop->drain();
+    remove_pending_temporary();  // what the run kept (the writer's own are gone)
     loop->progress.end();
     std::fprintf(stderr, "%s\n", message.c_str());
     std::fflush(stdout);

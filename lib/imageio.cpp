@@ -313,6 +313,47 @@ void remove_pending_temporary() noexcept
             ::unlink(g_pending_temp[i]);
 }
 
+int hold_pending(const std::string& path)
+{
+    if (path.size() >= sizeof(g_pending_temp[0]))
+        return -1;
+    for (int i = 0; i < kPendingSlots; ++i) {
+        bool expected = false;
+        if (g_pending_used[i].compare_exchange_strong(expected, true)) {
+            g_pending_temp[i][0] = '\0';
+            strncpy(g_pending_temp[i], path.c_str(), sizeof(g_pending_temp[i]) - 1);
+            return i;
+        }
+    }
+    return -1;
+}
+
+void release_pending(int slot)
+{
+    if (slot < 0 || slot >= kPendingSlots)
+        return;
+    g_pending_temp[slot][0] = '\0';
+    g_pending_used[slot].store(false);
+}
+
+std::string output_target(const std::string& path)
+{
+    std::string p = path;
+    for (int hop = 0; hop < 40; ++hop) {  // (the kernel's own limit on links followed)
+        struct stat st;
+        if (::lstat(p.c_str(), &st) != 0 || !S_ISLNK(st.st_mode))
+            return p;
+        char buf[4096];
+        const ssize_t n = ::readlink(p.c_str(), buf, sizeof buf - 1);
+        if (n <= 0)
+            return p;
+        const std::string link(buf, size_t(n));
+        const std::string dir = Filesystem::parent_path(p);
+        p = link[0] == '/' || dir.empty() ? link : dir + "/" + link;
+    }
+    return p;
+}
+
 std::string detect_format(const unsigned char* b, size_t n)
 {
     auto starts = [&](const char* magic, size_t len) {
@@ -1051,12 +1092,31 @@ bool check_output_path(const std::string& path, std::string& err)
     return true;
 }
 
-bool write_file_atomic(const std::string& path,
+bool write_file_atomic(const std::string& named,
                        const std::function<bool(int, const std::string&, std::string&)>& fill,
                        std::string& err)
 {
+    // Through symbolic links to the file they name: the link stays a link.
+    const std::string path = output_target(named);
     if (!check_output_path(path, err))
         return false;
+    struct stat old;
+    const bool exists = ::stat(path.c_str(), &old) == 0;
+    if (exists && !S_ISREG(old.st_mode)) {
+        // A device or a pipe (/dev/null, a FIFO): written straight into, as
+        // any program writes it; a file renamed over it would replace it.
+        const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+        if (fd < 0) {
+            err = strerror(errno);
+            return false;
+        }
+        bool ok = fill(fd, path, err);
+        if (::close(fd) != 0 && ok) {
+            err = std::string("write failed: ") + strerror(errno);
+            ok = false;
+        }
+        return ok;
+    }
     std::string dir = Filesystem::parent_path(path);
     if (dir.empty())
         dir = ".";
@@ -1099,6 +1159,16 @@ bool write_file_atomic(const std::string& path,
     fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode
 
     bool ok = fill(fd, tmp, err);
+    // The file it replaces keeps its mode (a private 0600 file stays so),
+    // and as root its owner; set once written (a read-only mode would stop
+    // a writer that opens the temporary again).
+    if (ok && exists) {
+        fchmod(fd, old.st_mode & 07777);
+        if (geteuid() == 0) {
+            const int r = fchown(fd, old.st_uid, old.st_gid);  // (failing: the mode alone)
+            (void)r;
+        }
+    }
     if (::close(fd) != 0 && ok) {
         err = std::string("write failed: ") + strerror(errno);
         ok = false;

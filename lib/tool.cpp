@@ -292,6 +292,7 @@ void Tool::fail(const std::string& file, const std::string& what) const
 {
     if (m_loop)
         loop_exit(m_loop, m_name + ": " + file + ": " + what, kExitRuntime);
+    remove_pending_temporary();  // a file kept for the run (hdrfilter's --write-every)
     std::fprintf(stderr, "%s: %s: %s\n", m_name.c_str(), file.c_str(), what.c_str());
     std::exit(kExitRuntime);
 }
@@ -300,6 +301,7 @@ void Tool::usage_error(const std::string& what) const
 {
     if (m_loop)
         loop_exit(m_loop, m_name + ": " + what + " (try '" + m_name + " --help')", kExitUsage);
+    remove_pending_temporary();
     std::fprintf(stderr, "%s: %s (try '%s --help')\n", m_name.c_str(), what.c_str(),
                  m_name.c_str());
     std::exit(kExitUsage);

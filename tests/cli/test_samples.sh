@@ -74,6 +74,16 @@ expect_error 2 "^hdrfilter: several frames to one file '.*keep.exr'" "" -- hdrfi
 check "--write-every, several frames to one file: the file as it was" cmp "$T/keep.exr" "$T/keep.ref"
 expect_error 2 "^hdrfilter: several frames to one file '.*new.exr'" "$T/new.exr" -- hdrfilter --write-every 1000 "$T/two.txt" -o "$T/new.exr"
 check "--write-every, several frames to one file: no temporary left" bash -c "! ls -A '$T' | grep -q '^\.'"
+# ... the same file: its mode and its other names (a hard link), through a
+# symbolic link, and one its owner cannot read.
+printf 'private\n' > "$T/priv.exr"; chmod 600 "$T/priv.exr"; ln -f "$T/priv.exr" "$T/priv2.exr"; ln -sf priv.exr "$T/plink.exr"
+hdrfilter --write-every 1000 "$T/two.txt" -o "$T/plink.exr" 2>/dev/null
+check "--write-every's usage error: the same file back, through the link" bash -c "[ -L '$T/plink.exr' ] \
+    && [ \"\$(stat -c '%a %h' '$T/priv.exr')\" = '600 2' ] && [ '$T/priv.exr' -ef '$T/priv2.exr' ] && grep -q private '$T/priv.exr'"
+printf 'unread\n' > "$T/wo.exr"; chmod 200 "$T/wo.exr"
+hdrfilter --write-every 1000 "$T/two.txt" -o "$T/wo.exr" 2>/dev/null
+check "--write-every's usage error: a file that cannot be read comes back" bash -c "chmod 600 '$T/wo.exr' && grep -q unread '$T/wo.exr'"
+check "--write-every's usage error: no second name left" bash -c "! ls -A '$T' | grep -q '^\.'"
 # --write-every to a pattern: each frame's rewrites go to its own file.
 mkdir -p "$T/wp"
 check "--write-every with a pattern" bash -c "hdrfilter --filter mitchell --write-every 1000 '$T/two.txt' -o '$T/wp/f.#.exr' \

@@ -168,6 +168,15 @@ expect_error 1 "^hdrgamma: $T: is a folder" "" -- hdrgamma "$IMG" -o "$T"
 printf 'precious' > "$T/keep.png"
 expect_error 1 "no such file" "" -- hdrgamma "$T/nope.exr" -o "$T/keep.png"
 expect_error 1 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/keep.png"
+# An output that is a symbolic link is written through it (the link stays);
+# a file replaced keeps its mode; a FIFO is written into, not replaced.
+printf old > "$T/target.exr"; chmod 640 "$T/target.exr"; ln -sf target.exr "$T/link.exr"
+check "an output link stays a link, its target written with its mode" bash -c "hdrgamma '$IMG' -o '$T/link.exr' \
+    && [ -L '$T/link.exr' ] && [ \"\$(stat -c %a '$T/target.exr')\" = 640 ] && iinfo '$T/target.exr' | grep -q openexr"
+rm -f "$T/fifo.exr"; mkfifo "$T/fifo.exr"
+check "an output FIFO is written into" bash -c "(cat '$T/fifo.exr' > '$T/fifo.out' &) ; hdrgamma '$IMG' -o '$T/fifo.exr' \
+    && [ -p '$T/fifo.exr' ] && sleep 0.5 && iinfo '$T/fifo.out' | grep -q openexr"
+rm -f "$T/fifo.exr" "$T/link.exr" "$T/target.exr" "$T/fifo.out"
 # (hdrtonemap's --stats-out, written after the image, is checked before it.)
 printf 'precious' > "$T/keep.exr"
 expect_error 1 "^hdrtonemap: $T/nodir/s.json: cannot write the statistics: cannot write: folder '$T/nodir' does not exist" "" -- \

@@ -44,12 +44,14 @@ private:
     FrameFilm m_ff;
     FilmFramesParams m_p;
     std::string m_label, m_vlabel;  // the frame's, for messages; "frame 2: " in -v lines
-    // --write-every to one plain OUTPUT: what the file held before the first
-    // rewrite, open (kept_fd, -1 if there was no file), for the usage error a
-    // second frame makes (restore_output).
-    std::string m_kept_path;
-    int m_kept_fd = -1;
-    bool m_kept = false, m_rewritten = false;
+    // --write-every to one plain OUTPUT, for the usage error a second frame
+    // makes (restore_output): the file it replaces (m_kept_path), a second
+    // name for what it held (m_backup, "" if there was none), the backup's
+    // slot for the failure exits to remove (imageio.h hold_pending).
+    std::string m_kept_path, m_backup;
+    int m_backup_slot = -1;
+    bool m_kept = false, m_existed = false, m_rewritten = false;
+    void drop_backup();
 };
 
 }  // namespace hdrfilm

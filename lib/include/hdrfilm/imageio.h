@@ -173,6 +173,17 @@ bool write_file_atomic(const std::string& path, const std::string& bytes, std::s
 /// from a signal handler.
 void remove_pending_temporary() noexcept;
 
+/// Registers `path` for remove_pending_temporary() to remove (a file kept
+/// for the length of a run); its slot, or -1 if none is free.
+int hold_pending(const std::string& path);
+/// Forgets a slot of hold_pending()'s.
+void release_pending(int slot);
+
+/// The file a write to `path` replaces: `path` with its symbolic links
+/// followed, to a file that may not exist yet.  write_image() and
+/// write_file_atomic() write there, so that a link stays a link.
+std::string output_target(const std::string& path);
+
 /// Write all of `bytes` to file descriptor `fd`, retrying short writes.
 bool write_all(int fd, const unsigned char* data, size_t size, std::string& err);
 

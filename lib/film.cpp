@@ -440,6 +440,18 @@ void Film::add_image(const float* pixels, int w, int h, double sx, double sy, in
                 skipped[size_t(b)] += int64_t(bad);
         }
     }, coarse(nb));
+    // Rows no band reads (beyond a crop window's reach) are counted here,
+    // as add_samples counts every non-finite record.
+    int a0, a1, first, last, unused;
+    rows(0, a0, a1, first, unused);
+    rows(nb - 1, a0, a1, unused, last);
+    for (int j = 0; j < h; ++j) {
+        if (j >= first && j <= last)
+            continue;
+        const float* px = pixels + size_t(j) * w * m_nch;
+        for (int i = 0; i < w; ++i, px += m_nch)
+            skipped[0] += std::any_of(px, px + m_nch, [](float v) { return !std::isfinite(v); });
+    }
     m_samples += int64_t(w) * h;
     const int64_t bad = std::accumulate(skipped.begin(), skipped.end(), int64_t(0));
     m_nonfinite += bad;

@@ -688,6 +688,17 @@ TEST(Film, ImageModeCountsEachNonFinitePixelOnce)
         EXPECT_EQ(film.nonfinite(), int64_t(std::size(bad))) << threads << " threads";
         EXPECT_EQ(film.samples(), int64_t(9 * 12));
     }
+    // With a crop window, rows and columns beyond its reach count too.
+    for (double y0 : {0.0, 0.4}) {
+        FilmParams p;
+        p.xres = 27, p.yres = 36;
+        p.crop[0] = 0.3, p.crop[1] = 0.6, p.crop[2] = y0, p.crop[3] = y0 + 0.3;
+        Film film;
+        std::string err;
+        ASSERT_TRUE(film.init(p, *f, 3, -1, err)) << err;
+        film.add_image(src, 2);
+        EXPECT_EQ(film.nonfinite(), int64_t(std::size(bad))) << "crop from y " << y0;
+    }
 }
 
 TEST(FilmStable, IsContinuousAsASampleMoves)

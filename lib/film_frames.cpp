@@ -146,11 +146,11 @@ void FilmFrames::keep_output(const std::string& path)
     }
 }
 
+// The second name removed (if there still is one) and its slot given back.
 void FilmFrames::drop_backup()
 {
-    if (m_backup.empty())
-        return;
-    ::unlink(m_backup.c_str());
+    if (!m_backup.empty())
+        ::unlink(m_backup.c_str());
     release_pending(m_backup_slot);
     m_backup.clear();
     m_backup_slot = -1;
@@ -174,9 +174,8 @@ void FilmFrames::restore_output()
         drop_backup();
         return;
     }
-    release_pending(m_backup_slot);
-    m_backup.clear();
-    m_backup_slot = -1;
+    m_backup.clear();  // (renamed back: no second name left to remove)
+    drop_backup();
 }
 
 void FilmFrames::run()

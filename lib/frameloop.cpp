@@ -102,12 +102,6 @@ struct ReadItem {
     std::string error, error_label;  // set: reading failed here
 };
 
-struct InputFile {
-    std::string path;
-    int number = 0;
-    bool numbered = false;  // else from the image's hdrfilm:Frame, else the index
-};
-
 double now_seconds()
 {
     using namespace std::chrono;
@@ -254,7 +248,7 @@ public:
     }
 
     // ---- the reader
-    void start_files(std::vector<InputFile> files)
+    void start_files(std::vector<SequenceFile> files)
     {
         m_reader = std::thread([this, files = std::move(files)] { read_files(files); });
     }
@@ -301,7 +295,7 @@ private:
         give(std::move(it));
     }
 
-    void read_files(const std::vector<InputFile>& files)
+    void read_files(const std::vector<SequenceFile>& files)
     {
         int index = 0;
         for (const auto& in : files) {
@@ -542,19 +536,16 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
     FrameLoop loop(*this);
     const bool stream = m_inputs.size() == 1 && m_inputs[0] == "-";
     int total = 0;
-    std::vector<InputFile> files;
+    std::vector<SequenceFile> files;
     if (stream) {
         if (head.empty() && isatty(fd))
             fail("-", "no input: standard input is a terminal "
                       "(give a file name, or pipe an image in)");
     } else {
         // The sequence, every frame checked before anything is written.
-        std::vector<SequenceFile> named;
         std::string bad, err;
-        if (!expand_names(m_inputs, m_frames, named, bad, err))
+        if (!expand_names(m_inputs, m_frames, files, bad, err))
             fail(bad, err);
-        for (const auto& f : named)
-            files.push_back({f.path, f.number, f.numbered});
         for (size_t i = 0; i < files.size(); ++i) {
             // Whether it opens, and what its header says, for every frame
             // (its pixels are read when its turn comes: a frame found

@@ -1130,27 +1130,15 @@ bool write_file_atomic(const std::string& named,
     // X's and then creates the file), so that a signal at any moment after
     // the file exists finds it there to remove: named only after mkstemp
     // returned, a SIGINT in between left an empty temporary behind.
-    int slot = -1;
-    for (int i = 0; i < kPendingSlots && slot < 0; ++i) {
-        bool expected = false;
-        if (g_pending_used[i].compare_exchange_strong(expected, true))
-            slot = i;
-    }
+    const int slot = hold_pending(tmpl);
     std::vector<char> local(tmpl.begin(), tmpl.end());
     local.push_back('\0');
-    char* name = local.data();  // no free slot: unnamed to the signal handler, as before
-    if (slot >= 0) {
-        g_pending_temp[slot][0] = '\0';
-        strncpy(g_pending_temp[slot], tmpl.c_str(), sizeof(g_pending_temp[slot]) - 1);
-        name = g_pending_temp[slot];
-    }
+    // (No free slot: unnamed to the signal handler, as before.)
+    char* name = slot >= 0 ? g_pending_temp[slot] : local.data();
     int fd = mkstemp(name);
     if (fd < 0) {
         err = std::string("cannot write in '") + dir + "': " + strerror(errno);
-        if (slot >= 0) {
-            g_pending_temp[slot][0] = '\0';
-            g_pending_used[slot].store(false);
-        }
+        release_pending(slot);
         return false;
     }
     const std::string tmp(name);
@@ -1179,10 +1167,7 @@ bool write_file_atomic(const std::string& named,
     }
     if (!ok)
         ::unlink(tmp.c_str());
-    if (slot >= 0) {
-        g_pending_temp[slot][0] = '\0';
-        g_pending_used[slot].store(false);
-    }
+    release_pending(slot);
     return ok;
 }
 

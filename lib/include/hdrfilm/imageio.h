@@ -157,7 +157,6 @@ bool encode_pfm(const OIIO::ImageBuf& img, std::vector<unsigned char>& bytes,
 /// file it writes at the end); else false and `err` the reason.
 bool check_output_path(const std::string& path, std::string& err);
 
-
 /// The atomic writer behind write_image(), for any file: `fill` writes the
 /// contents to `fd` (open on a hidden temporary `tmp` beside `path`, which
 /// an encoder may also reopen by name); the temporary is renamed over

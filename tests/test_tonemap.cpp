@@ -331,6 +331,20 @@ TEST(ToneStatsTest, PercentileAndMerge)
     }
     EXPECT_NEAR(s.percentile(100), 683.0 * sorted.back(), 1e-3);
 
+    // Without the histogram the pass gives the same sums, bit for bit, and no
+    // percentiles (what the operators that read none are given).
+    L.Yr[7] = 0;  // a black pixel, which only the histogram counts
+    s = compute_stats(L, 683);
+    ToneStats bare = compute_stats(L, 683, 0, false);
+    EXPECT_TRUE(bare.hist.empty());
+    EXPECT_EQ(bare.zeros, 0);
+    EXPECT_EQ(s.zeros, 1);
+    EXPECT_EQ(bare.count, s.count);
+    EXPECT_EQ(bare.log_sum, s.log_sum);
+    EXPECT_EQ(bare.ymin, s.ymin);
+    EXPECT_EQ(bare.ymax, s.ymax);
+    EXPECT_EQ(bare.percentile(50), 0);
+
     // Merging two halves equals the statistics of the whole.
     Luminance a = L, b = L;
     a.Yr.resize(400), a.width = 400;

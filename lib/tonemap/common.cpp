@@ -121,15 +121,17 @@ void hist_add(std::vector<double>& h, int64_t& zeros, double Y)
 
 }  // namespace
 
-ToneStats compute_stats(const Luminance& L, double K, int nthreads)
+ToneStats compute_stats(const Luminance& L, double K, int nthreads, bool histogram)
 {
     ToneStats s;
-    s.hist.assign(ToneStats::kBins, 0.0);
+    if (histogram)
+        s.hist.assign(ToneStats::kBins, 0.0);
     std::mutex m;
     double ymin = std::numeric_limits<double>::infinity();
     parallel_for_chunked(0, int64_t(L.Yr.size()), 1 << 16, [&](int64_t b, int64_t e) {
         ToneStats part;
-        part.hist.assign(ToneStats::kBins, 0.0);
+        if (histogram)
+            part.hist.assign(ToneStats::kBins, 0.0);
         double lmin = std::numeric_limits<double>::infinity(), lmax = 0, lsum = 0;
         for (int64_t i = b; i < e; ++i) {
             double Y = K * L.Yr[i];
@@ -139,14 +141,15 @@ ToneStats compute_stats(const Luminance& L, double K, int nthreads)
             if (Y > 0)
                 lmin = std::min(lmin, Y);
             lmax = std::max(lmax, Y);
-            hist_add(part.hist, part.zeros, Y);
+            if (histogram)
+                hist_add(part.hist, part.zeros, Y);
         }
         std::lock_guard<std::mutex> lock(m);
         s.log_sum += lsum;
         ymin = std::min(ymin, lmin);
         s.ymax = std::max(s.ymax, lmax);
         s.zeros += part.zeros;
-        for (int i = 0; i < ToneStats::kBins; ++i)
+        for (size_t i = 0; i < s.hist.size(); ++i)
             s.hist[i] += part.hist[i];
     }, coarse(nthreads));
     s.count = int64_t(L.Yr.size());
@@ -380,12 +383,12 @@ std::vector<float> tone_scale(const Luminance& L, const ToneStats& s, const Tone
     return scale;
 }
 
-ToneStats frame_stats(const ImageBuf& img, const float w[3], const ToneParams& p, bool fovea,
+ToneStats frame_stats(const ImageBuf& img, const float w[3], const ToneParams& p, bool all,
                       int nthreads, Luminance* L_out)
 {
     Luminance L = luminance(img, w, nthreads);
-    ToneStats s = compute_stats(L, p.common.scene_nits, nthreads);
-    if (fovea || tone_needs_fovea(p.op))
+    ToneStats s = compute_stats(L, p.common.scene_nits, nthreads, all || tone_needs_histogram(p));
+    if (all || tone_needs_fovea(p.op))
         add_fovea_stats(s, L, p.common.scene_nits, p.ward97.fov);
     if (L_out)
         *L_out = std::move(L);
@@ -442,7 +445,7 @@ bool tonemap(ImageBuf& dst, const ImageBuf& src, const ToneParams& p, const floa
     const Luminance& L = reuse ? *given : computed;
     ToneStats own;
     if (!stats) {
-        own = compute_stats(L, p.common.scene_nits, nthreads);
+        own = compute_stats(L, p.common.scene_nits, nthreads, tone_needs_histogram(p));
         stats = &own;
     }
     apply_tone_scale(region, L, tone_scale(L, *stats, p, nthreads), p.common.saturation, nthreads);

@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <numeric>
 
 namespace hdrfilm::tmo {
@@ -20,9 +19,10 @@ using Scale = std::vector<float>;
 inline constexpr double kTiny = 1e-30;
 
 /// scale[i] = f(Yr[i]) for a global operator, in parallel; non-finite or
-/// negative results become 0.
-inline void map_global(const Luminance& L, Scale& scale, int nthreads,
-                       const std::function<double(double)>& f)
+/// negative results become 0.  A template, so that f is inlined: no call
+/// through a std::function for each pixel.
+template <class F>
+inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& f)
 {
     scale.resize(L.Yr.size());
     OIIO::parallel_for_chunked(0, int64_t(L.Yr.size()), 1 << 16,

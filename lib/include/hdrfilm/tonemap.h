@@ -85,8 +85,13 @@ private:
     std::vector<double> m_q, m_fq;  // quantiles of log10 Y: the image's, the fovea's
 };
 
-/// One pass over `L`: count, log-average, min, max, histogram.
-ToneStats compute_stats(const Luminance& L, double scene_nits, int nthreads = 0);
+/// One pass over `L`: count, log-average, min, max and, when `histogram`,
+/// the histogram of log10 Y and its count of black pixels (`zeros`).
+/// Without it `hist` is empty and `zeros` 0: the percentiles are then
+/// unknown, which only maxwhite's --percentile, --stats-out and the JSON
+/// need (tone_needs_histogram).
+ToneStats compute_stats(const Luminance& L, double scene_nits, int nthreads = 0,
+                        bool histogram = true);
 
 /// Adds the ward97 foveal histogram to `s`: `L` reduced so that one pixel
 /// spans one degree of a `fov_degrees` wide view (box filter).
@@ -166,6 +171,12 @@ struct ToneParams {
 
 /// Whether the operator needs the foveal histogram.
 inline bool tone_needs_fovea(ToneOp op) { return op == ToneOp::Ward97; }
+/// Whether the operator reads a percentile of the statistics (so needs
+/// their histogram): maxwhite below its 100th.
+inline bool tone_needs_histogram(const ToneParams& p)
+{
+    return p.op == ToneOp::MaxWhite && p.maxwhite.percentile < 100;
+}
 
 /// The statistics of a shot's frames (lib/tonemap/shot.cpp), as hdrtonemap's
 /// options ask: the shot's merged files (--stats-in, patterns allowed), each
@@ -209,11 +220,12 @@ void apply_tone_scale(OIIO::ImageBuf& img, const Luminance& L, const std::vector
                       double saturation, int nthreads = 0);
 
 /// The statistics mapping `img` by `p.op` uses: its luminance (weights
-/// `w`) through compute_stats, plus the foveal histogram when `fovea` (ward97,
-/// or a statistics file that must serve every operator).
+/// `w`) through compute_stats, plus the histogram and the foveal histogram
+/// when `all` (a statistics file that must serve every operator) or the
+/// operator needs them.
 /// `L`, if given, receives the luminance (for tonemap() to reuse).
 ToneStats frame_stats(const OIIO::ImageBuf& img, const float w[3], const ToneParams& p,
-                      bool fovea, int nthreads = 0, Luminance* L = nullptr);
+                      bool all, int nthreads = 0, Luminance* L = nullptr);
 
 /// Statistics files (JSON, ToneStats::to_json): `paths` read and merged
 /// into `s` (a shot); false with `bad` the file and `err` the reason.

@@ -347,7 +347,7 @@ private:
             }
             ReadItem it;
             if (!read_image_from_memory(bytes.bytes, it.frame.image, err, read_options())) {
-                give_error("-", format("frame {} (byte {}): {}", index, bytes.offset, err));
+                give_error("-", index == 1 ? err : format("frame {} (byte {}): {}", index, bytes.offset, err));
                 break;
             }
             bytes.bytes.clear();

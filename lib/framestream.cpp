@@ -195,6 +195,7 @@ int FrameParse::read_exr()
     bool have_channels = false, have_compression = false, have_window = false,
          have_tiles = false, have_count = false;
     uint64_t bytes_per_pixel = 0;
+    int nchannels = 0;
     int compression = -1;
     int32_t win[4] = {0, 0, 0, 0};
     uint32_t tile_w = 0, tile_h = 0;
@@ -255,6 +256,7 @@ int FrameParse::read_exr()
             if (count == 0)
                 return bad("no channels");
             have_channels = true;
+            nchannels = int(std::min<size_t>(count, size_t(INT32_MAX)));
         } else if (name == "compression") {
             if (type != "compression" || size != 1)
                 return bad("not one byte");
@@ -309,10 +311,10 @@ int FrameParse::read_exr()
                            win[2], win[3]));
     const uint64_t width = uint64_t(int64_t(win[2]) - win[0] + 1);
     const uint64_t height = uint64_t(int64_t(win[3]) - win[1] + 1);
-    const uint64_t pixels = sat_mul(width, height);
-    if (double(pixels) > double(r.m_opt.max_pixels))
-        return fail(format("image is {}x{} ({:.4g} pixels), more than --max-pixels {}", width,
-                           height, double(pixels), r.m_opt.max_pixels));
+    // --max-pixels and --max-memory from the header, before the frame's
+    // data is read into memory.
+    if (std::string why; !frame_allowed(int64_t(width), int64_t(height), nchannels, r.m_opt, why))
+        return fail(why);
 
     // The chunks: how many, the size of a chunk's header, and the most data
     // one chunk can need.  OpenEXR stores a chunk uncompressed when
@@ -470,11 +472,9 @@ int FrameParse::read_pfm()
     if (!is_space(buf[pos]))
         return fail("PFM header: no whitespace after the scale");
     const size_t header = pos + 1;
-    const double pixels = double(w) * double(h);
-    if (pixels > double(r.m_opt.max_pixels))
-        return fail(format("image is {}x{} ({:.4g} pixels), more than --max-pixels {}", w, h,
-                           pixels, r.m_opt.max_pixels));
     const int nch = buf[1] == 'F' ? 3 : 1;
+    if (std::string why; !frame_allowed(w, h, nch, r.m_opt, why))  // before the data is read
+        return fail(why);
     const uint64_t total = header + uint64_t(w) * uint64_t(h) * nch * 4;
     expect = total;
     if (int ok = need(total); ok <= 0)

@@ -146,6 +146,30 @@ private:
     size_t m_size = 0;
 };
 
+}  // namespace
+
+bool frame_allowed(int64_t width, int64_t height, int nchannels, const ReadOptions& opt,
+                   std::string& err)
+{
+    const double pixels = double(width) * double(height);
+    if (pixels > double(opt.max_pixels)) {
+        err = Strutil::fmt::format("image is {}x{} ({:.4g} pixels), more than --max-pixels {}",
+                                   width, height, pixels, opt.max_pixels);
+        return false;
+    }
+    // --max-memory (memory.h): the frame as float, times the copies the
+    // tool's work holds, must fit.
+    const double copies = std::max(1.0, opt.frame_copies);
+    return memory_allows(pixels * nchannels * 4.0 * copies,
+                         Strutil::fmt::format("{}a {}x{} frame of {} channels as float",
+                                              copies > 1 ? Strutil::fmt::format("{:g} copies of ", copies)
+                                                         : std::string(),
+                                              width, height, nchannels),
+                         err);
+}
+
+namespace {
+
 // Checks that need only the header; done before any pixel is allocated.
 bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
 {
@@ -158,23 +182,7 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
                                    spec.width, spec.height, spec.nchannels);
         return false;
     }
-    // Overflow-safe: each factor is positive and at most INT_MAX.
-    const double pixels = double(spec.width) * spec.height * spec.depth;
-    if (pixels > double(opt.max_pixels)) {
-        err = Strutil::fmt::format(
-            "image is {}x{} ({:.4g} pixels), more than --max-pixels {}",
-            spec.width, spec.height, pixels, opt.max_pixels);
-        return false;
-    }
-    // --max-memory (memory.h): the frame as float, times the copies the
-    // tool's work holds, must fit.
-    const double copies = std::max(1.0, opt.frame_copies);
-    return memory_allows(pixels * spec.nchannels * 4.0 * copies,
-                         Strutil::fmt::format("{}a {}x{} frame of {} channels as float",
-                                              copies > 1 ? Strutil::fmt::format("{:g} copies of ", copies)
-                                                         : std::string(),
-                                              spec.width, spec.height, spec.nchannels),
-                         err);
+    return frame_allowed(spec.width, int64_t(spec.height) * spec.depth, spec.nchannels, opt, err);
 }
 
 // Whether the opened file is an OpenEXR whose pixels exr::decode_zip may

@@ -13,6 +13,8 @@ export PATH="$BIN:$PATH"
 unset OCIO
 
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+# peak COMMAND: its peak resident memory, KiB.
+peak() { /usr/bin/time -f %M -o "$T/mem" bash -c "exec $*" > /dev/null 2>&1; tail -1 "$T/mem"; }
 
 # --- usage -------------------------------------------------------------------
 for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
@@ -30,7 +32,25 @@ for tool in hdrgamma hdrdither hdrtonemap; do
         "$T/o.exr" -- $tool --max-memory 8M "$IMG" -o "$T/o.exr"
     check "$tool completes within --max-memory 12M" bash -c "$tool --max-memory 12M '$IMG' > /dev/null"
 done
-expect_error 1 "^hdrgamma: -: frame 1 \\(byte 0\\): needs 12 MiB for 2 copies of a 1024x512 frame" "" -- bash -c "hdrgamma --max-memory 4M < '$IMG' > /dev/null"
+expect_error 1 "^hdrgamma: -: needs 12 MiB for 2 copies of a 1024x512 frame" "" -- bash -c "hdrgamma --max-memory 4M < '$IMG' > /dev/null"
+# A stream's frame is weighed from its header, before its data is read:
+# given only the header and 100 kB, the limit is the answer, not the missing
+# data (the first frame's place goes without saying, as for any error in
+# it); a frame 2 over the limit comes after frame 1, written whole.
+oiiotool --pattern constant:color=0.5,0.25,1 2048x2048 3 -d float --compression none -o "$T/raw.exr"
+head -c 100000 "$T/raw.exr" > "$T/head.exr"
+printf 'PF\n2048 2048\n-1.0\n' > "$T/head.pfm"
+for f in raw.exr head.exr head.pfm; do
+    expect_error 1 "^hdrgamma: -: needs 96 MiB for 2 copies of a 2048x2048 frame of 3 channels as float, more than --max-memory 64 MiB$" \
+        "" -- bash -c "hdrgamma --max-memory 64M < '$T/$f' > /dev/null"
+done
+expect_error 1 "^hdrgamma: -: frame 2 \\(byte $(stat -c %s "$IMG")\\): needs 96 MiB for 2 copies of a 2048x2048 frame" \
+    "" -- bash -c "cat '$IMG' '$T/raw.exr' | hdrgamma --max-memory 64M > '$T/s.exr'"
+hdrgamma "$IMG" > "$T/one.exr"
+check "frame 1 before the refused frame 2 is written whole" cmp -s "$T/s.exr" "$T/one.exr"
+refused=$(peak hdrgamma --max-memory 64M "< '$T/raw.exr'")
+done_kib=$(peak hdrgamma "< '$T/raw.exr'")
+check "refused stream frame's peak $refused KiB < run's $done_kib KiB - 80 MiB" test "$refused" -lt $((done_kib - 80 * 1024))
 # The local operators hold more than the global ones.
 for op in highcontrast reinhard02-local; do
     expect_error 1 "^hdrtonemap: $IMG: needs 24 MiB for 4 copies of a 1024x512 frame" "$T/o.exr" -- \
@@ -55,7 +75,6 @@ check "refused run leaves the existing output" test "$(md5sum < "$T/keep.exr")" 
 # same run needs.  A 2048x2048 frame (48 MiB): S and fft's buffers are
 # 48 + 40 MiB more.
 oiiotool --pattern constant:color=0.5,0.25,1 2048x2048 3 -d float -o "$T/big.exr"
-peak() { /usr/bin/time -f %M -o "$T/mem" bash -c "exec $*" > /dev/null 2>&1; tail -1 "$T/mem"; }
 expect_error 1 "^hdrbloom: $T/big.exr: bloom: needs 1[0-9][0-9] MiB for a 2048x2048 frame by fft, more than --max-memory 100 MiB$" \
     "" -- hdrbloom --method fft --max-memory 100M "$T/big.exr"
 refused=$(peak hdrbloom --method fft --max-memory 100M "'$T/big.exr'")

@@ -41,6 +41,14 @@ struct ReadOptions {
     std::string* warning = nullptr;
 };
 
+/// Whether a frame of `width` x `height` pixels and `nchannels` channels may
+/// be read under `opt`: at most --max-pixels pixels, and the frame as float,
+/// times opt.frame_copies, within --max-memory (memory.h).  False with the
+/// reason in `err`.  Every reader asks before allocating the frame, and a
+/// stream's reader as soon as the frame's header is read, before its data.
+bool frame_allowed(int64_t width, int64_t height, int nchannels, const ReadOptions& opt,
+                   std::string& err);
+
 /// Detect an image format from its first bytes: "openexr", "hdr", "pfm",
 /// "tiff", "png", "jpeg", "pnm", "dpx", or "" when unrecognised.
 std::string detect_format(const unsigned char* bytes, size_t size);

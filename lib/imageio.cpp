@@ -208,9 +208,13 @@ bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
     const std::string cs_tag = spec.get_string_attribute(kColorSpaceAttr);
     spec.set_format(TypeFloat);
     spec.channelformats.clear();
-    // What the next writer decides afresh, not metadata of the picture.
+    // What the next writer decides afresh, not metadata of the picture.  A
+    // texture's MIP or RIP levels are not read (only the first level is), so
+    // what would make OIIO's writer announce them goes too: "textureformat"
+    // asks it for MIP levels it would never be given.
     for (const char* a : {"compression", "oiio:subimages", "oiio:BitsPerSample",
-                          "openexr:dwaCompressionLevel", kColorSpaceAttr})
+                          "openexr:dwaCompressionLevel", "textureformat", "openexr:levelmode",
+                          "openexr:roundingmode", kColorSpaceAttr})
         spec.erase_attribute(a);
     std::string cs = cs_tag.empty() ? std::string(spec.get_string_attribute("oiio:ColorSpace"))
                                     : cs_tag;

@@ -261,8 +261,16 @@ void Tool::parse(int argc, const char** argv)
         usage_error("--compression needs a NAME");
 
     std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is reported as EPIPE
-    for (int sig : {SIGINT, SIGTERM, SIGHUP})
+    // Each removes the pending temporary, then ends the process as the
+    // signal would.  A signal the tool was started with ignored stays
+    // ignored: nohup's SIGHUP, and SIGINT of a shell's background job
+    // (POSIX, "Shell Command Language", 2.11), as every program keeps them.
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction now {};
+        if (sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_IGN)
+            continue;
         std::signal(sig, on_fatal_signal);
+    }
     OIIO::attribute("threads", m_threads);
     OIIO::attribute("exr_threads", m_threads);
     m_timer.start();

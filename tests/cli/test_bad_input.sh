@@ -232,7 +232,9 @@ for tool in $tools; do
         # A slow compression keeps the write (the window to hit) long on a
         # busy machine: zip EXR, zlib level 9 PNG.
         slow=zip; [ "$x" = png ] && slow=zip:9
-        "$tool" "$T/big.exr" --compression $slow -o "$out" 2> "$T/err" &
+        # A script's background job starts with SIGINT ignored (POSIX), and
+        # a tool keeps a signal it was given ignored: here it is not.
+        env --default-signal=INT "$tool" "$T/big.exr" --compression $slow -o "$out" 2> "$T/err" &
         pid=$!
         # Polled without a fork (the file lives for a few tens of ms): up
         # to 60 s, while the tool runs.
@@ -272,6 +274,30 @@ for tool in $tools; do
     done
 done
 [ "$finished_first" -eq 0 ] || echo "($finished_first of the signals came after the write had ended: whole outputs)"
+
+# A signal the tool was started with ignored stays ignored (nohup's SIGHUP,
+# a background job's SIGINT): sent while the temporary exists, the run
+# goes on and writes the whole output.
+hdrgamma "$T/big.exr" --compression zip -o "$T/whole_g.exr"
+for s in HUP INT; do
+    out=$O/o.exr
+    (trap '' HUP INT; exec hdrgamma "$T/big.exr" --compression zip -o "$out" 2> "$T/err") &
+    pid=$!
+    seen=0 until=$(( ${EPOCHREALTIME/./} + 60000000 ))
+    while [ "${EPOCHREALTIME/./}" -lt "$until" ] && kill -0 "$pid" 2>/dev/null; do
+        for f in "$O"/.[!.]*; do [ -e "$f" ] && seen=1; done
+        [ "$seen" = 1 ] && break
+    done
+    kill -s $s "$pid" 2>/dev/null
+    wait "$pid"
+    rc=$?
+    tried=$((tried + 1))
+    if [ "$rc" -ne 0 ] || ! cmp -s "$out" "$T/whole_g.exr"; then
+        wrong=$((wrong + 1))
+        echo "FAIL: hdrgamma started with SIG$s ignored: exit $rc, output $(cmp -s "$out" "$T/whole_g.exr" && echo whole || echo 'not whole')" >&2
+    fi
+    rm -rf "${O:?}"/* "$O"/.[!.]* 2>/dev/null
+done
 
 echo "$tried bad inputs tried, $crashes crashes, $partial partial files ($wrong wrong answers)"
 [ "$crashes" -eq 0 ] && [ "$partial" -eq 0 ] && [ "$wrong" -eq 0 ]

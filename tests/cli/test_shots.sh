@@ -89,6 +89,15 @@ for f in c_zip.exr c_piz.exr c_dwab.exr c_tiled.exr c_pfm.pfm c_none.exr; do
     i=$((i + 1))
 done
 check "cat of zip, piz, dwab, tiled, PFM and plain EXR is read frame by frame" [ $good = 1 ]
+# A MIP-mapped texture is read at its first level, and written as one level:
+# its output, to a file or a stream, is a sound EXR (it used to announce the
+# texture's levels and hold only the first).
+oiiotool --nosoftwareattrib src.2.exr -otex c_mip.exr
+for tool in hdrgamma hdrbloom hdrtonemap hdrdither; do
+    check "$tool: MIP-mapped input gives a one-level file every reader reads" \
+        bash -c "$tool c_mip.exr -o mip_out.exr && ! oiiotool --info -v mip_out.exr | grep -q 'MIP-map levels' \
+                 && oiiotool -i:mip=1 mip_out.exr -o mip_l.exr && $tool c_mip.exr | hdrgamma > /dev/null"
+done
 cat c_pfm.pfm c_pfm.pfm | hdrgamma --to lin_rec709 -o 'pf.#.exr'
 check "cat of PFM files" bash -c "[ -f pf.0002.exr ] && ! [ -e pf.0003.exr ]"
 

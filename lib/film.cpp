@@ -892,7 +892,8 @@ void Film::set_data_channels(const std::vector<int>& data)
 // ---- FrameFilm
 
 bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
-                      const std::string& colorspace, int64_t max_pixels, std::string& err)
+                      const std::string& colorspace, int64_t max_pixels, std::string& err,
+                      double stretch_x, double stretch_y)
 {
     m_p.xres = xres, m_p.yres = yres;
     m_channels = channels;
@@ -911,7 +912,10 @@ bool FrameFilm::start(int xres, int yres, const std::vector<std::string>& channe
                        Strutil::fmt::format("a {}x{} film of {} channels", xres, yres, channels.size()),
                        err))
         return false;
-    if (!m_film.init(m_p, *m_f, int(channels.size()), alpha, err))
+    m_scaled.reset();
+    if (stretch_x > 1 || stretch_y > 1)
+        m_scaled = std::make_unique<ScaledFilter>(*m_f, std::max(1.0, stretch_x), std::max(1.0, stretch_y));
+    if (!m_film.init(m_p, filter(), int(channels.size()), alpha, err))
         return false;
     // Data channels by the tools' rule (channels.h); a frame without colour
     // channels (a stream of Z alone) is filmed as before, every channel alike.
@@ -984,7 +988,8 @@ std::string FrameFilm::summary(int64_t zero_weight, int64_t stabilized) const
     return Strutil::fmt::format("{} samples ({} outside the film, {} NaN/Inf, skipped), {} filter "
                                 "{:g}x{:g}, table {}, {} pixels with no weight (set to 0), {}",
                                 m_film.samples(), m_film.outside(), m_film.nonfinite(),
-                                m_f->name(), m_f->xwidth(), m_f->ywidth(), m_p.table, zero_weight, norm);
+                                filter().name(), filter().xwidth(), filter().ywidth(), m_p.table,
+                                zero_weight, norm);
 }
 
 }  // namespace hdrfilm

@@ -21,11 +21,12 @@ namespace hdrfilm {
 using OIIO::Strutil::fmt::format;
 
 void FilmFrames::start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
-                       const std::string& colorspace)
+                       const std::string& colorspace, double stretch_x, double stretch_y)
 {
     std::string err;
     m_ff.set_layer(m_tool.layer());
-    if (!m_ff.start(xres, yres, channels, alpha, colorspace, m_tool.max_pixels(), err))
+    if (!m_ff.start(xres, yres, channels, alpha, colorspace, m_tool.max_pixels(), err, stretch_x,
+                    stretch_y))
         m_tool.fail(m_label, err);
     if (m_p.extent) {
         SampleExtent e = m_ff.film().sample_extent();
@@ -65,8 +66,12 @@ void FilmFrames::image_frame(Frame& fr)
 {
     const OIIO::ImageSpec& s = fr.image.spec();
     m_label = fr.label;
-    start(m_p.xres ? m_p.xres : s.width, m_p.yres ? m_p.yres : s.height, s.channelnames,
-          s.alpha_channel, s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace));
+    const int xres = m_p.xres ? m_p.xres : s.width, yres = m_p.yres ? m_p.yres : s.height;
+    // Upsampling widens the filter by the factor (ScaledFilter); at 1:1
+    // and downsampling it is pbrt's, in the output's pixels.
+    start(xres, yres, s.channelnames, s.alpha_channel,
+          s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace), double(xres) / s.width,
+          double(yres) / s.height);
     // An image's colour is premultiplied already (OIIO associates alpha
     // on reading): filtered with its alpha, it stays so.
     m_ff.film().set_premultiplied_samples(true);

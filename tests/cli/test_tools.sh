@@ -126,6 +126,25 @@ check "--write-every writes while the renderer runs" progressive
 check "--to CIE-XYZ-D65 tags the output" bash -c "hdrfilter --to CIE-XYZ-D65 '$T/s.txt' -o '$T/xyz.exr' && iinfo -v '$T/xyz.exr' | grep -q 'hdrfilm:ColorSpace: \"CIE-XYZ-D65\"'"
 check "image mode downsamples" bash -c "hdrfilter --filter mitchell --resolution 256x128 '$IMG' | hdrgamma | hdrdither -o '$T/small.png' && iinfo '$T/small.png' | grep -q '256 x  128'"
 check "image mode skips NaN pixels kept by --nonfinite keep" bash -c "hdrfilter --nonfinite keep --filter mitchell '$T/nan.pfm' -o '$T/nan_f.exr' 2>/dev/null && oiiotool '$T/nan_f.exr' --printstats | grep -q 'NanCount: 0 0 0'"
+# Upsampling widens the filter by the factor: every output pixel is reached
+# (the box of width 0.5 left 36 % of a 1.25x upsampling's pixels black), a
+# positive filter keeps a ramp within its range, and the box at 2x is each
+# input pixel repeated 2x2 (oiiotool's --resize with its box filter).
+oiiotool --pattern fill:left=0.1,0.1,0.1:right=2,2,2 64x32 3 -d float -o "$T/ramp.exr"
+for f in box triangle gaussian mitchell sinc lanczos; do
+    for res in 80x40 128x64 200x100; do
+        check "$f, image mode up to $res: every pixel reached" bash -c \
+            "hdrfilter -v --filter $f --resolution $res '$T/ramp.exr' -o '$T/up.exr' 2>&1 | grep -q ', 0 pixels with no weight'"
+        case $f in box|triangle|gaussian)
+            check "$f, image mode up to $res: within the ramp's range" bash -c \
+                "oiiotool '$T/up.exr' --printstats | awk '/Stats Min/ {m = \$3} /Stats Max/ {M = \$3} END {exit !(m >= 0.0999 && M <= 2.0001 && M > 1)}'" ;;
+        esac
+    done
+done
+hdrfilter --resolution 128x64 "$T/ramp.exr" -o "$T/box2.exr"
+oiiotool "$T/ramp.exr" --resize:filter=box 128x64 -o "$T/box2_oiio.exr"
+check "image mode box 2x up: each pixel repeated 2x2, as oiiotool's box resize" \
+    bash -c "idiff -q -a -fail 0 '$T/box2.exr' '$T/box2_oiio.exr' > /dev/null"
 check "image mode box identity" bash -c "hdrfilter --keep-negative '$IMG' -o '$T/ident.exr' && idiff -q -a '$IMG' '$T/ident.exr' >/dev/null"
 printf 'HDRSAMPLES 1\nresolution 4 4\nchannels Y\nend\nnan 1 1\n2 2 1\n1e30 2 1\n' > "$T/nan.txt"
 check "NaN and outside samples: one warning with the counts" bash -c "[ \"\$(hdrfilter '$T/nan.txt' 2>&1 >'$T/nan.exr' | grep -c '1 samples outside the film and 1 with NaN/Inf skipped')\" = 1 ]"

@@ -210,9 +210,14 @@ public:
     /// A new, empty film of `xres` x `yres` for these channels (`alpha`
     /// the alpha channel's index or -1) in `colorspace`.  False and `err`
     /// when the frame has more than `max_pixels` pixels or the film refuses it.
+    /// `stretch_x` and `stretch_y` (>= 1) widen the filter along each axis
+    /// (ScaledFilter): image mode's upsampling factors.
     bool start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
-               const std::string& colorspace, int64_t max_pixels, std::string& err);
+               const std::string& colorspace, int64_t max_pixels, std::string& err,
+               double stretch_x = 1, double stretch_y = 1);
     Film& film() { return m_film; }
+    /// The filter the current frame's film uses (the run's, or it widened).
+    const Filter& filter() const { return m_scaled ? *m_scaled : *m_f; }
     /// --layer: the layer whose channels are colour and alpha (channels.h);
     /// the others are data (Film::set_data_channels).  For later start()s.
     void set_layer(const std::string& layer) { m_layer = layer; }
@@ -241,6 +246,7 @@ private:
                 const OIIO::ImageSpec* source, int nthreads, std::string& err) const;
     FilmParams m_p;
     const Filter* m_f;
+    std::unique_ptr<Filter> m_scaled;  // the frame's widened filter, if any
     Film m_film;
     std::vector<std::string> m_channels;
     std::string m_colorspace;

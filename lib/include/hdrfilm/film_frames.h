@@ -35,7 +35,7 @@ private:
     void image_frame(Frame& fr);
     void sample_frame(Frame& fr, SampleReader& reader);
     void start(int xres, int yres, const std::vector<std::string>& channels, int alpha,
-               const std::string& colorspace);
+               const std::string& colorspace, double stretch_x = 1, double stretch_y = 1);
     OIIO::ImageBuf result(const OIIO::ImageSpec* source, bool report);
     void keep_output(const std::string& path);
     void restore_output();

@@ -38,4 +38,24 @@ protected:
     std::string m_name;
 };
 
+/// `f` stretched by sx along x and sy along y: f(x / sx, y / sy), its widths
+/// sx and sy times f's.  Image mode's filter when it upsamples: the filter
+/// keeps its shape in the input's pixels, as a resampler's does (OIIO's
+/// resize widens its filter by the same factor), so that every output pixel
+/// is reached by as many input pixels as at 1:1.  `f` must outlive it.
+class ScaledFilter final : public Filter {
+public:
+    ScaledFilter(const Filter& f, double sx, double sy) : m_f(f), m_sx(sx), m_sy(sy)
+    {
+        m_xw = f.xwidth() * sx, m_yw = f.ywidth() * sy;
+        m_name = f.name();
+    }
+    double fx(double x) const override { return m_f.fx(x / m_sx); }
+    double fy(double y) const override { return m_f.fy(y / m_sy); }
+
+private:
+    const Filter& m_f;
+    double m_sx, m_sy;
+};
+
 }  // namespace hdrfilm

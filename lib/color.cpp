@@ -7,6 +7,8 @@
 #include <OpenImageIO/timer.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
@@ -127,7 +129,56 @@ std::string ColorConfig::find(const std::string& name) const
     if (!m_config || name.empty())
         return "";
     auto cs = m_config->getColorSpace(name.c_str());
-    return cs ? cs->getName() : "";
+    return cs ? cs->getName() : add_power_law(name);
+}
+
+std::string ColorConfig::add_power_law(const std::string& name) const
+{
+    // "Gamma2.2", "Gamma1.8", "Gamma2": OIIO's spelling (its PNG reader
+    // writes 1 / gAMA rounded to 0.01 after "Gamma").
+    if (!Strutil::istarts_with(name, "Gamma") || name.size() < 6)
+        return "";
+    const std::string num = name.substr(5);
+    char* end = nullptr;
+    const double g = std::strtod(num.c_str(), &end);
+    if (*end || !std::isdigit(static_cast<unsigned char>(num[0])) || !(g >= 0.1 && g <= 10))
+        return "";
+    auto lin = m_config->getColorSpace("lin_rec709");
+    if (!lin)
+        return "";
+    try {
+        // Linear Rec.709's own way to the reference, after the power law.
+        OCIO::TransformRcPtr to_ref;
+        if (auto t = lin->getTransform(OCIO::COLORSPACE_DIR_TO_REFERENCE)) {
+            to_ref = t->createEditableCopy();
+        } else if (auto f = lin->getTransform(OCIO::COLORSPACE_DIR_FROM_REFERENCE)) {
+            to_ref = f->createEditableCopy();
+            to_ref->setDirection(to_ref->getDirection() == OCIO::TRANSFORM_DIR_FORWARD
+                                     ? OCIO::TRANSFORM_DIR_INVERSE
+                                     : OCIO::TRANSFORM_DIR_FORWARD);
+        }
+        auto power = OCIO::ExponentTransform::Create();
+        const double v[4] = {g, g, g, 1};
+        power->setValue(v);
+        power->setNegativeStyle(OCIO::NEGATIVE_MIRROR);
+        auto group = OCIO::GroupTransform::Create();
+        group->appendTransform(power);
+        if (to_ref)
+            group->appendTransform(to_ref);
+        auto cs = OCIO::ColorSpace::Create(lin->getReferenceSpaceType());
+        cs->setName(("Gamma" + num).c_str());
+        cs->setFamily("Utility");
+        cs->setEncoding("sdr-video");
+        cs->setDescription(("Rec.709 primaries, a pure power law: linear = value^" + num
+                            + " (OIIO's name; added by hdrfilm)").c_str());
+        cs->setTransform(group, OCIO::COLORSPACE_DIR_TO_REFERENCE);
+        auto edited = m_config->createEditableCopy();
+        edited->addColorSpace(cs);
+        m_config = edited;
+        return cs->getName();
+    } catch (const OCIO::Exception&) {
+        return "";
+    }
 }
 
 std::string ColorConfig::xyz(std::string& err) const

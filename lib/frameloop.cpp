@@ -443,6 +443,26 @@ std::string several_frames(const std::string& output, int n = 0)
 
 }  // namespace
 
+std::string Tool::several_frames_refused(const WriteOptions& opt, int n) const
+{
+    if (output_is_pattern())
+        return "";
+    if (m_output != "-")
+        return several_frames(m_output, n);
+    // A stream carries several frames where each frame's end is in its own
+    // header (EXR, PFM: framestream.h); a reader takes any other format on
+    // standard input as one frame, to the end, and would lose the rest.
+    std::string fmt = write_options(opt, "-").format;
+    if (fmt.empty())
+        fmt = "exr";
+    if (fmt == "exr" || fmt == "pfm")
+        return "";
+    return Strutil::fmt::format("{} to standard output as {}: a stream of several frames is EXR or "
+                                "PFM (a reader takes any other format as one frame); give -o a "
+                                "frame pattern (out.#.{}) or --format exr",
+                                n ? Strutil::fmt::format("{} frames", n) : "several frames", fmt, fmt);
+}
+
 bool Tool::output_is_pattern() const { return m_output != "-" && has_frame_pattern(m_output); }
 
 std::string Tool::output_for(int number) const
@@ -492,7 +512,7 @@ void Tool::finish()
 int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
                    const WriteOptions& opt)
 {
-    const bool one_file = m_output != "-" && !output_is_pattern();
+    const bool one_file = !several_frames_refused(opt).empty();
     own_loop();  // the progress line's clock starts with the first frame's making
     int n = 0;
     for (bool more = true; more; ++n) {
@@ -503,7 +523,7 @@ int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
             emit(std::move(f), opt);
         more = next();
         if (more && one_file)  // refused before anything is written
-            usage_error(several_frames(m_output));
+            usage_error(several_frames_refused(opt));
         if (one_file)
             emit(std::move(f), opt);
     }
@@ -557,8 +577,8 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
                                         : err);
         }
         total = int(files.size());
-        if (total > 1 && m_output != "-" && !output_is_pattern())
-            usage_error(several_frames(m_output, total));
+        if (total > 1 && !several_frames_refused(opt).empty())
+            usage_error(several_frames_refused(opt, total));
     }
     write_options(opt, m_output);  // a usage error before anything is read
     loop.progress.init(m_name, m_progress, !m_no_progress && !m_verbose, total);
@@ -571,7 +591,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
     int n = 0;
     ReadItem it;
     std::set<std::string> outputs;
-    const bool single_file_out = m_output != "-" && !output_is_pattern();
+    const bool single_file_out = !several_frames_refused(opt).empty();  // one frame at most
     while (loop.take(it)) {
         if (!it.error.empty())
             fail(it.error_label, it.error);
@@ -586,7 +606,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         // Several frames of a stream to one file: refused before the first
         // is written.
         if (stream && single_file_out && f.index == 1 && loop.frame_follows())
-            usage_error(several_frames(m_output));
+            usage_error(several_frames_refused(opt));
         // The tool sees the frame in working order (channels.h): colour
         // first, then alpha, then data; the output has the input's order.
         ChannelRoles roles;

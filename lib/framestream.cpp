@@ -31,6 +31,26 @@ uint32_t get_u32(const unsigned char* p)
 {
     return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
 }
+// Where a PNG file of `size` bytes ends: past its IEND chunk (PNG spec
+// 5.3: chunks of a 4-byte big-endian length, a 4-byte type, the data and a
+// 4-byte CRC, after the 8-byte signature).  0 when the chunks do not reach
+// an IEND within `size` (the decoder then says what is wrong).
+size_t png_end(const unsigned char* p, size_t size)
+{
+    size_t at = 8;
+    while (at + 12 <= size) {
+        const uint64_t len = uint64_t(p[at]) << 24 | uint64_t(p[at + 1]) << 16
+                             | uint64_t(p[at + 2]) << 8 | p[at + 3];
+        const uint64_t next = uint64_t(at) + 12 + len;
+        if (next > size)
+            return 0;
+        if (memcmp(p + at + 4, "IEND", 4) == 0)
+            return size_t(next);
+        at = size_t(next);
+    }
+    return 0;
+}
+
 int32_t get_i32(const unsigned char* p)
 {
     uint32_t u = get_u32(p);
@@ -547,6 +567,22 @@ int FrameReader::next(FrameBytes& f, std::string& err)
     } else {
         ok = p.read_rest();
         m_whole_input = true;
+        // Only EXR and PFM frames end where their header says; a PNG does
+        // too (its IEND), so what follows one is not lost without a word.
+        if (ok > 0 && fmt == "png") {
+            const size_t end = png_end(f.bytes.data(), f.bytes.size());
+            if (end > 0 && end < f.bytes.size()) {
+                const bool another = f.bytes.size() - end >= 8
+                                     && memcmp(f.bytes.data() + end, f.bytes.data(), 8) == 0;
+                p.why = another ? format("several PNG images (the second at byte {}): a stream "
+                                         "of several frames is OpenEXR or PFM",
+                                         end)
+                                : format("{} byte{} after the PNG image's end (byte {})",
+                                         f.bytes.size() - end, f.bytes.size() - end == 1 ? "" : "s",
+                                         end);
+                return failed();
+            }
+        }
     }
     if (ok < 0)
         return failed();

@@ -663,15 +663,26 @@ TEST(FrameStream, OtherFormatIsTheWholeInput)
         ImageBuf back = decode(r.frames[0].bytes);
         EXPECT_EQ(back.spec().width, 40);
     }
-    // Whatever follows belongs to it: the whole rest of the input.
-    Bytes png;
+    // Whatever follows belongs to it: the whole rest of the input (TIFF's
+    // end is nowhere in its header).
+    Bytes tiff, png;
     std::string err;
     WriteOptions wo;
+    wo.format = "tiff";
+    ASSERT_TRUE(encode_image(img, wo, tiff, err)) << err;
+    Bytes twice = cat({&tiff, &tiff});
+    Result r = read_piped(twice);
+    expect_frames(r, {&twice}, {"tiff"});
+    // A PNG ends at its IEND chunk: what follows is an error, not dropped.
     wo.format = "png";
     ASSERT_TRUE(encode_image(img, wo, png, err)) << err;
-    Bytes twice = cat({&png, &png});
-    Result r = read_piped(twice);
-    expect_frames(r, {&twice}, {"png"});
+    r = read_piped(cat({&png, &png}));
+    EXPECT_NE(r.err.find("several PNG images (the second at byte " + std::to_string(png.size()) + ")"),
+              std::string::npos) << r.err;
+    Bytes tail = png;
+    tail.push_back('x');
+    r = read_piped(tail);
+    EXPECT_NE(r.err.find("1 byte after the PNG image's end (byte " + std::to_string(png.size()) + ")"), std::string::npos) << r.err;
 }
 
 TEST(FrameStream, OtherFormatAfterFramesIsAnError)

@@ -131,6 +131,28 @@ check "a role names a colour space (--colorspace scene_linear, --to compositing_
 check "an alias names a colour space (--to lin_ap1 is ACEScg)" bash -c \
     "hdrgamma --colorconfig '$CG' --to lin_ap1 '$IMG' -o '$T/a1.exr' && iinfo -v '$T/a1.exr' | grep -q 'hdrfilm:ColorSpace: \"ACEScg\"'"
 
+# --- OIIO's power-law tag (a PNG's gAMA, hdrgamma --gamma) ------------------
+# "Gamma2.2" names no space of the config: the tools add it, in = out^2.2 of
+# lin_rec709.  A PNG of 128/255 with gAMA 1/2.2 (oiiotool's) reads as
+# (128/255)^2.2 = 0.219520; hdrgamma --gamma's own PNG and EXR read back.
+oiiotool --pattern constant:color=0.5,0.5,0.5 4x4 3 --attrib oiio:ColorSpace Gamma2.2 -d uint8 -o "$T/g22.png"
+check "a gAMA 1/2.2 PNG decodes as value^2.2 (0.219520)" bash -c \
+    "hdrgamma --to lin_rec709 '$T/g22.png' -o '$T/g22lin.exr' \
+     && oiiotool '$T/g22lin.exr' --printstats | grep -q 'Stats Avg: 0.21952[0-9] 0.21952[0-9] 0.21952[0-9]'"
+for c in "" "--colorconfig $CG"; do
+    check "hdrgamma --gamma 2.2's PNG reads back in hdrgamma and hdrtonemap ${c:+(ACES cg config)}" bash -c \
+        "hdrgamma $c --gamma 2.2 '$IMG' -o '$T/gm.png' && hdrgamma $c '$T/gm.png' -o '$T/gm2.png' \
+         && hdrtonemap $c '$T/gm.png' -o '$T/gm3.exr'"
+done
+check "hdrgamma --gamma 1.8 --gamut none, then --to lin_rec709: the input again, to float's precision" bash -c \
+    "hdrgamma --colorspace lin_rec709 --gamma 1.8 --gamut none '$IMG' -o '$T/g18.exr' \
+     && iinfo -v '$T/g18.exr' | grep -q 'hdrfilm:ColorSpace: \"Gamma1.8\"' \
+     && hdrgamma --to lin_rec709 '$T/g18.exr' -o '$T/g18lin.exr' \
+     && hdrgamma --colorspace lin_rec709 --to lin_rec709 '$IMG' -o '$T/g18ref.exr' \
+     && idiff -q -a -fail 1e-6 -failrelative 2e-6 '$T/g18lin.exr' '$T/g18ref.exr' > /dev/null"
+expect_error 1 "unknown colour space 'Gamma0.01'" "" -- bash -c \
+    "oiiotool '$T/g22.png' --attrib oiio:ColorSpace Gamma0.01 -o '$T/g001.png' && hdrgamma '$T/g001.png' -o '$T/g001.exr'"
+
 # --- hdrtonemap: luminance from the config's XYZ ----------------------------
 # The same scene as ACEScg and as lin_rec709 (Linear Rec.709 (sRGB) in the
 # CG config) tone-maps to the same picture.

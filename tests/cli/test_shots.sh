@@ -149,20 +149,44 @@ expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" "" -- hdrgamma 'pat/z.#
 expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" "" -- hdrgamma 'pat/h.#.exr' -o one1.exr
 expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" "" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
 check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"
+# Standard output carries several frames as EXR or PFM only: a reader takes
+# any other format as one frame, and the rest was lost without a word.
+expect_error 2 "^hdrgamma: 3 frames to standard output as png: a stream of several frames is EXR or PFM" "" -- \
+    bash -c "hdrgamma 'pat/h.#.exr' --frames 7-9 --format png > sev.png"
+check "several PNG frames to standard output: nothing written" test ! -s sev.png
+expect_error 2 "^hdrgamma: several frames to standard output as tiff" "" -- \
+    bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma --format tiff > sev.tif"
+check "several TIFF frames of a stream: nothing written" test ! -s sev.tif
+printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\nsamples 1\nend\n0.5 0.5 1 1 1\n' > one_s.txt
+cat one_s.txt one_s.txt > two_s.txt
+expect_error 2 "^hdrfilter: several frames to standard output as png" "" -- \
+    bash -c "hdrfilter --format png < two_s.txt > sev.png"
+# (PFM has no header attributes: its frames are numbered by their place.)
+check "hdrgamma: a PFM stream of 3 frames reads back as 3" \
+    bash -c "hdrgamma 'pat/h.#.exr' --frames 7-9 --format pfm | hdrgamma -o 'pfs.#.exr' && [ -f pfs.0003.exr ] && ! [ -e pfs.0004.exr ]"
+# What follows a PNG on standard input is not dropped without a word.
+hdrgamma src.1.exr -o one.png
+expect_error 1 "^hdrdither: -: several PNG images \(the second at byte $(stat -c %s one.png)\)" "" -- \
+    bash -c "cat one.png one.png | hdrdither -o two_png.png"
+expect_error 1 "^hdrdither: -: 5 bytes after the PNG image's end" "" -- \
+    bash -c "(cat one.png; echo junk) | hdrdither -o junk_png.png"
+check "one PNG on standard input still reads" bash -c "hdrdither < one.png -o one_back.png"
 
 # --- each frame written as soon as it is done ---------------------------------
 # Frame 1's result is on the output while the input's frame 2 is held back.
-early() {
-    local tool=$1 x=exr
+early() {  # early TOOL [OPTION...]
+    local tool=$1 x=exr; shift
     rm -f "early.$tool" "early.$tool.seen"
     { cat shot/f.0001.exr
       for _ in $(seq 100); do [ -s "early.$tool" ] && break; sleep 0.1; done
       [ -s "early.$tool" ] && touch "early.$tool.seen"
-      cat shot/f.0002.exr; } | $tool > "early.$tool" && [ -f "early.$tool.seen" ]
+      cat shot/f.0002.exr; } | $tool "$@" > "early.$tool" && [ -f "early.$tool.seen" ]
 }
-for tool in hdrbloom hdrtonemap hdrgamma hdrdither hdrfilter; do
+for tool in hdrbloom hdrtonemap hdrgamma hdrfilter; do
     check "$tool writes frame 1 before frame 2 arrives" early $tool
 done
+# hdrdither's standard output is PNG, one frame: a stream of them is EXR.
+check "hdrdither writes frame 1 before frame 2 arrives" early hdrdither --format exr
 
 # --- bad input in the middle of a stream -------------------------------------
 head -c 5000 shot/f.0002.exr > trunc.exr

@@ -52,7 +52,11 @@ public:
     OCIO::ConstConfigRcPtr config() const { return m_config; }
 
     /// The config's own name of a colour space given by name, alias or
-    /// role (case-insensitive), or "" if it has none.
+    /// role (case-insensitive), or "" if it has none.  OIIO's name of a
+    /// pure power law, "GammaG" (its PNG reader's tag from a gAMA chunk,
+    /// hdrgamma --gamma's output tag), is a space the config gains the
+    /// first time it is asked for, if the config has lin_rec709: in = out^G
+    /// of linear Rec.709 (negatives mirrored, as hdrgamma writes them).
     std::string find(const std::string& name) const;
 
     /// The config's CIE XYZ (D65 white) space: the role
@@ -74,7 +78,9 @@ public:
     void print_info(std::FILE* out) const;
 
 private:
-    OCIO::ConstConfigRcPtr m_config;
+    std::string add_power_law(const std::string& name) const;
+    // Mutable: find() adds the power-law spaces it is asked for.
+    mutable OCIO::ConstConfigRcPtr m_config;
     std::string m_path;
     double m_load_ms = 0;
 };

@@ -176,6 +176,11 @@ public:
     std::string output_for(int number) const;
     /// Whether OUTPUT is a frame pattern.
     bool output_is_pattern() const;
+    /// Why several frames (`n` if known) cannot go to the output, "" if they
+    /// can: a pattern takes them, and so does standard output as an EXR or
+    /// PFM stream; one plain file, or standard output in another format,
+    /// holds one frame.
+    std::string several_frames_refused(const WriteOptions& opt, int n = 0) const;
 
     /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
     /// warning naming the count), reports under -v.  Exits 1 on failure.

@@ -26,6 +26,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <cstdio>
+#include <map>
 #include <mutex>
 #include <set>
 #include <sys/stat.h>
@@ -443,6 +444,47 @@ std::string several_frames(const std::string& output, int n = 0)
 
 }  // namespace
 
+void Tool::check_sequence_outputs(const std::vector<SequenceFile>& files) const
+{
+    if (!output_is_pattern())
+        return;
+    // Each frame's number as the frame loop will give it: its name's, else
+    // its place (a frame's own hdrfilm:Frame, read with its pixels, can
+    // still differ: the loop refuses a number twice then).
+    const bool several = files.size() > 1;
+    std::map<int, size_t> first_of;
+    std::map<std::pair<dev_t, ino_t>, size_t> input_at;  // an input file, by identity
+    for (size_t j = 0; j < files.size(); ++j) {
+        struct stat st {};
+        if (::stat(files[j].path.c_str(), &st) == 0)
+            input_at.emplace(std::make_pair(st.st_dev, st.st_ino), j);
+    }
+    auto of = [&](size_t i) {
+        return several ? Strutil::fmt::format(" (frame {} of {})", i + 1, files.size()) : std::string();
+    };
+    for (size_t k = 0; k < files.size(); ++k) {
+        const int number = files[k].numbered ? files[k].number : int(k) + 1;
+        const std::string out = frame_name(m_output, number);
+        if (auto [at, fresh] = first_of.emplace(number, k); !fresh)
+            fail(files[k].path, Strutil::fmt::format(
+                                    "frame number {} again{}: its output {} is also that of {} "
+                                    "(number the frames, or write a stream with -o -)",
+                                    number, of(k), out, files[at->second].path));
+        struct stat st {};
+        if (::stat(out.c_str(), &st) != 0)
+            continue;
+        if (S_ISDIR(st.st_mode))
+            fail(out, Strutil::fmt::format("is a folder, not a file to write{}", of(k)));
+        // Written over an input not yet read, that input would be this run's
+        // own output by its turn.
+        auto in = input_at.find(std::make_pair(st.st_dev, st.st_ino));
+        if (in != input_at.end() && in->second > k)
+            fail(out, Strutil::fmt::format("the output of frame {} is input frame {} of {}, which it "
+                                           "would overwrite before it is read",
+                                           k + 1, in->second + 1, files.size()));
+    }
+}
+
 std::string Tool::several_frames_refused(const WriteOptions& opt, int n) const
 {
     if (output_is_pattern())
@@ -579,6 +621,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         total = int(files.size());
         if (total > 1 && !several_frames_refused(opt).empty())
             usage_error(several_frames_refused(opt, total));
+        check_sequence_outputs(files);
     }
     write_options(opt, m_output);  // a usage error before anything is read
     loop.progress.init(m_name, m_progress, !m_no_progress && !m_verbose, total);

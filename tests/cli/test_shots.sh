@@ -149,6 +149,27 @@ expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" "" -- hdrgamma 'pat/z.#
 expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" "" -- hdrgamma 'pat/h.#.exr' -o one1.exr
 expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" "" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
 check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"
+# What the outputs of a sequence would do wrong is refused before any is
+# written: an output that is an input frame read later (it would read back
+# the run's own frame 1), a frame number twice, an output that is a folder.
+rm -rf ow; mkdir ow
+cp shot/f.0001.exr ow/a.exr; cp shot/f.0002.exr ow/b.exr
+hdrgamma shot/f.0003.exr -o ow/o.0001.exr
+cp ow/o.0001.exr ow/o1_before.exr
+expect_error 1 "^hdrgamma: ow/o.0001.exr: the output of frame 1 is input frame 3 of 3, which it would overwrite before it is read$" "" -- \
+    hdrgamma ow/a.exr ow/b.exr ow/o.0001.exr -o 'ow/o.#.exr'
+check "refused: nothing written, the input kept" bash -c "cmp -s ow/o.0001.exr ow/o1_before.exr && ! [ -e ow/o.0002.exr ]"
+check "in place, each frame over its own input, is allowed" bash -c \
+    "cp shot/f.0001.exr ow/p.0001.exr && cp shot/f.0002.exr ow/p.0002.exr && hdrgamma 'ow/p.#.exr' -o 'ow/p.#.exr' \
+     && hdrgamma shot/f.0002.exr -o ow/want2.exr && cmp -s ow/p.0002.exr ow/want2.exr"
+expect_error 1 "^hdrgamma: pat/h.0007.exr: frame number 7 again \(frame 2 of 2\): its output ow/x.0007.exr is also that of pat/h.0007.exr" "" -- \
+    hdrgamma --frames 7,7 'pat/h.#.exr' -o 'ow/x.#.exr'
+expect_error 1 "^hdrgamma: shot/f.0001.exr: frame number 1 again \(frame 2 of 3\)" "" -- \
+    hdrgamma ow/a.exr 'shot/f.#.exr' --frames 1-2 -o 'ow/m.#.exr'
+mkdir ow/y.0008.exr
+expect_error 1 "^hdrgamma: ow/y.0008.exr: is a folder, not a file to write \(frame 2 of 3\)$" "" -- hdrgamma 'pat/h.#.exr' -o 'ow/y.#.exr'
+check "none of the refused runs wrote a frame" bash -c "! ls ow | grep -Eq '^(x|m)\.0|^y\.000[79]'"
+
 # Standard output carries several frames as EXR or PFM only: a reader takes
 # any other format as one frame, and the rest was lost without a word.
 expect_error 2 "^hdrgamma: 3 frames to standard output as png: a stream of several frames is EXR or PFM" "" -- \

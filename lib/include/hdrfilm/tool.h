@@ -40,6 +40,8 @@
 
 namespace hdrfilm {
 
+struct SequenceFile;  // sequence.h
+
 enum ExitCode { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
 
 /// One frame of a run.
@@ -181,6 +183,10 @@ public:
     /// PFM stream; one plain file, or standard output in another format,
     /// holds one frame.
     std::string several_frames_refused(const WriteOptions& opt, int n = 0) const;
+    /// Before a sequence's first frame is written, the outputs of an output
+    /// pattern: no frame number twice, no output that is a folder, none that
+    /// is an input frame read after it (exits as fail() does).
+    void check_sequence_outputs(const std::vector<SequenceFile>& files) const;
 
     /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
     /// warning naming the count), reports under -v.  Exits 1 on failure.

@@ -376,11 +376,6 @@ private:
             ImageBuf kept;  // a display format: colour and alpha only
             if (tool.fit_channels(f.image, kept, fmt, f.wopt, f.output))
                 f.image = std::move(kept);
-            if (fmt == "pfm" && f.image.nchannels() > 3 && !m_pfm_warned) {
-                tool.warn(format("PFM holds 1 or 3 channels: writing the first 3 of {}",
-                                 f.image.nchannels()));
-                m_pfm_warned = true;
-            }
             tool.describe("output " + f.output, f.image);
             const double t0 = now_seconds();  // -v's write time: the encoding
             std::string err;
@@ -407,7 +402,6 @@ private:
     std::thread m_reader, m_writer;
     std::atomic<bool> m_stop{false}, m_wfailed{false};
     std::string m_werror;
-    bool m_pfm_warned = false;
 };
 
 void loop_warn(FrameLoop* loop, const std::string& line)

@@ -499,6 +499,23 @@ bool Tool::fit_channels(const ImageBuf& img, ImageBuf& kept, const std::string& 
     std::vector<std::string> dropped;
     bool made = !holds_data_channels(fmt, opt.dtype, m_keep_channels)
                 && keep_display_channels(img, kept, m_layer, dropped);
+    // Radiance HDR, PFM and PNM hold colour alone: alpha goes too, and the
+    // colour (associated with it, as the tools keep it) is the image over
+    // black.
+    const bool colour_only = fmt == "hdr" || fmt == "pfm" || fmt == "pnm";
+    if (const ImageSpec& cur = (made ? kept : img).spec(); colour_only && cur.alpha_channel >= 0) {
+        std::vector<int> order;
+        std::vector<std::string> names;
+        for (int c = 0; c < cur.nchannels; ++c)
+            if (c != cur.alpha_channel)
+                order.push_back(c), names.push_back(cur.channel_name(c));
+        dropped.push_back(cur.channel_name(cur.alpha_channel));
+        ImageBuf colour;
+        ImageBufAlgo::channels(colour, made ? kept : img, int(order.size()), order, {}, names);
+        colour.specmod().alpha_channel = -1;
+        kept = std::move(colour);
+        made = true;
+    }
     if (fmt == "hdr" && (made ? kept : img).nchannels() < 3) {
         // Radiance HDR holds RGB only: a luminance image goes as its grey.
         ImageBuf rgb;
@@ -518,8 +535,8 @@ bool Tool::fit_channels(const ImageBuf& img, ImageBuf& kept, const std::string& 
     if (dropped.size() > 4)
         names = Strutil::join(std::vector<std::string>(dropped.begin(), dropped.begin() + 3), ", ")
                 + Strutil::fmt::format(" and {} more (-v lists them)", dropped.size() - 3);
-    warn(Strutil::fmt::format("{}: {} keeps colour and alpha only: dropped {} (EXR keeps every "
-                              "channel{})", output, f, names,
+    warn(Strutil::fmt::format("{}: {} keeps colour {}only: dropped {} (EXR keeps every "
+                              "channel{})", output, f, colour_only ? "" : "and alpha ", names,
                               fmt == "tiff" ? ", and TIFF with --keep-channels" : ""));
     return true;
 }
@@ -532,9 +549,6 @@ void Tool::write_output(const ImageBuf& input, WriteOptions opt, const std::stri
                                          : opt.format;
     ImageBuf kept;
     const ImageBuf& img = fit_channels(input, kept, fmt, opt, to) ? kept : input;
-    if (fmt == "pfm" && img.nchannels() > 3)
-        warn(Strutil::fmt::format("PFM holds 1 or 3 channels: writing the first 3 of {}",
-                                  img.nchannels()));
     describe("output " + to, img);
     m_last_mark = m_timer();  // -v's write time: the encoding
     std::string err;

@@ -92,6 +92,20 @@ check "RGBAZ to PNG: alpha 0.75" awk -v m="$(oiiotool "$T/rgbaz/o.png" --ch A --
     'BEGIN { exit !(m > 0.749 && m < 0.751) }'
 
 check "RGBA to PNG: no warning" test ! -s "$T/rgba/err"
+# Radiance HDR, PNM and PFM hold colour alone: RGBA and RGBAZ go as RGB,
+# the colour as the tools hold it (associated with alpha: over black), with
+# one warning naming the file and what it dropped.
+for x in hdr ppm pfm; do
+    f=$(echo $x | tr a-z A-Z); [ $x = ppm ] && f=PNM
+    for src in rgba rgbaz; do
+        hdrgamma --to lin_rec709 "$T/$src.exr" -o "$T/$src/o.$x" 2> "$T/$src/err.$x"
+        check "${src^^} to $x: RGB" test "$(chans "$T/$src/o.$x")" = "R,G,B"
+        check "${src^^} to $x: one warning, naming the file" bash -c \
+            "[ \$(grep -c . '$T/$src/err.$x') = 1 ] && grep -q '$T/$src/o.$x: $f keeps colour only: dropped .*A' '$T/$src/err.$x'"
+    done
+    hdrgamma --to lin_rec709 "$T/rgb.exr" -o "$T/rgb/o.$x"
+    check "RGBA to $x: the colour as the RGBA image holds it (over black)" same "$T/rgba/o.$x" "$T/rgb/o.$x"
+done
 hdrgamma "$T/aov.exr" -v -o "$T/v.png" 2> "$T/verr"
 check "-v lists what is dropped" grep -q "v.png: data channels dropped: Z, diffuse.R, diffuse.G, diffuse.B" "$T/verr"
 hdrgamma "$T/aov.exr" | hdrdither -o "$T/aov.jpg" 2> /dev/null

@@ -551,10 +551,21 @@ int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
     const bool one_file = !several_frames_refused(opt).empty();
     own_loop();  // the progress line's clock starts with the first frame's making
     int n = 0;
+    std::map<std::string, int> written;  // a pattern's files, by the frame that wrote them
     for (bool more = true; more; ++n) {
         Frame f;
         f.index = n + 1;
         make(f);
+        if (output_is_pattern()) {  // two frames numbered alike: the second is refused
+            const std::string out = output_for(f.number);
+            if (auto [at, fresh] = written.emplace(out, f.index); !fresh) {
+                m_loop->drain();
+                fail(f.label.empty() ? m_input : f.label,
+                     Strutil::fmt::format("frame number {} again: {} is frame {}'s output (number the "
+                                          "frames, or write a stream with -o -)",
+                                          f.number, out, at->second));
+            }
+        }
         if (!one_file)  // written now, while the source may still be making the next
             emit(std::move(f), opt);
         more = next();

@@ -102,4 +102,12 @@ expect_error 1 "^hdrfilter: $T/short.txt: frame 2 \(byte [0-9]+\): the stream en
 { header binary 8000; tobin < "$T/a.rec"; printf 'oops'; } > "$T/junk.bin"
 expect_error 1 "^hdrfilter: -: frame 1 \(byte 0\): 4 bytes after its 8000 records are not a new header" "$T/o.exr" -- bash -c "hdrfilter -o '$T/o.exr' < '$T/junk.bin'"
 
+# Two frames with the same number would write one file twice: the second is
+# refused, frame 1's file kept whole.
+H='resolution 4 3\nchannels R G B\nsamples 1\nend\n0.5 0.5 1 1 1\n'
+printf "HDRSAMPLES 1\nframe 5\n${H}HDRSAMPLES 1\nframe 5\n${H}" > "$T/dup.txt"
+expect_error 1 "^hdrfilter: $T/dup.txt \(frame 2\): frame number 5 again: $T/df.0005.exr is frame 1's output" "" -- \
+    hdrfilter "$T/dup.txt" -o "$T/df.#.exr"
+printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
+check "duplicate frame number: frame 1's file written whole" cmp -s "$T/df.0005.exr" "$T/df1.exr"
 finish cli_samples

@@ -235,6 +235,116 @@ TEST(ToneHardCases, AllBlackStaysBlack)
     }
 }
 
+// Out-of-gamut pixels whose luminance is <= 0 (a resize's ringing): each
+// is given the magnitude of the grey around it, in colour with a negative
+// channel (0.5, -0.2, 0) and all negative (the undershoot next to a sun).
+// Whatever the operator, such a pixel is no brighter than the brightest
+// in-gamut pixel and than 1.5 times its neighbours (out = rgb Ld(Y) / Y at
+// Y -> 0 gave ward97 5e27 and durand02 7e5 for display values around 0.04).
+TEST(ToneHardCases, PixelsWithoutLuminanceStayBounded)
+{
+    const int W = 64, H = 32;
+    // Grey over five decades left to right, a bright patch and a sun.
+    auto grey = [](int x, int y) {
+        if (x >= 40 && x < 48 && y >= 20 && y < 28)
+            return 200.0f;
+        return float(0.001 * std::pow(10.0, 4.0 * x / (W - 1)));
+    };
+    struct Spot { int x, y; float r, g, b; };  // colour as multiples of the grey there
+    const Spot spots[] = {{10, 10, 1, -0.4f, 0}, {30, 12, 1, -0.4f, 0}, {55, 8, 1, -0.4f, 0},
+                          {3, 25, 1.2f, -0.5f, 0.1f}, {44, 24, -1, -0.93f, -0.65f},
+                          {50, 20, -1, -0.93f, -0.65f}, {20, 28, 0, -0.2f, 0}};
+    OIIO::ImageBuf img = make_image(W, H, 3, [&](int x, int y, int c) {
+        if (x == 60 && y == 3)
+            return 5000.0f;
+        for (const Spot& s : spots)
+            if (s.x == x && s.y == y)
+                return grey(x, y) * (c == 0 ? s.r : c == 1 ? s.g : s.b);
+        return grey(x, y);
+    });
+    for (const Spot& s : spots)
+        ASSERT_LE(0.212671 * px(img, s.x, s.y, 0) + 0.715160 * px(img, s.x, s.y, 1)
+                      + 0.072169 * px(img, s.x, s.y, 2), 0.0);
+    auto peak = [](const OIIO::ImageBuf& o, int x, int y) {
+        return std::max({std::abs(px(o, x, y, 0)), std::abs(px(o, x, y, 1)), std::abs(px(o, x, y, 2))});
+    };
+    for (ToneOp op : kAllOps)
+        for (Accuracy acc : {Accuracy::Fast, Accuracy::Exact})
+            for (double sat : {1.0, 0.7}) {
+                ToneParams p;
+                p.op = op;
+                p.common.accuracy = acc;
+                p.common.saturation = sat;
+                OIIO::ImageBuf out = run(img, p);
+                double brightest = 0;  // the operator's largest display value here
+                for (int y = 0; y < H; ++y)
+                    for (int x = 0; x < W; ++x)
+                        if (Yr(img, x, y) > 0)
+                            brightest = std::max(brightest, double(peak(out, x, y)));
+                for (const Spot& s : spots) {
+                    double around = 0;
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx)
+                            if (dx || dy)
+                                around = std::max(around, double(peak(out, s.x + dx, s.y + dy)));
+                    const double v = peak(out, s.x, s.y);
+                    EXPECT_LE(v, brightest) << tone_op_name(op) << " at " << s.x << "," << s.y;
+                    EXPECT_LE(v, 1.5 * around) << tone_op_name(op) << " at " << s.x << "," << s.y
+                                               << " (neighbours up to " << around << ")";
+                }
+            }
+}
+
+// The same rule leaves in-gamut pixels alone: an image without a pixel of
+// Yr <= 0 maps as it did (every operator's scale of the in-gamut pixels
+// is independent of the out-of-gamut ones, which differ only in colour).
+TEST(ToneHardCases, OnlyPixelsWithoutLuminanceChange)
+{
+    OIIO::ImageBuf base = scene(40, 24), oog = base.copy(OIIO::TypeFloat);
+    // Same luminance 0 in both: black in one, colour with Y = 0 in the other.
+    const int xs[] = {5, 17, 30}, ys[] = {4, 11, 20};
+    for (int k = 0; k < 3; ++k) {
+        const float r = 0.8f * float(k + 1);
+        const float g = -0.3f * r;  // Yr = (0.2127 - 0.2145) r < 0
+        for (int c = 0; c < 3; ++c)
+            px(base, xs[k], ys[k], c) = 0;
+        px(oog, xs[k], ys[k], 0) = r, px(oog, xs[k], ys[k], 1) = g, px(oog, xs[k], ys[k], 2) = 0;
+    }
+    for (ToneOp op : kAllOps) {
+        ToneParams p;
+        p.op = op;
+        OIIO::ImageBuf a = run(base, p), b = run(oog, p);
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 40; ++x) {
+                if (Yr(oog, x, y) <= 0)
+                    continue;
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_EQ(px(a, x, y, c), px(b, x, y, c)) << tone_op_name(op) << " at " << x << "," << y;
+            }
+    }
+}
+
+// The rule's value: for a global operator, a pixel with Yr <= 0 and largest
+// channel magnitude m gets rgb min(s(0), s(m)), s the operator's scale
+// (reinhard02's, from its formula, evaluated here independently).
+TEST(ToneFormulas, Reinhard02PixelWithoutLuminance)
+{
+    OIIO::ImageBuf img = scene();
+    for (int c = 0; c < 3; ++c)
+        px(img, 7, 9, c) = -30.0f * float(c + 1);  // Yr < 0, m = 90
+    ToneParams p;
+    p.op = ToneOp::Reinhard02;
+    OIIO::ImageBuf out = run(img, p);
+    const double K = p.common.scene_nits;
+    const double k = 0.18 / (log_average(img, K) / K);
+    const double Lw = k * max_Yr(img);
+    auto s = [&](double Y) { return k * (1 + k * Y / (Lw * Lw)) / (1 + k * Y); };
+    const double want = std::min(s(0), s(90.0));
+    EXPECT_LT(want, 0.5 * s(0));  // the limit is what binds here
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(px(out, 7, 9, c), -30.0 * (c + 1) * want, 2e-5 * 30 * (c + 1) * want) << c;
+}
+
 TEST(ToneHardCases, XYZGivesTheSameScaleAsRec709)
 {
     OIIO::ImageBuf rgb = scene(40, 24);

@@ -31,18 +31,37 @@ Luminance luminance(const ImageBuf& img, const float w[3], int nthreads)
     L.Yr.resize(size_t(L.width) * L.height);
     const int nch = img.nchannels();
     const bool grey = colour_channels(img.spec()) == 1;  // a luminance image: Yr is its Y
+    std::mutex m;
+    std::vector<std::pair<int64_t, float>> dark;
     ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
+        std::vector<std::pair<int64_t, float>> part;
         for (int y = r.ybegin; y < r.yend; ++y) {
             const float* p = static_cast<const float*>(img.pixeladdr(r.xbegin, y));
-            float* out = &L.Yr[size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin)];
+            const size_t row = size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin);
+            float* out = &L.Yr[row];
             for (int x = r.xbegin; x < r.xend; ++x, p += nch) {
                 // In double: rgb near FLT_MAX must not overflow to Inf.
                 double Y = grey ? double(p[0])
                                 : double(w[0]) * p[0] + double(w[1]) * p[1] + double(w[2]) * p[2];
                 *out++ = Y > 0 ? float(std::min(Y, 3.0e38)) : 0.0f;  // NaN, negatives -> 0
+                if (!(Y > 0)) {  // no luminance: is any channel non-zero?
+                    const float mag = grey ? std::abs(p[0])
+                                           : std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
+                    if (mag > 0 && std::isfinite(mag))
+                        part.emplace_back(int64_t(row) + (x - r.xbegin), mag);
+                }
             }
         }
+        if (!part.empty()) {
+            std::lock_guard<std::mutex> lock(m);
+            dark.insert(dark.end(), part.begin(), part.end());
+        }
     });
+    std::sort(dark.begin(), dark.end());  // the same order whatever the threads
+    L.dark.reserve(dark.size());
+    L.dark_mag.reserve(dark.size());
+    for (const auto& [i, mag] : dark)
+        L.dark.push_back(i), L.dark_mag.push_back(mag);
     return L;
 }
 

@@ -32,6 +32,14 @@ void durand02(const Luminance& L, const ToneStats&, const ToneParams& p, Scale& 
         const double sc = std::pow(10.0, lout) / (off + L.Yr[i]);
         scale[i] = std::isfinite(sc) ? float(std::min(sc, 3.0e38)) : 0.0f;
     }
+    // A pixel without luminance is its own base there (B = log10(off), far
+    // below its neighbours': the range kernel keeps them out), so its scale
+    // is 10^((c - 1)(B - max B)) / (off + max B): ~ 1/off.  Limited to that
+    // of a grey of luminance m without detail, B = l = log10(off + m):
+    // the base curve, l_out = c (l - max B).
+    limit_dark(L, scale, [&](double m) {
+        return std::pow(10.0, c * (std::log10(off + m) - bmax)) / (off + m);
+    });
 }
 
 }  // namespace hdrfilm::tmo

@@ -18,9 +18,30 @@ using Scale = std::vector<float>;
 // max(Y, kTiny), where every operator here has a finite limit.
 inline constexpr double kTiny = 1e-30;
 
+/// A scale as the operators store it: non-finite or negative -> 0.
+inline float stored_scale(double s) { return std::isfinite(s) && s > 0 ? float(std::min(s, 3.0e38)) : 0.0f; }
+
+/// The rule for pixels without luminance (Yr <= 0, docs/tonemap.md): the
+/// scale of such a pixel is at most grey(m), the scale the operator gives a
+/// grey pixel of luminance m = max |c|, its largest channel magnitude, so
+/// that no channel leaves the display value of that grey, m grey(m).
+/// Ld(Y) / Y near Y = 0 is huge for an operator with Ld(0) > 0 (ward97's
+/// Ldmin, durand02's base), and rgb times it, with rgb's channels non-zero,
+/// would be a firefly.  An operator whose scale does not depend on Y needs
+/// none of this (grey(m) is its scale).
+template <class F>
+inline void limit_dark(const Luminance& L, Scale& scale, const F& grey)
+{
+    for (size_t k = 0; k < L.dark.size(); ++k) {
+        float& s = scale[size_t(L.dark[k])];
+        s = std::min(s, stored_scale(grey(double(L.dark_mag[k]))));
+    }
+}
+
 /// scale[i] = f(Yr[i]) for a global operator, in parallel; non-finite or
-/// negative results become 0.  A template, so that f is inlined: no call
-/// through a std::function for each pixel.
+/// negative results become 0; pixels without luminance limited to f(max |c|)
+/// (limit_dark).  A template, so that f is inlined: no call through a
+/// std::function for each pixel.
 template <class F>
 inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& f)
 {
@@ -34,6 +55,7 @@ inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& 
                                    }
                                },
                                OIIO::paropt(nthreads));
+    limit_dark(L, scale, f);
 }
 
 // The ImageBufAlgo-shaped public function of an operator: its own

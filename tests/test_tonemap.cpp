@@ -525,12 +525,23 @@ TEST(ToneStatsJson, OldFilesStillRead)
     EXPECT_EQ(back.fovea_max, s.fovea_max);
 }
 
+// A double as the statistics file spells it (the shortest that reads back).
+std::string Json_number(double v)
+{
+    ToneStats s;
+    s.log_sum = v;
+    const std::string t = s.to_json();
+    const size_t at = t.find("\"log_sum\": ") + 11;
+    return t.substr(at, t.find(',', at) - at);
+}
+
 // The reader refuses what it cannot use, with a one-line reason.
 TEST(ToneStatsJson, MalformedFilesAreRefused)
 {
     std::string good = [] {
         ToneStats s;
-        s.count = 2, s.log_sum = 1.5, s.ymin = 1, s.ymax = 2;
+        // Consistent: two pixels of Y = 1.005 (bin 2000 is [1, 1.0116)).
+        s.count = 2, s.log_sum = 2 * std::log(1.005 + 1e-4), s.ymin = 1.005, s.ymax = 1.005;
         s.hist.assign(ToneStats::kBins, 0);
         s.hist[2000] = 2;
         return s.to_json();
@@ -541,7 +552,7 @@ TEST(ToneStatsJson, MalformedFilesAreRefused)
     auto refused = [&](const std::string& text, const std::string& why) {
         ToneStats t;
         std::string e;
-        EXPECT_FALSE(t.from_json(text, e)) << text.substr(0, 80);
+        EXPECT_FALSE(t.from_json(text, e)) << why << ": " << text.substr(0, 80);
         EXPECT_NE(e.find(why), std::string::npos) << e;
         EXPECT_EQ(e.find('\n'), std::string::npos) << e;
     };
@@ -562,10 +573,60 @@ TEST(ToneStatsJson, MalformedFilesAreRefused)
     refused(with("\"count\": 2", "\"count\": 2.5"), "'count'");
     refused(with("\"count\": 2", "\"count\": 1e300"), "'count'");
     refused(with("\"count\": 2", "\"count\": \"2\""), "'count'");
-    refused(with("\"log_sum\": 1.5", "\"log_sum\": null"), "'log_sum'");
+    const std::string log_sum = "\"log_sum\": " + Json_number(2 * std::log(1.005 + 1e-4));
+    refused(with(log_sum, "\"log_sum\": null"), "'log_sum'");
     refused(with("\"zeros\": 0", "\"zeros\": 99999999999999999999"), "'zeros'");
     refused(with("[0,0,", "[-1,0,"), "'hist'");
     refused(with("[0,0,", "[0,"), "'hist'");
+    // Members that contradict each other (hand-edited files).
+    refused(with("\"count\": 2", "\"count\": 5"), "hold 2 pixels, 'count' says 5");
+    refused(with("\"count\": 2", "\"count\": 1"), "'count' says 1");
+    refused(with("\"zeros\": 0", "\"zeros\": 3"), "hold 5 pixels, 'count' says 2");
+    refused(with("\"zeros\": 0", "\"zeros\": 1"), "hold 3 pixels");
+    refused(with(log_sum, "\"log_sum\": 1e300"), "not a mean of ln");
+    refused(with(log_sum, "\"log_sum\": -1e300"), "not a mean of ln");
+    refused(with(log_sum, "\"log_sum\": -19"), "not a mean of ln");  // mean -9.5 < ln 1e-4
+    refused(with(log_sum, "\"log_sum\": 1.5"), "not a mean of ln");   // mean 0.75 > ln 1.005
+    refused(with("\"min\": 1.005", "\"min\": 1e9"), "'min' (1000000000) exceeds 'max'");
+    refused(with("\"max\": 1.005", "\"max\": 1e9"), "'max' (1000000000) is not in the histogram's highest");
+    refused(with("\"max\": 1.005", "\"max\": 1.004"), "'min' (1.0049999999999999) exceeds");
+    refused(with("\"min\": 1.005", "\"min\": 1.5"), "exceeds 'max'");
+    refused(with("\"max\": 1.005", "\"max\": -1"), "negative 'min' or 'max'");
+    refused(with("\"min\": 1.005", "\"min\": 0.5"), "'min' (0.5) is not in the histogram's lowest");
+    refused(with("\"min\": 1.005", "\"min\": 0"), "'min' (0) is not in");
+}
+
+// Every file the tool writes reads back: a frame's (through luminance and
+// compute_stats, as --stats-out), a shot's merged from frames of different
+// exposure and size, with black and out-of-gamut pixels, and the
+// adaptation's (bins that are shares of a mass, not whole counts).
+TEST(ToneStatsJson, WhatTheToolWritesReadsBack)
+{
+    std::vector<ToneStats> frames;
+    for (int i = 0; i < 5; ++i) {
+        OIIO::ImageBuf img = make_image(40 + 3 * i, 24, 3, [&](int x, int y, int c) {
+            if ((x + y) % 11 == 0)
+                return 0.0f;
+            if ((x + 2 * y) % 13 == 0)
+                return c == 1 ? -0.5f : 0.2f;
+            return float(std::pow(10.0, -4 + 8 * hash01(x, y, 5)) * (0.5 + hash01(x, y, c)) * (i + 1));
+        });
+        ToneParams p;
+        frames.push_back(frame_stats(img, kW709, p, true));
+    }
+    ToneStats merged;
+    for (const ToneStats& f : frames)
+        merged.merge(f);
+    ToneAdaptation adapt(3);
+    std::vector<ToneStats> all = frames;
+    all.push_back(merged);
+    for (const ToneStats& f : frames)
+        all.push_back(adapt.next(f));
+    for (size_t k = 0; k < all.size(); ++k) {
+        ToneStats back;
+        std::string err;
+        EXPECT_TRUE(back.from_json(all[k].to_json(), err)) << k << ": " << err;
+    }
 }
 
 TEST(ToneFormulas, CapacityAndThresholdFunctions)

@@ -354,6 +354,100 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
             err = std::string("malformed '") + m.key + "' in the statistics";
             return false;
         }
+    if (!consistent(j.contains("min"), j.contains("max"), err)) {
+        *this = ToneStats();
+        err = "inconsistent statistics: " + err;
+        return false;
+    }
+    return true;
+}
+
+// What the members mean, checked against each other (compute_stats): the
+// bins and the zeros count every pixel; each of the count terms of log_sum
+// is ln(delta + Y) with 0 <= Y <= max; min <= max; min and max in the
+// lowest and highest occupied bins.  Tolerances: merged files sum whole numbers exactly;
+// ToneAdaptation's bins are shares of a mass (not whole, the sum within
+// rounding); fast_log is within 7.6e-6 and fast_log10 within 3.8e-6 of
+// the exact logarithm.
+bool ToneStats::consistent(bool have_min, bool have_max, std::string& err) const
+{
+    using Strutil::fmt::format;
+    const double n = double(count);
+    auto total = [](const std::vector<double>& h) {
+        double t = 0;
+        for (double v : h)
+            t += v;
+        return t;
+    };
+    const double binned = total(hist) + double(zeros);
+    if (std::abs(binned - n) > 0.5 + 1e-9 * n) {
+        err = format("the histogram and 'zeros' hold {:.17g} pixels, 'count' says {}", binned, count);
+        return false;
+    }
+    if ((have_min && ymin < 0) || (have_max && ymax < 0)) {
+        err = format("negative 'min' or 'max' ({:.17g}, {:.17g})", ymin, ymax);
+        return false;
+    }
+    if (have_min && have_max && ymin > ymax) {
+        err = format("'min' ({:.17g}) exceeds 'max' ({:.17g})", ymin, ymax);
+        return false;
+    }
+    // The mean of ln(delta + Y): at least ln(delta) (Y >= 0), at most
+    // ln(delta + max).
+    const double mean = log_sum / n, tol = 1e-5;
+    const double lo = std::log(kDelta), hi = have_max ? std::log(kDelta + ymax) : HUGE_VAL;
+    if (!(mean >= lo - tol && mean <= hi + tol)) {
+        err = format("'log_sum' / 'count' = {:.17g} is not a mean of ln({} + Y) for Y in [0, "
+                     "{:.17g}] (between {:.9g} and {:.9g})",
+                     mean, kDelta, have_max ? ymax : HUGE_VAL, lo, hi);
+        return false;
+    }
+    // The largest pixel lies in the highest occupied bin and the smallest
+    // positive one in the lowest (unless beyond the histogram's range: the
+    // last bin holds what is above it, zeros what is below).  One bin of
+    // slack: ToneAdaptation averages min and max and the histogram's
+    // quantiles separately, each within a bin of the other.
+    const double step = (kLogHi - kLogLo) / kBins, slack = step + 1e-5;
+    int first = -1, last = -1;
+    for (int i = 0; i < int(hist.size()); ++i)
+        if (hist[i] > 0)
+            last = i, first = first < 0 ? i : first;
+    auto bin_range = [&](int i) {
+        return format("[{:.9g}, {:.9g})", std::pow(10.0, kLogLo + i * step),
+                      std::pow(10.0, kLogLo + (i + 1) * step));
+    };
+    if (first >= 0 && have_max) {
+        const double l = ymax > 0 ? std::log10(ymax) : -HUGE_VAL;
+        if (!(l >= kLogLo + last * step - slack
+              && (last == kBins - 1 || l <= kLogLo + (last + 1) * step + slack))) {
+            err = format("'max' ({:.17g}) is not in the histogram's highest occupied bin {}", ymax,
+                         bin_range(last));
+            return false;
+        }
+    }
+    if (first >= 0 && have_min) {
+        const double l = ymin > 0 ? std::log10(ymin) : -HUGE_VAL;
+        if (!(ymin > 0 && l <= kLogLo + (first + 1) * step + slack
+              && (l < kLogLo || l >= kLogLo + first * step - slack))) {
+            err = format("'min' ({:.17g}) is not in the histogram's lowest occupied bin {}", ymin,
+                         bin_range(first));
+            return false;
+        }
+    }
+    if (!fovea_hist.empty()) {
+        // Its black pixels are not stored: the bins hold at most fovea_count.
+        const double f = total(fovea_hist);
+        if (f > double(fovea_count) + 0.5 + 1e-9 * double(fovea_count)) {
+            err = format("the ward97 histogram holds {:.17g} pixels, 'fovea_count' says {}", f,
+                         fovea_count);
+            return false;
+        }
+        if (fovea_min < 0 || fovea_min > fovea_max) {
+            err = format("'fovea_min' ({:.17g}) is negative or exceeds 'fovea_max' ({:.17g})",
+                         fovea_min, fovea_max);
+            return false;
+        }
+    }
     return true;
 }
 

@@ -238,9 +238,13 @@ TEST(ToneHardCases, AllBlackStaysBlack)
 // Out-of-gamut pixels whose luminance is <= 0 (a resize's ringing): each
 // is given the magnitude of the grey around it, in colour with a negative
 // channel (0.5, -0.2, 0) and all negative (the undershoot next to a sun).
-// Whatever the operator, such a pixel is no brighter than the brightest
-// in-gamut pixel and than 1.5 times its neighbours (out = rgb Ld(Y) / Y at
-// Y -> 0 gave ward97 5e27 and durand02 7e5 for display values around 0.04).
+// out = rgb Ld(Y) / Y at Y -> 0 gave ward97 5e27 and durand02 7e5 for display
+// values around 0.04, and an all-negative pixel in a bright patch the
+// operators' slope at black (reinhard02: -200 a / Lbar).  Now (the rule,
+// docs/tonemap.md) no channel exceeds the operator's brightest in-gamut
+// value times the pixel's ratio max |c| / |Y| (1 for ward97 and durand02,
+// whose bound is the largest channel), nor 1.5 times its neighbours where
+// that ratio is near 1 (all negative) or the bound the largest channel.
 TEST(ToneHardCases, PixelsWithoutLuminanceStayBounded)
 {
     const int W = 64, H = 32;
@@ -288,9 +292,14 @@ TEST(ToneHardCases, PixelsWithoutLuminanceStayBounded)
                             if (dx || dy)
                                 around = std::max(around, double(peak(out, s.x + dx, s.y + dy)));
                     const double v = peak(out, s.x, s.y);
-                    EXPECT_LE(v, brightest) << tone_op_name(op) << " at " << s.x << "," << s.y;
-                    EXPECT_LE(v, 1.5 * around) << tone_op_name(op) << " at " << s.x << "," << s.y
-                                               << " (neighbours up to " << around << ")";
+                    const double Y = -(0.212671 * s.r + 0.715160 * s.g + 0.072169 * s.b);
+                    const double ratio = std::max({std::abs(s.r), std::abs(s.g), std::abs(s.b)}) / Y;
+                    const bool channels = op == ToneOp::Ward97 || op == ToneOp::Durand02;
+                    EXPECT_LE(v, (channels ? 1.0 : ratio) * brightest)
+                        << tone_op_name(op) << " at " << s.x << "," << s.y;
+                    if (channels || s.r < 0)
+                        EXPECT_LE(v, 1.5 * around) << tone_op_name(op) << " at " << s.x << ","
+                                                   << s.y << " (neighbours up to " << around << ")";
                 }
             }
 }
@@ -324,9 +333,9 @@ TEST(ToneHardCases, OnlyPixelsWithoutLuminanceChange)
     }
 }
 
-// The rule's value: for a global operator, a pixel with Yr <= 0 and largest
-// channel magnitude m gets rgb min(s(0), s(m)), s the operator's scale
-// (reinhard02's, from its formula, evaluated here independently).
+// The rule's value: for a global operator whose scale s is finite at 0, a
+// pixel with Yr <= 0 gets rgb min(s(0), s(|Y|)), as its mirror image -rgb
+// (reinhard02's s from its formula, evaluated here independently).
 TEST(ToneFormulas, Reinhard02PixelWithoutLuminance)
 {
     OIIO::ImageBuf img = scene();
@@ -339,7 +348,8 @@ TEST(ToneFormulas, Reinhard02PixelWithoutLuminance)
     const double k = 0.18 / (log_average(img, K) / K);
     const double Lw = k * max_Yr(img);
     auto s = [&](double Y) { return k * (1 + k * Y / (Lw * Lw)) / (1 + k * Y); };
-    const double want = std::min(s(0), s(90.0));
+    const double Yneg = 30.0 * (0.212671 + 2 * 0.715160 + 3 * 0.072169);
+    const double want = std::min(s(0), s(Yneg));
     EXPECT_LT(want, 0.5 * s(0));  // the limit is what binds here
     for (int c = 0; c < 3; ++c)
         EXPECT_NEAR(px(out, 7, 9, c), -30.0 * (c + 1) * want, 2e-5 * 30 * (c + 1) * want) << c;

@@ -32,9 +32,14 @@ Luminance luminance(const ImageBuf& img, const float w[3], int nthreads)
     const int nch = img.nchannels();
     const bool grey = colour_channels(img.spec()) == 1;  // a luminance image: Yr is its Y
     std::mutex m;
-    std::vector<std::pair<int64_t, float>> dark;
+    struct Dark {
+        int64_t i;
+        float neg, mag;
+        bool operator<(const Dark& o) const { return i < o.i; }
+    };
+    std::vector<Dark> dark;
     ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
-        std::vector<std::pair<int64_t, float>> part;
+        std::vector<Dark> part;
         for (int y = r.ybegin; y < r.yend; ++y) {
             const float* p = static_cast<const float*>(img.pixeladdr(r.xbegin, y));
             const size_t row = size_t(y - roi.ybegin) * L.width + (r.xbegin - roi.xbegin);
@@ -48,7 +53,8 @@ Luminance luminance(const ImageBuf& img, const float w[3], int nthreads)
                     const float mag = grey ? std::abs(p[0])
                                            : std::max({std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
                     if (mag > 0 && std::isfinite(mag))
-                        part.emplace_back(int64_t(row) + (x - r.xbegin), mag);
+                        part.push_back({int64_t(row) + (x - r.xbegin),
+                                        float(std::min(-Y, 3.0e38)), mag});
                 }
             }
         }
@@ -59,9 +65,10 @@ Luminance luminance(const ImageBuf& img, const float w[3], int nthreads)
     });
     std::sort(dark.begin(), dark.end());  // the same order whatever the threads
     L.dark.reserve(dark.size());
+    L.dark_neg.reserve(dark.size());
     L.dark_mag.reserve(dark.size());
-    for (const auto& [i, mag] : dark)
-        L.dark.push_back(i), L.dark_mag.push_back(mag);
+    for (const Dark& d : dark)
+        L.dark.push_back(d.i), L.dark_neg.push_back(d.neg), L.dark_mag.push_back(d.mag);
     return L;
 }
 

@@ -34,12 +34,12 @@ void durand02(const Luminance& L, const ToneStats&, const ToneParams& p, Scale& 
     }
     // A pixel without luminance is its own base there (B = log10(off), far
     // below its neighbours': the range kernel keeps them out), so its scale
-    // is 10^((c - 1)(B - max B)) / (off + max B): ~ 1/off.  Limited to that
-    // of a grey of luminance m without detail, B = l = log10(off + m):
-    // the base curve, l_out = c (l - max B).
+    // is 10^(c (B - max B) - B): ~ 1/off.  Limited to that of a grey of
+    // luminance max |c| without detail, B = l = log10(off + m): the base
+    // curve, l_out = c (l - max B).
     limit_dark(L, scale, [&](double m) {
         return std::pow(10.0, c * (std::log10(off + m) - bmax)) / (off + m);
-    });
+    }, Dark::Channels);
 }
 
 }  // namespace hdrfilm::tmo

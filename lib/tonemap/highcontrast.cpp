@@ -86,8 +86,8 @@ void highcontrast(const Luminance& L, const ToneStats& s, const ToneParams& p, S
         const double sc = std::max(0.0, T / ya) * K / Ldmax;
         scale[i] = std::isfinite(sc) ? float(std::min(sc, 3.0e38)) : 0.0f;
     }
-    // A pixel without luminance: at most the scale of a grey of luminance m
-    // adapted to itself (Ya = Y = K m).
+    // A pixel without luminance: at most the scale of a grey of luminance
+    // m = |Y| adapted to itself (Ya = K m).
     limit_dark(L, scale, [&](double m) {
         const double ya = std::max(K * m, kTiny);
         const double T = Crange > 0 ? Ldmax * (pbrt_capacity(ya) - Cmin) / Crange : Ldmax / 2;

@@ -23,27 +23,33 @@ inline float stored_scale(double s) { return std::isfinite(s) && s > 0 ? float(s
 
 /// The rule for pixels without luminance (Yr <= 0, docs/tonemap.md): the
 /// scale of such a pixel is at most grey(m), the scale the operator gives a
-/// grey pixel of luminance m = max |c|, its largest channel magnitude, so
-/// that no channel leaves the display value of that grey, m grey(m).
-/// Ld(Y) / Y near Y = 0 is huge for an operator with Ld(0) > 0 (ward97's
-/// Ldmin, durand02's base), and rgb times it, with rgb's channels non-zero,
-/// would be a firefly.  An operator whose scale does not depend on Y needs
-/// none of this (grey(m) is its scale).
+/// grey pixel of luminance m.  Where Ld(Y) / Y has a finite limit at 0,
+/// m = |Y|, the magnitude of its negative luminance: the pixel maps as its
+/// mirror image -rgb would (continuous across Y = 0, and a property of the
+/// scene, not of the colour space it is encoded in).  Where the limit is
+/// infinite (Ld(0) > 0: ward97's Ldmin, durand02's base) nothing of the
+/// luminance bounds rgb times it, and m = max |c|, its largest channel, so
+/// that no channel leaves the display value m grey(m) of that grey
+/// (Channels).  An operator whose scale does not depend on Y needs none of
+/// this (grey(m) is its scale).
+enum class Dark { Luminance, Channels };
 template <class F>
-inline void limit_dark(const Luminance& L, Scale& scale, const F& grey)
+inline void limit_dark(const Luminance& L, Scale& scale, const F& grey, Dark by = Dark::Luminance)
 {
+    const std::vector<float>& m = by == Dark::Channels ? L.dark_mag : L.dark_neg;
     for (size_t k = 0; k < L.dark.size(); ++k) {
         float& s = scale[size_t(L.dark[k])];
-        s = std::min(s, stored_scale(grey(double(L.dark_mag[k]))));
+        s = std::min(s, stored_scale(grey(double(m[k]))));
     }
 }
 
 /// scale[i] = f(Yr[i]) for a global operator, in parallel; non-finite or
-/// negative results become 0; pixels without luminance limited to f(max |c|)
-/// (limit_dark).  A template, so that f is inlined: no call through a
+/// negative results become 0; pixels without luminance limited by f
+/// (limit_dark, `dark`).  A template, so that f is inlined: no call through a
 /// std::function for each pixel.
 template <class F>
-inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& f)
+inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& f,
+                       Dark dark = Dark::Luminance)
 {
     scale.resize(L.Yr.size());
     OIIO::parallel_for_chunked(0, int64_t(L.Yr.size()), 1 << 16,
@@ -55,7 +61,7 @@ inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& 
                                    }
                                },
                                OIIO::paropt(nthreads));
-    limit_dark(L, scale, f);
+    limit_dark(L, scale, f, dark);
 }
 
 // The ImageBufAlgo-shaped public function of an operator: its own

@@ -52,8 +52,8 @@ void reinhard02_local(const Luminance& L, const ToneStats& s, const ToneParams& 
         const double sj = k / (1 + v);  // Ld / Yr
         scale[j] = std::isfinite(sj) ? float(sj) : 0.0f;
     }
-    // A pixel without luminance: at most the scale of a grey of luminance m
-    // adapted to itself (V1 = L = k m), k / (1 + k m).
+    // A pixel without luminance: at most the scale of a grey of luminance
+    // m = |Yr| adapted to itself (V1 = L = k m), k / (1 + k m).
     limit_dark(L, scale, [&](double m) { return k / (1 + k * m); });
 }
 

@@ -98,7 +98,7 @@ void ward97(const Luminance& L, const ToneStats& st, const ToneParams& p, Scale&
         const double Pw = P[i] + (t - i) * (P[i + 1] - P[i]);
         const double Ld = std::exp(std::log(Ldmin) + drange * Pw);
         return (Ld / Ldmax) / std::max(Yr, kTiny);
-    });
+    }, Dark::Channels);  // Ld(0) = Ldmin > 0
 }
 
 }  // namespace tmo

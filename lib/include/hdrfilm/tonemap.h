@@ -27,12 +27,12 @@ struct Luminance {
     int width = 0, height = 0;
     std::vector<float> Yr;
     /// The pixels whose Yr is <= 0 (stored as 0) while a colour channel is
-    /// not: their indices into Yr and their largest channel magnitude
-    /// max |c|.  The operators limit these pixels' scale to that of a grey
-    /// of luminance max |c| (docs/tonemap.md, "Luminance"); few in a frame
+    /// not: their indices into Yr, their luminance's magnitude |w . rgb|
+    /// and their largest channel magnitude max |c|, which limit their scale
+    /// (docs/tonemap.md, "Pixels without luminance"); few in a frame
     /// (out-of-gamut colour, a filter's ringing), none in most.
     std::vector<int64_t> dark;
-    std::vector<float> dark_mag;
+    std::vector<float> dark_neg, dark_mag;
     float at(int x, int y) const { return Yr[size_t(y) * width + x]; }
 };
 

@@ -39,6 +39,9 @@ add_test(NAME install_and_find_package
 add_test(NAME cli_ocio
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_ocio.sh ${PROJECT_BINARY_DIR}/bin
                  ${PROJECT_SOURCE_DIR})
+add_test(NAME cli_tonemap
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tonemap.sh ${PROJECT_BINARY_DIR}/bin
+                      ${PROJECT_SOURCE_DIR})
 add_test(NAME cli_shots
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_shots.sh ${PROJECT_BINARY_DIR}/bin
                       ${PROJECT_SOURCE_DIR})

@@ -192,8 +192,10 @@ expect_error 1 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/k
 printf old > "$T/target.exr"; chmod 640 "$T/target.exr"; ln -sf target.exr "$T/link.exr"
 check "an output link stays a link, its target written with its mode" bash -c "hdrgamma '$IMG' -o '$T/link.exr' \
     && [ -L '$T/link.exr' ] && [ \"\$(stat -c %a '$T/target.exr')\" = 640 ] && iinfo '$T/target.exr' | grep -q openexr"
+# The reader holds none of the test's output open, and gives up after 30 s:
+# if the tool never opens the FIFO, the test fails instead of hanging.
 rm -f "$T/fifo.exr"; mkfifo "$T/fifo.exr"
-check "an output FIFO is written into" bash -c "(cat '$T/fifo.exr' > '$T/fifo.out' &) ; hdrgamma '$IMG' -o '$T/fifo.exr' \
+check "an output FIFO is written into" bash -c "(timeout 30 cat '$T/fifo.exr' > '$T/fifo.out' 2> /dev/null < /dev/null &) ; hdrgamma '$IMG' -o '$T/fifo.exr' \
     && [ -p '$T/fifo.exr' ] && sleep 0.5 && iinfo '$T/fifo.out' | grep -q openexr"
 rm -f "$T/fifo.exr" "$T/link.exr" "$T/target.exr" "$T/fifo.out"
 # (hdrtonemap's --stats-out, written after the image, is checked before it.)

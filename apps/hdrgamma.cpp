@@ -3,6 +3,8 @@
 #include "hdrfilm/display.h"
 #include "hdrfilm/tool.h"
 
+#include <OpenImageIO/strutil.h>
+
 #include <utility>
 
 using namespace hdrfilm;
@@ -45,12 +47,26 @@ int main(int argc, const char** argv)
     const ColorConfig& cfg = tool.colors();
     if (!p.to.empty() && cfg.find(p.to).empty())
         tool.fail(cfg.path(), "unknown colour space '" + p.to + "'");
+    // --display and --view against the config before any input is read: the
+    // pipeline from the config's scene_linear (each frame's own is built
+    // from its colour space).
+    if (const std::string lin = cfg.find(kDefaultColorSpace); !lin.empty()) {
+        DisplayPipeline probe;
+        std::string err;
+        if (!probe.build(cfg, lin, p, err))
+            tool.fail(cfg.path(), err);
+    }
     bool warned = false;
     tool.run([&](Frame& f) {
         const std::string cs = tool.input_colorspace(f.image, f.label);
         std::string warning;
-        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning))
-            tool.fail(f.label, f.image.geterror());
+        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning)) {
+            // The library's message names its function (ImageBufAlgo's way).
+            std::string err = f.image.geterror();
+            if (OIIO::Strutil::starts_with(err, "display_encode: "))
+                err.erase(0, 16);
+            tool.fail(f.label, err);
+        }
         if (!warning.empty() && !std::exchange(warned, true))
             tool.warn(warning);
         tool.mark("display transform");

@@ -297,9 +297,10 @@ TEST(ToneHardCases, PixelsWithoutLuminanceStayBounded)
                     const bool channels = op == ToneOp::Ward97 || op == ToneOp::Durand02;
                     EXPECT_LE(v, (channels ? 1.0 : ratio) * brightest)
                         << tone_op_name(op) << " at " << s.x << "," << s.y;
-                    if (channels || s.r < 0)
+                    if (channels || s.r < 0) {
                         EXPECT_LE(v, 1.5 * around) << tone_op_name(op) << " at " << s.x << ","
                                                    << s.y << " (neighbours up to " << around << ")";
+                    }
                 }
             }
 }

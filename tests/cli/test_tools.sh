@@ -178,6 +178,10 @@ expect_error 1 "^hdrgamma: -: image is 100000x100000" "" -- bash -c "hdrgamma < 
 expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --colorspace nope "$IMG" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --to nope "$IMG" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: .*: unknown display 'Cinema'" "$T/o.exr" -- hdrgamma --display Cinema "$IMG" -o "$T/o.exr"
+# Checked against the config before any input is read, and said without the
+# library's function name.
+expect_error 1 "^hdrgamma: [^:]*config.ocio: unknown display 'Cinema' \(the config has: sRGB" "" -- hdrgamma --display Cinema "$T/no-such-input.exr"
+expect_error 1 "^hdrgamma: [^:]*config.ocio: display 'sRGB' has no view 'Vivid' \(it has: " "" -- hdrgamma --view Vivid "$T/no-such-input.exr"
 expect_error 1 "^hdrgamma: $T/missing.ocio: colour config not found" "$T/o.exr" -- hdrgamma --colorconfig "$T/missing.ocio" "$IMG" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: $T/no/such/dir/o.png: cannot write: folder '$T/no/such/dir' does not exist" "" -- hdrgamma "$IMG" -o "$T/no/such/dir/o.png"
 expect_error 1 "^hdrgamma: $T/o.xyz: cannot tell the output format" "$T/o.xyz" -- hdrgamma "$IMG" -o "$T/o.xyz"

@@ -221,6 +221,17 @@ done
 # the whole of what an uninterrupted run writes (the tools' outputs are the
 # same bytes run after run), which is no partial file, and is counted apart.
 hdrfilter --resolution 2048x1024 "$SRC/data/courtyard.exr" -o "$T/big.exr"
+# wait_for_temporary PID: sets seen=1 once a hidden temporary exists in $O,
+# polled without a fork (the file lives for a few tens of ms), for up to
+# 60 s while PID runs; seen=0 if it never did.
+wait_for_temporary() {
+    seen=0
+    local until=$(( ${EPOCHREALTIME/./} + 60000000 )) f
+    while [ "${EPOCHREALTIME/./}" -lt "$until" ] && kill -0 "$1" 2>/dev/null; do
+        for f in "$O"/.[!.]*; do [ -e "$f" ] && seen=1; done
+        [ "$seen" = 1 ] && break
+    done
+}
 finished_first=0
 for tool in $tools; do
     x=$(ext "$tool"); slow=zip; [ "$x" = png ] && slow=zip:9
@@ -236,13 +247,7 @@ for tool in $tools; do
         # a tool keeps a signal it was given ignored: here it is not.
         env --default-signal=INT "$tool" "$T/big.exr" --compression $slow -o "$out" 2> "$T/err" &
         pid=$!
-        # Polled without a fork (the file lives for a few tens of ms): up
-        # to 60 s, while the tool runs.
-        seen=0 until=$(( ${EPOCHREALTIME/./} + 60000000 ))
-        while [ "${EPOCHREALTIME/./}" -lt "$until" ] && kill -0 "$pid" 2>/dev/null; do
-            for f in "$O"/.[!.]*; do [ -e "$f" ] && seen=1; done
-            [ "$seen" = 1 ] && break
-        done
+        wait_for_temporary "$pid"
         if [ "$seen" = 0 ]; then
             wait "$pid"; wrong=$((wrong + 1)); tried=$((tried + 1))
             echo "FAIL: $tool, SIG$1: never saw the temporary file to interrupt" >&2
@@ -283,11 +288,7 @@ for s in HUP INT; do
     out=$O/o.exr
     (trap '' HUP INT; exec hdrgamma "$T/big.exr" --compression zip -o "$out" 2> "$T/err") &
     pid=$!
-    seen=0 until=$(( ${EPOCHREALTIME/./} + 60000000 ))
-    while [ "${EPOCHREALTIME/./}" -lt "$until" ] && kill -0 "$pid" 2>/dev/null; do
-        for f in "$O"/.[!.]*; do [ -e "$f" ] && seen=1; done
-        [ "$seen" = 1 ] && break
-    done
+    wait_for_temporary "$pid"
     kill -s $s "$pid" 2>/dev/null
     wait "$pid"
     rc=$?

@@ -109,5 +109,7 @@ printf "HDRSAMPLES 1\nframe 5\n${H}HDRSAMPLES 1\nframe 5\n${H}" > "$T/dup.txt"
 expect_error 1 "^hdrfilter: $T/dup.txt \(frame 2\): frame number 5 again: $T/df.0005.exr is frame 1's output" "" -- \
     hdrfilter "$T/dup.txt" -o "$T/df.#.exr"
 printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
-check "duplicate frame number: frame 1's file written whole" cmp -s "$T/df.0005.exr" "$T/df1.exr"
+# (Pixels and frame number: a film's file carries the time it was written.)
+check "duplicate frame number: frame 1's file written whole" bash -c \
+    "idiff -q -a -fail 0 '$T/df.0005.exr' '$T/df1.exr' > /dev/null && iinfo -v '$T/df.0005.exr' | grep -q 'hdrfilm:Frame: 5'"
 finish cli_samples

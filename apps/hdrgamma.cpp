@@ -5,6 +5,7 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include <string_view>
 #include <utility>
 
 using namespace hdrfilm;
@@ -62,9 +63,10 @@ int main(int argc, const char** argv)
         std::string warning;
         if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning)) {
             // The library's message names its function (ImageBufAlgo's way).
+            constexpr std::string_view kPrefix = "display_encode: ";
             std::string err = f.image.geterror();
-            if (OIIO::Strutil::starts_with(err, "display_encode: "))
-                err.erase(0, 16);
+            if (OIIO::Strutil::starts_with(err, kPrefix))
+                err.erase(0, kPrefix.size());
             tool.fail(f.label, err);
         }
         if (!warning.empty() && !std::exchange(warned, true))

@@ -153,9 +153,7 @@ std::string ColorConfig::add_power_law(const std::string& name) const
             to_ref = t->createEditableCopy();
         } else if (auto f = lin->getTransform(OCIO::COLORSPACE_DIR_FROM_REFERENCE)) {
             to_ref = f->createEditableCopy();
-            to_ref->setDirection(to_ref->getDirection() == OCIO::TRANSFORM_DIR_FORWARD
-                                     ? OCIO::TRANSFORM_DIR_INVERSE
-                                     : OCIO::TRANSFORM_DIR_FORWARD);
+            to_ref->setDirection(OCIO::GetInverseTransformDirection(to_ref->getDirection()));
         }
         auto power = OCIO::ExponentTransform::Create();
         const double v[4] = {g, g, g, 1};

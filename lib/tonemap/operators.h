@@ -55,9 +55,7 @@ inline void map_global(const Luminance& L, Scale& scale, int nthreads, const F& 
     OIIO::parallel_for_chunked(0, int64_t(L.Yr.size()), 1 << 16,
                                [&](int64_t b, int64_t e) {
                                    for (int64_t i = b; i < e; ++i) {
-                                       double s = f(double(L.Yr[i]));
-                                       scale[i] = std::isfinite(s) && s > 0
-                                                      ? float(std::min(s, 3.0e38)) : 0.0f;
+                                       scale[i] = stored_scale(f(double(L.Yr[i])));
                                    }
                                },
                                OIIO::paropt(nthreads));

@@ -479,6 +479,14 @@ void Tool::check_sequence_outputs(const std::vector<SequenceFile>& files) const
     }
 }
 
+void Tool::claim_output(std::set<std::string>& outputs, const std::string& label, int number) const
+{
+    if (output_is_pattern() && !outputs.insert(output_for(number)).second)
+        fail(label, Strutil::fmt::format("frame number {} again: {} is written already "
+                                         "(number the frames, or write a stream with -o -)",
+                                         number, output_for(number)));
+}
+
 std::string Tool::several_frames_refused(const WriteOptions& opt, int n) const
 {
     if (output_is_pattern())
@@ -551,21 +559,12 @@ int Tool::run_made(const FrameFn& make, const std::function<bool()>& next,
     const bool one_file = !several_frames_refused(opt).empty();
     own_loop();  // the progress line's clock starts with the first frame's making
     int n = 0;
-    std::map<std::string, int> written;  // a pattern's files, by the frame that wrote them
+    std::set<std::string> outputs;  // a pattern's files written so far
     for (bool more = true; more; ++n) {
         Frame f;
         f.index = n + 1;
         make(f);
-        if (output_is_pattern()) {  // two frames numbered alike: the second is refused
-            const std::string out = output_for(f.number);
-            if (auto [at, fresh] = written.emplace(out, f.index); !fresh) {
-                m_loop->drain();
-                fail(f.label.empty() ? m_input : f.label,
-                     Strutil::fmt::format("frame number {} again: {} is frame {}'s output (number the "
-                                          "frames, or write a stream with -o -)",
-                                          f.number, out, at->second));
-            }
-        }
+        claim_output(outputs, f.label.empty() ? m_input : f.label, f.number);
         if (!one_file)  // written now, while the source may still be making the next
             emit(std::move(f), opt);
         more = next();
@@ -647,10 +646,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
         m_last_mark = m_timer();
         f.image = finish_input(std::move(f.image), f.label);
         set_output(f, opt);
-        if (output_is_pattern() && !outputs.insert(f.output).second)
-            fail(f.label, Strutil::fmt::format("frame number {} again: {} is written already "
-                                               "(number the frames, or write a stream with -o -)",
-                                               f.number, f.output));
+        claim_output(outputs, f.label, f.number);
         // Several frames of a stream to one file: refused before the first
         // is written.
         if (stream && single_file_out && f.index == 1 && loop.frame_follows())

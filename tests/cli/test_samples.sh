@@ -106,7 +106,7 @@ expect_error 1 "^hdrfilter: -: frame 1 \(byte 0\): 4 bytes after its 8000 record
 # refused, frame 1's file kept whole.
 H='resolution 4 3\nchannels R G B\nsamples 1\nend\n0.5 0.5 1 1 1\n'
 printf "HDRSAMPLES 1\nframe 5\n${H}HDRSAMPLES 1\nframe 5\n${H}" > "$T/dup.txt"
-expect_error 1 "^hdrfilter: $T/dup.txt \(frame 2\): frame number 5 again: $T/df.0005.exr is frame 1's output" "" -- \
+expect_error 1 "^hdrfilter: $T/dup.txt \(frame 2\): frame number 5 again: $T/df.0005.exr is written already" "" -- \
     hdrfilter "$T/dup.txt" -o "$T/df.#.exr"
 printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
 # (Pixels and frame number: a film's file carries the time it was written.)

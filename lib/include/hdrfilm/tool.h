@@ -32,6 +32,7 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <set>
 #include <string>
 #include <thread>
 #include <type_traits>
@@ -187,6 +188,10 @@ public:
     /// pattern: no frame number twice, no output that is a folder, none that
     /// is an input frame read after it (exits as fail() does).
     void check_sequence_outputs(const std::vector<SequenceFile>& files) const;
+    /// A pattern's file for frame `number`, claimed in `outputs` by the frame
+    /// about to write it: one claimed already would be overwritten, which
+    /// fails naming `label` (fail()).  Nothing for other outputs.
+    void claim_output(std::set<std::string>& outputs, const std::string& label, int number) const;
 
     /// Reads INPUT as float, applies --colorspace and --nonfinite (with one
     /// warning naming the count), reports under -v.  Exits 1 on failure.

@@ -13,7 +13,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <type_traits>
 #include <thread>
 
 #include <sys/mman.h>
@@ -38,6 +40,65 @@ static inline double median9(double* p)
     x(1, 2), x(4, 5), x(7, 8), x(0, 1), x(3, 4), x(6, 7), x(1, 2), x(4, 5), x(7, 8);
     x(0, 3), x(5, 8), x(4, 7), x(3, 6), x(1, 4), x(2, 5), x(4, 7), x(4, 2), x(6, 4), x(4, 2);
     return p[4];
+}
+
+// std::max, std::min and std::clamp of doubles, value for value (NaN and
+// the sign of zero included: std::max(a, b) is a < b ? b : a, which is
+// SSE2's MAXSD with the operands swapped, and likewise MINSD), but without
+// branches.  GCC compiles the std:: ones to compare-and-branch here, which
+// mispredicts wherever the values fall on either side at random: the
+// clamp of pixels that negative lobes take below 0 (about one miss a pixel
+// at 1 spp), and the blends and bands of treated pixels.
+static inline double max_of(double a, double b)
+{
+#if defined(__SSE2__)
+    return _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(b), _mm_set_sd(a)));
+#else
+    return std::max(a, b);
+#endif
+}
+static inline double min_of(double a, double b)
+{
+#if defined(__SSE2__)
+    return _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(b), _mm_set_sd(a)));
+#else
+    return std::min(a, b);
+#endif
+}
+// std::clamp(v, lo, hi) is v < lo ? lo : hi < v ? hi : v: min(max(v, lo), hi).
+static inline double clamp_of(double v, double lo, double hi)
+{
+    return min_of(max_of(v, lo), hi);
+}
+static inline double clamp01(double v)
+{
+    return clamp_of(v, 0.0, 1.0);
+}
+
+// Sorts v[0 .. N) (N a power of two) by Batcher's merge exchange (K. E.
+// Batcher, "Sorting networks and their applications", 1968; Knuth, TAOCP
+// vol. 3, 5.2.2, Algorithm M): which pairs are compared does not depend on
+// the values, and each exchange is a min and a max, so it runs without the
+// mispredicted branches of an insertion sort (which took more time for
+// the rare 5 x 5 medians than the 3 x 3 ones took in all).
+template <int N>
+static void batcher_sort(double* v)
+{
+    // The network's exchanges, listed once (the loops of Algorithm M).
+    static const std::vector<std::pair<int, int>> pairs = [] {
+        std::vector<std::pair<int, int>> e;
+        for (int p = 1; p < N; p <<= 1)
+            for (int k = p; k >= 1; k >>= 1)
+                for (int j = k % p; j + k < N; j += 2 * k)
+                    for (int i = 0; i < std::min(k, N - j - k); ++i)
+                        if ((i + j) / (2 * p) == (i + j + k) / (2 * p))
+                            e.emplace_back(i + j, i + j + k);
+        return e;
+    }();
+    for (const auto& [a, b] : pairs) {
+        const double x = v[a], y = v[b];
+        v[a] = min_of(x, y), v[b] = max_of(x, y);
+    }
 }
 
 bool Film::init(const FilmParams& p, const Filter& f, int nch, int alpha, std::string& err)
@@ -499,7 +560,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     // it converts: a block is given back once no later row needs it.
     const int reach = m_stable ? 2 : 0;
     auto smooth = [kappa](double r) {  // 0 at r >= kappa, 1 at r <= kappa / 2
-        const double u = std::clamp((kappa - r) / (0.5 * kappa), 0.0, 1.0);
+        const double u = clamp01((kappa - r) / (0.5 * kappa));
         return u * u * (3 - 2 * u);
     };
     // Image mode (the film's only input one image's grid of samples): each
@@ -546,32 +607,79 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         cx = axis(m_x0, nx, m_grid_w, m_grid_sx, m_xw, true);
         cy = axis(m_y0, ny, m_grid_h, m_grid_sy, m_yw, false);
     }
-    // Every pixel's k * W (the test), made separably: 1 2 1 along x in each
-    // of the three rows, then 1 2 1 down them; k * 1 likewise (hs, hv).  The
-    // sums of a treated pixel (rare where samples are dense) are made
-    // directly.
-    auto hsum = [&](const float* a, int x) {  // 1 2 1 along x of a row's weights
-        double v = 2.0 * a[size_t(x) * ps + nch];
-        if (x > 0)
-            v += a[size_t(x - 1) * ps + nch];
-        if (x + 1 < nx)
-            v += a[size_t(x + 1) * ps + nch];
-        return v;
+    // Every pixel's k * W (the test), made separably for a whole row: 1 2 1
+    // along x in each of the three rows (h = 2 W_x + W_x-1 + W_x+1, in that
+    // order, the terms outside the film left out), then 1 2 1 down them
+    // (2 h_y + h_y-1 + h_y+1); k * 1 likewise (in convert: hv, and along
+    // x).  The sums of a treated pixel (rare where samples are dense) are
+    // made directly.
+    std::vector<float> none(m_stable ? size_t(nx) * ps : 0, 0.0f);  // a row outside: no weight
+    auto kline = [&](const float* const* rows, std::vector<double>& kw) {
+        kw.resize(size_t(nx));
+        // (A row outside the film adds +0, which changes nothing the test
+        // reads: at most the sign of a zero k * W, whose magnitude decides.)
+        const float* u = (rows[1] ? rows[1] : none.data()) + nch;
+        const float* m = rows[2] + nch;
+        const float* d = (rows[3] ? rows[3] : none.data()) + nch;
+        auto h = [&](const float* w, int x) {
+            double v = 2.0 * w[size_t(x) * ps];
+            if (x > 0)
+                v += w[size_t(x - 1) * ps];
+            if (x + 1 < nx)
+                v += w[size_t(x + 1) * ps];
+            return v;
+        };
+        auto h_inside = [&](const float* w, int x) {
+            return 2.0 * w[size_t(x) * ps] + w[size_t(x - 1) * ps] + w[size_t(x + 1) * ps];
+        };
+        kw[0] = 2.0 * h(m, 0) + h(u, 0) + h(d, 0);
+        for (int x = 1; x + 1 < nx; ++x)
+            kw[size_t(x)] = 2.0 * h_inside(m, x) + h_inside(u, x) + h_inside(d, x);
+        if (nx > 1)
+            kw[size_t(nx - 1)] = 2.0 * h(m, nx - 1) + h(u, nx - 1) + h(d, nx - 1);
     };
     // The binomial kernel of radius R (kBinomial: a product of two along x
     // and y) around pixel x of row y, over the pixels inside the film: sum
     // k W into w, sum k into ks.
-    auto neighbourhood = [&](const float* const* rows, int R, int x, double& w, double& ks) {
+    // (R, and below the channel count, are given as std::integral_constant
+    // where the caller knows them, so that the loops over the neighbours of
+    // an interior pixel and over the channels unroll.)
+    auto inside = [&](const float* const* rows, int R, int x) {
+        return x >= R && x + R < nx && rows[2 - R] && rows[2 + R];
+    };
+    auto neighbourhood = [&](const float* const* rows, auto Rc, int x, double& w, double& ks) {
+        constexpr int R = decltype(Rc)::value;
         const double* k = kBinomial[R - 1];
         w = 0, ks = 0;
+        auto add = [&](const float* row, int i, int j) {
+            w += k[j + 2] * k[i - x + 2] * row[size_t(i) * ps + nch];
+            ks += k[j + 2] * k[i - x + 2];
+        };
+        if (inside(rows, R, x)) {
+            // Separably, each row's sum along x first: five short sums
+            // side by side rather than one chain of (2R + 1)^2 additions.
+            double hr[2 * R + 1];
+#pragma GCC unroll 5
+            for (int j = -R; j <= R; ++j) {
+                const float* row = rows[j + 2] + size_t(x - R) * ps + nch;
+                double h = 0;
+#pragma GCC unroll 5
+                for (int i = 0; i <= 2 * R; ++i)
+                    h += k[i + 2 - R] * row[size_t(i) * ps];
+                hr[j + R] = h;
+            }
+#pragma GCC unroll 5
+            for (int j = -R; j <= R; ++j)
+                w += k[j + 2] * hr[j + R];
+            ks = R == 1 ? 16.0 : 256.0;  // (sum k)^2
+            return;
+        }
         for (int j = -R; j <= R; ++j) {
             const float* row = rows[j + 2];
             if (!row)
                 continue;
-            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
-                w += k[j + 2] * k[i - x + 2] * row[size_t(i) * ps + nch];
-                ks += k[j + 2] * k[i - x + 2];
-            }
+            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i)
+                add(row, i, j);
         }
     };
     // The robust neighbourhood estimate of level R (1: 3 x 3, 2: 5 x 5)
@@ -603,34 +711,46 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     // estimate (k * S) / (k * W), from the same neighbours.
     // The key's channels: the colour ones (neither alpha nor data), or every
     // channel where there are none.
-    std::vector<char> key(size_t(nch), 0);
+    unsigned key = 0;  // bit c: channel c is in the key (nch <= 16, init)
     for (int c = 0; c < nch; ++c)
-        key[size_t(c)] = c != m_alpha && !m_data[size_t(c)];
-    if (std::find(key.begin(), key.end(), 1) == key.end())
-        std::fill(key.begin(), key.end(), 1);
+        if (c != m_alpha && !m_data[size_t(c)])
+            key |= 1u << c;
+    if (!key)
+        key = (1u << nch) - 1;
     // tau, the band's floor: over the whole film, once (its rows in
     // parallel; only where some pixel may be treated).
     double tau = 0;
     if (m_stable) {
         std::vector<double> vs(size_t(ny), 0.0), ws(size_t(ny), 0.0);
-        parallel_for(int64_t(0), int64_t(ny), [&](int64_t y) {
-            const float* px = acc_row(int(y));
+        auto row = [&](auto NCc, int y) {
+            const int nc = decltype(NCc)::value ? decltype(NCc)::value : nch;
+            const float* px = acc_row(y);
             double v = 0, w = 0;
             for (int x = 0; x < nx; ++x, px += ps) {
                 double sum = 0;
-                for (int c = 0; c < nch; ++c)
-                    if (key[size_t(c)])
+                for (int c = 0; c < nc; ++c)
+                    if (key >> c & 1)
                         sum += px[c];
-                v += std::abs(sum), w += std::abs(px[nch]);
+                v += std::abs(sum), w += std::abs(px[nc]);
             }
             vs[size_t(y)] = v, ws[size_t(y)] = w;
+        };
+        parallel_for(int64_t(0), int64_t(ny), [&](int64_t y) {
+            if (nch == 3)
+                row(std::integral_constant<int, 3>(), int(y));
+            else if (nch == 4)
+                row(std::integral_constant<int, 4>(), int(y));
+            else
+                row(std::integral_constant<int, 0>(), int(y));
         }, coarse(nthreads));
         double v = 0, w = 0;
         for (int y = 0; y < ny; ++y)
             v += vs[size_t(y)], w += ws[size_t(y)];
         tau = w > 0 ? 1e-3 * v / w : 0.0;
     }
-    auto robust = [&](const float* const* rows, int R, int x, double* out, double* plain) {
+    auto robust = [&](auto NCc, const float* const* rows, auto Rc, int x, double* out, double* plain) {
+        constexpr int R = decltype(Rc)::value;
+        const int nc = decltype(NCc)::value ? decltype(NCc)::value : nch;
         const double* k = kBinomial[R - 1];
         struct N {
             const float* px;
@@ -639,20 +759,30 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         N nb[25];
         int n = 0;
         double ks = 0, kaw = 0, kw = 0;
-        for (int j = -R; j <= R; ++j) {
-            const float* row = rows[j + 2];
-            if (!row)
-                continue;
-            for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i) {
-                const float* p = row + size_t(i) * ps;
-                const double kk = k[j + 2] * k[i - x + 2];
-                nb[n++] = {p, kk};
-                ks += kk, kaw += kk * std::abs(double(p[nch])), kw += kk * p[nch];
+        auto add = [&](const float* row, int i, int j) {
+            const float* p = row + size_t(i) * ps;
+            const double kk = k[j + 2] * k[i - x + 2];
+            nb[n++] = {p, kk};
+            ks += kk, kaw += kk * std::abs(double(p[nc])), kw += kk * p[nc];
+        };
+        if (inside(rows, R, x)) {
+#pragma GCC unroll 5
+            for (int j = -R; j <= R; ++j)
+#pragma GCC unroll 5
+                for (int i = x - R; i <= x + R; ++i)
+                    add(rows[j + 2], i, j);
+        } else {
+            for (int j = -R; j <= R; ++j) {
+                const float* row = rows[j + 2];
+                if (!row)
+                    continue;
+                for (int i = std::max(0, x - R); i <= std::min(nx - 1, x + R); ++i)
+                    add(row, i, j);
             }
         }
         // (k * S) / (k * W), in the neighbours' order.
         auto set_plain = [&] {
-            for (int c = 0; c < nch; ++c) {
+            for (int c = 0; c < nc; ++c) {
                 double a = 0;
                 for (int q = 0; q < n; ++q)
                     a += nb[q].k * nb[q].px[c];
@@ -665,26 +795,28 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 set_plain();
             return 0.0;
         }
-        double ys[25], sorted[25] = {};
+        double ys[25], sorted[32] = {};  // (sorted: room for the network's padding)
         for (int q = 0; q < n; ++q) {
-            const double w = nb[q].px[nch];
+            const double w = nb[q].px[nc];
             double y = 0;
-            for (int c = 0; c < nch; ++c)
-                if (key[size_t(c)])
+            for (int c = 0; c < nc; ++c)
+                if (key >> c & 1)
                     y += nb[q].px[c];
-            sorted[q] = ys[q] = y * w / std::max(w * w, eps * eps);
+            sorted[q] = ys[q] = y * w / max_of(w * w, eps * eps);
         }
         // The median (the mean of the middle two for an even count): of 9 by
-        // a sorting network, without branches; of fewer (at the film's
-        // edges) or 25 (the 5 x 5 level, rare) by insertion sort.
-        // std::nth_element's introselect cost more than the rest of the
-        // estimate.
+        // Paeth's network; of fewer (at the film's edges) or 25 (the 5 x 5
+        // level) by Batcher's, the values padded with +inf to 16 or 32;
+        // both without branches.  std::nth_element's introselect cost more
+        // than the rest of the estimate.
         auto median = [n](double* v) {
             if (n == 9)  // the interior: Paeth's 19-exchange network
                 return median9(v);
-            for (int i = 1; i < n; ++i)
-                for (int j = i; j > 0 && v[j] < v[j - 1]; --j)
-                    std::swap(v[j], v[j - 1]);
+            std::fill(v + n, v + (n <= 16 ? 16 : 32), std::numeric_limits<double>::infinity());
+            if (n <= 16)
+                batcher_sort<16>(v);
+            else
+                batcher_sort<32>(v);
             return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
         };
         const double m = median(sorted);
@@ -693,30 +825,33 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         for (int q = 0; q < n; ++q)
             sorted[q] = std::abs(ys[q] - m);
         const double am = std::abs(m) + median(sorted) + tau;
-        double sw = 0, a[16] = {0};  // nch <= 16 (init)
+        double sw = 0, a[16];  // nch <= 16 (init)
+        std::fill(a, a + nc, 0.0);
         const double inv = am > 0 ? 8 / am : 0;
         for (int q = 0; q < n; ++q) {
             const double d = std::abs(ys[q] - m);
             double rho;
             if (am > 0) {  // (s / 4 - d) / (s / 8)
-                const double u = std::clamp(2 - d * inv, 0.0, 1.0);
+                const double u = clamp01(2 - d * inv);
                 rho = u * u * (3 - 2 * u);
             } else {
                 rho = d == 0 ? 1.0 : 0.0;
             }
+            // A neighbour outside the band adds nothing (not even 0 * Inf
+            // from a sum past float's range): selected, not branched on,
+            // since which neighbours those are follows the data.
             const double om = nb[q].k * rho;
-            if (om == 0)
-                continue;
-            sw += om * nb[q].px[nch];
-            for (int c = 0; c < nch; ++c)
-                a[c] += om * nb[q].px[c];
+            const bool in = om != 0;
+            sw += in ? om * nb[q].px[nc] : 0.0;
+            for (int c = 0; c < nc; ++c)
+                a[c] += in ? om * nb[q].px[c] : 0.0;
         }
         const double A = sw / kw;
         if (!(A >= kappa))
             set_plain();
         if (!(A > 0))
             return 0.0;  // (NaN too: sums past float's range)
-        for (int c = 0; c < nch; ++c)
+        for (int c = 0; c < nc; ++c)
             out[c] = a[c] / sw;
         return A;
     };
@@ -725,9 +860,62 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     auto t1_raw = [&](bool ok1, bool ok2, double Wn1, double Wn2) {
         return !ok1 ? 1.0 : ok2 ? smooth(Wn1 / Wn2) : 0.0;
     };
-    // Row y, on its own (rows are converted in parallel): its counts of
-    // pixels with no weight and treated into zero[y], treated[y].
+    // Each row's counts of pixels with no weight and treated.
     std::vector<int64_t> zero(size_t(ny), 0), treated(size_t(ny), 0);
+    // The rest of the test, and the treatment, for a pixel that is not
+    // clearly well-conditioned (rare where the samples are dense: out of
+    // line, so that the row loop's common path stays short): its t, and
+    // its neighbourhood's estimate Q in q (q2, q3: scratch of nch).
+    using One = std::integral_constant<int, 1>;
+    using Two = std::integral_constant<int, 2>;
+    auto treat = [&](auto NCc, const float* const* rows, int x, int y, double W, double kw1, double ks1,
+                     double* q, double* q2, double* q3) __attribute__((noinline)) {
+        const int nc = decltype(NCc)::value ? decltype(NCc)::value : nch;
+        double t = 0;
+        const double Wn1 = kw1 / ks1;
+        const bool ok1 = std::abs(Wn1) >= min_weight;
+        // Without a neighbourhood weight to compare with, a pixel
+        // with weight of its own is left to pbrt's rule; one without
+        // is treated.
+        const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
+        // (Image mode: t is also 0 where the pixel's own weights
+        // do not cancel, and blends in as c falls below kappa.)
+        const double tc = grid ? smooth(cx[size_t(x)] * cy[size_t(y)]) : 1.0;
+        if (r0 < kappa && tc > 0) {
+            double kw2, ks2;
+            neighbourhood(rows, Two(), x, kw2, ks2);
+            const double Wn2 = kw2 / ks2;
+            const bool ok2 = std::abs(Wn2) >= min_weight;
+            if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
+                ++treated[size_t(y)];
+                t = smooth(r0) * tc;
+                // Q: the 3 x 3 robust estimate, moved towards the 5 x 5
+                // one by t1 where the 3 x 3 sums collapse against the
+                // 5 x 5 ones (Wn1 / Wn2 below kappa) or the agreeing
+                // neighbours keep too little of their weight (A1 below
+                // kappa); the 5 x 5 robust estimate likewise towards
+                // the plain (k * k * S) / (k * k * W) (A2): a light
+                // in a neighbour's footprint is carried in only where
+                // no agreeing estimate is left.
+                const double t1r = t1_raw(ok1, ok2, Wn1, Wn2);
+                const double A1 = t1r < 1 ? robust(NCc, rows, One(), x, q, q3) : 0.0;
+                const double t1 = 1 - (1 - t1r) * (1 - smooth(A1));
+                if (t1 > 0) {
+                    // Without 5 x 5 weight (ok1 alone), the plain 3 x 3
+                    // sums (robust() left them in q3: A1 < kappa here).
+                    const double s2 = ok2 ? smooth(robust(NCc, rows, Two(), x, q2, q3)) : 1.0;
+                    if (s2 > 0)
+                        for (int c = 0; c < nc; ++c)
+                            q2[c] = (s2 < 1 ? (1 - s2) * q2[c] : 0.0) + s2 * q3[c];
+                    for (int c = 0; c < nc; ++c)
+                        q[c] = (t1 < 1 ? (1 - t1) * q[c] : 0.0) + t1 * q2[c];
+                }
+            }
+        }
+        return t;
+    };
+    // Row y, on its own (rows are converted in parallel): its counts in
+    // zero[y], treated[y].
     auto convert = [&](int y) {
         std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(q), q3(q);
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
@@ -737,6 +925,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
         const double hv = 2.0 + (y > 0) + (y + 1 < ny);
+        thread_local std::vector<double> kws;  // k * W along the row
+        if (m_stable)
+            kline(rows, kws);
         for (int x = 0; x < nx; ++x, px += ps, out += nch) {
             const double W = px[nch];
             double t = 0;
@@ -763,51 +954,20 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // Wn collapses against the wider one's, Q blends into the 5 x
                 // 5 estimate.  Every channel, alpha too, takes the same
                 // weights: one linear estimator per pixel.
-                double kw1 = 2.0 * hsum(rows[2], x), ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
-                if (rows[1])
-                    kw1 += hsum(rows[1], x);
-                if (rows[3])
-                    kw1 += hsum(rows[3], x);
-                const double Wn1 = kw1 / ks1;
-                const bool ok1 = std::abs(Wn1) >= min_weight;
-                // Without a neighbourhood weight to compare with, a pixel
-                // with weight of its own is left to pbrt's rule; one without
-                // is treated.
-                const double r0 = ok1 ? W / Wn1 : std::abs(W) >= min_weight ? 1.0 : 0.0;
-                // (Image mode: t is also 0 where the pixel's own weights
-                // do not cancel, and blends in as c falls below kappa.)
-                const double tc = grid ? smooth(cx[size_t(x)] * cy[size_t(y)]) : 1.0;
-                if (r0 < kappa && tc > 0) {
-                    double kw2, ks2;
-                    neighbourhood(rows, 2, x, kw2, ks2);
-                    const double Wn2 = kw2 / ks2;
-                    const bool ok2 = std::abs(Wn2) >= min_weight;
-                    if (ok1 || ok2) {  // else no weight anywhere near: pbrt's rule
-                        ++treated[size_t(y)];
-                        t = smooth(r0) * tc;
-                        // Q: the 3 x 3 robust estimate, moved towards the 5 x 5
-                        // one by t1 where the 3 x 3 sums collapse against the
-                        // 5 x 5 ones (Wn1 / Wn2 below kappa) or the agreeing
-                        // neighbours keep too little of their weight (A1 below
-                        // kappa); the 5 x 5 robust estimate likewise towards
-                        // the plain (k * k * S) / (k * k * W) (A2): a light
-                        // in a neighbour's footprint is carried in only where
-                        // no agreeing estimate is left.
-                        const double t1r = t1_raw(ok1, ok2, Wn1, Wn2);
-                        const double A1 = t1r < 1 ? robust(rows, 1, x, q.data(), q3.data()) : 0.0;
-                        const double t1 = 1 - (1 - t1r) * (1 - smooth(A1));
-                        if (t1 > 0) {
-                            // Without 5 x 5 weight (ok1 alone), the plain 3 x 3
-                            // sums (robust() left them in q3: A1 < kappa here).
-                            const double s2 = ok2 ? smooth(robust(rows, 2, x, q2.data(), q3.data())) : 1.0;
-                            if (s2 > 0)
-                                for (int c = 0; c < nch; ++c)
-                                    q2[size_t(c)] = (s2 < 1 ? (1 - s2) * q2[size_t(c)] : 0.0) + s2 * q3[size_t(c)];
-                            for (int c = 0; c < nch; ++c)
-                                q[size_t(c)] = (t1 < 1 ? (1 - t1) * q[size_t(c)] : 0.0) + t1 * q2[size_t(c)];
-                        }
-                    }
-                }
+                const double kw1 = kws[size_t(x)], ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
+                // Most pixels are clearly well-conditioned: r = W / Wn1 >=
+                // kappa with room to spare, tested without dividing (ks1 > 0;
+                // a division by a negative Wn1 turns the inequality round),
+                // with a margin far above the rounding of either side, so
+                // that every pixel this skips is one the test below keeps
+                // (r0 >= kappa, t = 0): the image is the same bit for bit,
+                // and the two divisions, in one chain, leave the common path.
+                const double akw1 = std::abs(kw1);
+                if (!(akw1 >= min_weight * ks1 * (1 + 1e-9) &&
+                      (kw1 > 0 ? W : -W) * ks1 >= kappa * akw1 * (1 + 1e-9)))
+                    t = nch == 3   ? treat(std::integral_constant<int, 3>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data())
+                        : nch == 4 ? treat(std::integral_constant<int, 4>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data())
+                                   : treat(std::integral_constant<int, 0>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data());
             }
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
@@ -821,12 +981,12 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 double v = t == 0 ? px[c] / W
                                   : t * q[size_t(c)] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
-                    v = std::clamp(v, 0.0, 1.0);
+                    v = clamp01(v);
                 else if (!m_p.keep_negative && !m_data[size_t(c)])
-                    v = std::max(0.0, v);  // pbrt clamps negative pixels
+                    v = max_of(0.0, v);  // pbrt clamps negative pixels
                 // (A sum past float's range, Inf, is the largest float, not
                 // black; a NaN, Inf - Inf from lobes of both signs, is 0.)
-                out[c] = std::isnan(v) ? 0.0f : float(std::clamp(v, -3.0e38, 3.0e38));
+                out[c] = std::isnan(v) ? 0.0f : float(clamp_of(v, -3.0e38, 3.0e38));
             }
             if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
                 for (int c = 0; c < nch; ++c)

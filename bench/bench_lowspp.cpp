@@ -16,7 +16,7 @@
 // which side the few samples fall on decides).
 //   bench_lowspp kappa                   where kappa puts the line (treated pixels, errors)
 //   bench_lowspp conditioning SCENE FILTER STREAM IMAGE   pixels over 0.5, and how many with sum w < kappa sum |w|
-//   bench_lowspp imagetime               image() at 4096 x 2048, 1 spp: stable against pbrt
+//   bench_lowspp imagetime [W H [MODE]]  image() at 4096 x 2048 (or W x H), 1 spp: stable against pbrt (or MODE alone)
 //   bench_lowspp upsample                image mode beyond 2x up: treated pixels, pbrt's and stable's errors
 //   bench_lowspp stream SCENE SPP random|jittered FILTER [SEED] > stream
 //   bench_lowspp error SCENE FILTER IMAGE   median, 99.9th pct, max relative error, pixels > 0.5
@@ -30,6 +30,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <random>
 #include <string>
@@ -290,9 +291,8 @@ static int upsample_table()
 // The film's image() alone at 4096 x 2048, 1 random sample a pixel (the
 // values of gen_samples), mitchell, table 16, 2 threads: stable and pbrt,
 // best of 5 -- what stable adds to making the image where it treats most.
-static int imagetime()
+static int imagetime(int w, int h, const std::string& only)
 {
-    const int w = 4096, h = 2048;
     auto f = make_filter("mitchell");
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(0, 1);
@@ -305,21 +305,28 @@ static int imagetime()
                                1 + std::sin(x * 0.11f + y * 0.07f), u(rng) * 0.1f + 0.5f});
     }
     for (Normalize norm : {Normalize::Pbrt, Normalize::Stable}) {
+        if (!only.empty() && only != (norm == Normalize::Pbrt ? "pbrt" : "stable"))
+            continue;
         FilmParams p;
         p.xres = w, p.yres = h, p.normalize = norm;
         Film film;
         std::string err;
         film.init(p, *f, 3, -1, err);
         film.add_samples(rec.data(), n, 2);
-        double best = 1e30;
+        // Wall time, and the process's CPU time over the call (both
+        // threads': on a shared host the CPU time is the steadier figure).
+        double best = 1e30, best_cpu = 1e30;
         int64_t treated = 0;
         for (int r = 0; r < 5; ++r) {
             const auto t0 = std::chrono::steady_clock::now();
+            const std::clock_t c0 = std::clock();
             OIIO::ImageBuf img = film.image({"R", "G", "B"}, nullptr, &treated, 2);
+            best_cpu = std::min(best_cpu, double(std::clock() - c0) / CLOCKS_PER_SEC);
             best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         }
-        std::printf("image() %dx%d, 1 spp, %-6s best of 5: %6.1f ms, %lld pixels treated\n", w, h,
-                    norm == Normalize::Pbrt ? "pbrt" : "stable", best * 1e3, (long long)treated);
+        std::printf("image() %dx%d, 1 spp, %-6s best of 5: %6.1f ms, CPU %6.1f ms, %lld pixels treated\n", w,
+                    h, norm == Normalize::Pbrt ? "pbrt" : "stable", best * 1e3, best_cpu * 1e3,
+                    (long long)treated);
     }
     return 0;
 }
@@ -383,8 +390,9 @@ int main(int argc, char** argv)
         return kappa_table();
     if (cmd == "upsample")
         return upsample_table();
-    if (cmd == "imagetime")
-        return imagetime();
+    if (cmd == "imagetime")  // (for a profiler: imagetime W H [pbrt|stable], a smaller film, one mode)
+        return imagetime(argc > 3 ? std::atoi(argv[2]) : 4096, argc > 3 ? std::atoi(argv[3]) : 2048,
+                         argc > 4 ? argv[4] : "");
     if (cmd == "conditioning" && argc == 6)
         return conditioning(argv[2], argv[3], argv[4], argv[5]);
     if (cmd == "stream" && argc >= 6) {

@@ -7,7 +7,9 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -66,18 +68,34 @@ void FilmFrames::image_frame(Frame& fr)
 {
     const OIIO::ImageSpec& s = fr.image.spec();
     m_label = fr.label;
-    const int xres = m_p.xres ? m_p.xres : s.width, yres = m_p.yres ? m_p.yres : s.height;
+    // The picture is the display window: --resolution (default its size)
+    // is the output's display window, and the data window (the pixels
+    // there are: a crop, or overscan beyond the display) is scaled with it,
+    // its edges rounded to the output's pixels, as oiiotool --resize maps
+    // one full window onto the other.  The film is the output's data window.
+    const int fw = s.full_width > 0 ? s.full_width : s.width, fh = s.full_height > 0 ? s.full_height : s.height;
+    const int xres = m_p.xres ? m_p.xres : fw, yres = m_p.yres ? m_p.yres : fh;
+    const double sx = double(xres) / fw, sy = double(yres) / fh;
+    auto edge = [](double v) { return int(std::floor(v + 0.5)); };
+    const int x0 = edge((s.x - s.full_x) * sx), y0 = edge((s.y - s.full_y) * sy);
+    const int nx = std::max(1, edge((s.x - s.full_x + s.width) * sx) - x0);
+    const int ny = std::max(1, edge((s.y - s.full_y + s.height) * sy) - y0);
     // Upsampling widens the filter by the factor (ScaledFilter); at 1:1
     // and downsampling it is pbrt's, in the output's pixels.
-    start(xres, yres, s.channelnames, s.alpha_channel,
-          s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace), double(xres) / s.width,
-          double(yres) / s.height);
+    start(nx, ny, s.channelnames, s.alpha_channel,
+          s.get_string_attribute("oiio:ColorSpace", kDefaultColorSpace), double(nx) / s.width,
+          double(ny) / s.height);
     // An image's colour is premultiplied already (OIIO associates alpha
     // on reading): filtered with its alpha, it stays so.
     m_ff.film().set_premultiplied_samples(true);
     m_ff.film().add_image(fr.image, m_tool.threads());
     m_tool.mark(format("{} samples", m_ff.film().samples()));
-    fr.image = result(&fr.image.spec(), true);
+    const int fx = edge(s.full_x * sx), fy = edge(s.full_y * sy);
+    OIIO::ImageBuf img = result(&fr.image.spec(), true);
+    const OIIO::ImageSpec& o = img.spec();  // the film's windows: its crop within nx x ny
+    img.set_origin(fx + x0 + o.x, fy + y0 + o.y);
+    img.set_full(fx, fx + xres, fy, fy + yres, 0, 1);  // (ends exclusive)
+    fr.image = std::move(img);
     m_tool.mark("image");
 }
 

@@ -112,4 +112,24 @@ printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
 # (Pixels and frame number: a film's file carries the time it was written.)
 check "duplicate frame number: frame 1's file written whole" bash -c \
     "idiff -q -a -fail 0 '$T/df.0005.exr' '$T/df1.exr' > /dev/null && iinfo -v '$T/df.0005.exr' | grep -q 'hdrfilm:Frame: 5'"
+# Image mode keeps a cropped (or overscanned) image's windows, scaled with
+# --resolution; the pixels away from the crop's edges are the whole image's.
+oiiotool "$SRC/data/courtyard.exr" --resize 256x128 --clamp:min=0 --compression zip -o "$T/full.exr"
+oiiotool "$T/full.exr" --crop 100x50+20+10 --compression zip -o "$T/crop.exr"
+oiiotool "$T/full.exr" --fullsize 200x100+10+10 --compression zip -o "$T/over.exr"
+windows() { iinfo -v "$1" | sed -nE 's/^.* ([0-9]+) x +([0-9]+), .*channel.*/size \1x\2/p; s/^ *pixel data origin: (.*)/data \1/p;
+    s/^ *full\/display size: (.*)/full \1/p; s/^ *full\/display origin: (.*)/origin \1/p' | tr '\n' ' '; }
+export -f windows
+check "image mode keeps a crop's windows" bash -c "hdrfilter '$T/crop.exr' -o '$T/c.exr' && \
+    [ \"\$(windows '$T/c.exr')\" = 'size 100x50 data x=20, y=10 full 256 x 128 origin 0, 0 ' ] && idiff -q -a -fail 0 '$T/crop.exr' '$T/c.exr' > /dev/null"
+check "image mode keeps an overscan's windows" bash -c "hdrfilter '$T/over.exr' -o '$T/o.exr' && \
+    [ \"\$(windows '$T/o.exr')\" = 'size 256x128 full 200 x 100 origin 10, 10 ' ] && idiff -q -a -fail 0 '$T/over.exr' '$T/o.exr' > /dev/null"
+for c in "128x64 box 50x25+10+5 30x14+20+10 'size 50x25 data x=10, y=5 full 128 x 64 origin 0, 0 '" \
+         "512x256 mitchell 200x100+40+20 100x60+80+40 'size 200x100 data x=40, y=20 full 512 x 256 origin 0, 0 '"; do
+    eval "set -- $c"
+    check "image mode, a crop at --resolution $1 ($2): windows $3, the inside $4 the whole image's" bash -c "
+        hdrfilter '$T/crop.exr' --resolution $1 --filter $2 -o '$T/c1.exr' && hdrfilter '$T/full.exr' --resolution $1 --filter $2 -o '$T/c2.exr' &&
+        [ \"\$(windows '$T/c1.exr')\" = '$5' ] && oiiotool '$T/c1.exr' --crop $4 -o '$T/a.exr' && oiiotool '$T/c2.exr' --crop $4 -o '$T/b.exr' &&
+        idiff -q -a -fail 0 '$T/a.exr' '$T/b.exr' > /dev/null"
+done
 finish cli_samples

@@ -376,8 +376,11 @@ bool SampleReader::read_records(float* out, size_t max, size_t& got, bool& end, 
                 ++p;
             char* e = nullptr;
             r[i] = std::strtof(p, &e);
-            if (e == p) {
-                err = where(m_line) + (*p ? format("'{}' is not a number", std::string(p, std::strcspn(p, " \t")))
+            // A number ends where its word does: "1e" or "1,5" is one word
+            // that is not a number (strtof alone would take the "1" of it).
+            const bool ends = *e == 0 || *e == ' ' || *e == '\t' || *e == '\r' || *e == '#';
+            if (e == p || !ends) {
+                err = where(m_line) + (*p ? format("'{}' is not a number", std::string(p, std::strcspn(p, " \t\r#")))
                                           : format("{} numbers, a record has {}", i, nf));
                 return false;
             }

@@ -112,6 +112,16 @@ printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
 # (Pixels and frame number: a film's file carries the time it was written.)
 check "duplicate frame number: frame 1's file written whole" bash -c \
     "idiff -q -a -fail 0 '$T/df.0005.exr' '$T/df1.exr' > /dev/null && iinfo -v '$T/df.0005.exr' | grep -q 'hdrfilm:Frame: 5'"
+# Text records: a word that is not a whole number is named whole; a '#'
+# ends the numbers.
+for w in 1e 1,5 2x; do
+    printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\nend\n0.5 0.5 1 1 1\n0.5 0.5 %s 1 1\n' "$w" > "$T/word.txt"
+    expect_error 1 "^hdrfilter: $T/word.txt: line 6: '$w' is not a number$" "$T/word.exr" -- hdrfilter "$T/word.txt" -o "$T/word.exr"
+done
+printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\nend\n0.5 0.5 1 2 3 # first\n1.5 0.5 1e3 -2.5E-2 4#second\n' > "$T/c.txt"
+check "text records: a trailing # comment" bash -c "hdrfilter '$T/c.txt' --filter box -o '$T/c.exr' && \
+    oiiotool --dumpdata '$T/c.exr' | grep -q 'Pixel (0, 0): 1.0* 2.0* 3.0*$' && \
+    oiiotool --dumpdata '$T/c.exr' | grep -q 'Pixel (1, 0): 1000.0* 0.0* 4.0*$'"
 # Image mode keeps a cropped (or overscanned) image's windows, scaled with
 # --resolution; the pixels away from the crop's edges are the whole image's.
 oiiotool "$SRC/data/courtyard.exr" --resize 256x128 --clamp:min=0 --compression zip -o "$T/full.exr"

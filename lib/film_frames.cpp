@@ -208,6 +208,9 @@ void FilmFrames::run()
     m_tool.write_options({}, m_tool.output());
     SniffedInput input;
     if (!m_tool.sample_input(input)) {
+        // (An image is filmed at once: there is nothing to show on the way.)
+        if (m_p.every)
+            m_tool.usage_error("--write-every is for sample streams: an image input is filmed at once");
         m_tool.run([&](Frame& fr) { image_frame(fr); });
         return;
     }

@@ -112,6 +112,8 @@ printf "HDRSAMPLES 1\nframe 5\n${H}" | hdrfilter -o "$T/df1.exr"
 # (Pixels and frame number: a film's file carries the time it was written.)
 check "duplicate frame number: frame 1's file written whole" bash -c \
     "idiff -q -a -fail 0 '$T/df.0005.exr' '$T/df1.exr' > /dev/null && iinfo -v '$T/df.0005.exr' | grep -q 'hdrfilm:Frame: 5'"
+expect_error 2 "^hdrfilter: --write-every is for sample streams: an image input is filmed at once" "$T/we.exr" -- \
+    hdrfilter "$SRC/data/courtyard.exr" --write-every 100 -o "$T/we.exr"
 # Text records: a word that is not a whole number is named whole; a '#'
 # ends the numbers.
 for w in 1e 1,5 2x; do

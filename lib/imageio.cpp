@@ -412,6 +412,15 @@ std::string format_from_extension(const std::string& path)
     return "";
 }
 
+std::string output_format(const std::string& path, std::string& err)
+{
+    std::string fmt = format_from_extension(path);
+    if (fmt.empty())
+        err = "cannot tell the output format from the name (use .exr, .pfm, .hdr, .tif, .png, "
+              ".jpg, .ppm or .dpx)";
+    return fmt;
+}
+
 // ---------------------------------------------------------------- options
 
 // Chosen from bench/formats' table (docs/formats.md), 2048x1024 frames,
@@ -774,20 +783,17 @@ namespace {
 std::string resolve_format(const std::string& path, const WriteOptions& opt,
                            std::string& err)
 {
+    if (opt.format.empty())  // a file's name says, "" and `err` if not; the stream is EXR
+        return path == "-" ? "exr" : output_format(path, err);
     std::string fmt = opt.format;
-    if (fmt.empty())
-        fmt = path == "-" ? "exr" : format_from_extension(path);
     if (fmt == "openexr")
         fmt = "exr";
     if (fmt == "tif")
         fmt = "tiff";
     if (fmt == "jpg")
         fmt = "jpeg";
-    if (fmt.empty() || !extension_for(fmt)) {
-        err = path == "-" || !opt.format.empty()
-                  ? "unknown output format '" + opt.format + "'"
-                  : "cannot tell the output format from the name (use .exr, "
-                    ".pfm, .hdr, .tif, .png, .jpg, .ppm or .dpx)";
+    if (!extension_for(fmt)) {
+        err = "unknown output format '" + opt.format + "'";
         return "";
     }
     return fmt;

@@ -252,6 +252,7 @@ void Tool::parse(int argc, const char** argv)
             usage_error("--format: '" + m_format + "' is not exr, pfm, hdr, tiff, png, jpeg, pnm or dpx");
         m_format = f;
     }
+    check_output_name();
 
     if (given("-d") && !parse_data_type(m_dtype_text, m_dtype, m_dtype_bits))
         usage_error("-d: '" + m_dtype_text + "' is not " + data_type_list());
@@ -274,6 +275,18 @@ void Tool::parse(int argc, const char** argv)
     OIIO::attribute("threads", m_threads);
     OIIO::attribute("exr_threads", m_threads);
     m_timer.start();
+}
+
+void Tool::check_output_name() const
+{
+    // A file's format is its name's (oiiotool's rule): a name no writer
+    // knows is a usage error before any input is read, not a failure once
+    // the frame is made.  (A folder is the writer's to refuse: "is a folder".)
+    if (m_output == "-" || Filesystem::is_directory(m_output))
+        return;
+    std::string err;
+    if (output_format(m_output, err).empty())
+        usage_error(m_output + ": " + err);
 }
 
 double Tool::number(const char* option, const std::string& text, double lo, double hi) const

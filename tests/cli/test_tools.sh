@@ -22,6 +22,9 @@ for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
     expect_error 2 "^$tool: --threads: 'abc' is not a whole number" "" -- $tool --threads abc "$IMG"
     expect_error 1 "^$tool: a.exr: no such file \\(frame 1 of 2\\)" "" -- $tool a.exr b.exr
     expect_error 2 "^$tool: --nonfinite: 'maybe'" "" -- $tool --nonfinite maybe "$IMG"
+    # An output name no writer knows: refused before the input is read.
+    expect_error 2 "^$tool: $T/o.xyz: cannot tell the output format from the name" "$T/o.xyz" -- \
+        $tool "$T/no-such-input.exr" -o "$T/o.xyz"
 done
 expect_error 2 "^hdrgamma: --gamut: 'wide' is not" "" -- hdrgamma --gamut wide "$IMG"
 expect_error 2 "^hdrgamma: --gamma: 0 is out of range" "" -- hdrgamma --gamma 0 "$IMG"
@@ -184,7 +187,7 @@ expect_error 1 "^hdrgamma: [^:]*config.ocio: unknown display 'Cinema' \(the conf
 expect_error 1 "^hdrgamma: [^:]*config.ocio: display 'sRGB' has no view 'Vivid' \(it has: " "" -- hdrgamma --view Vivid "$T/no-such-input.exr"
 expect_error 1 "^hdrgamma: $T/missing.ocio: colour config not found" "$T/o.exr" -- hdrgamma --colorconfig "$T/missing.ocio" "$IMG" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: $T/no/such/dir/o.png: cannot write: folder '$T/no/such/dir' does not exist" "" -- hdrgamma "$IMG" -o "$T/no/such/dir/o.png"
-expect_error 1 "^hdrgamma: $T/o.xyz: cannot tell the output format" "$T/o.xyz" -- hdrgamma "$IMG" -o "$T/o.xyz"
+expect_error 2 "^hdrgamma: $T/o.xyz: cannot tell the output format" "$T/o.xyz" -- hdrgamma "$IMG" -o "$T/o.xyz"
 expect_error 1 "^hdrgamma: $T: is a folder" "" -- hdrgamma "$IMG" -o "$T"
 
 # An existing output is untouched by a failing run, and no temporary is left.

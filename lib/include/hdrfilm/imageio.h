@@ -135,6 +135,9 @@ int64_t fit_half_range(OIIO::ImageBuf& img, Nonfinite policy, int nthreads = 0);
 
 /// The format a path's extension names ("exr", "png", ...), or "".
 std::string format_from_extension(const std::string& path);
+/// The format an output file `path` is written in, its extension's; ""
+/// and `err` listing the extensions known if it names none.
+std::string output_format(const std::string& path, std::string& err);
 
 /// Encode `img` in memory as a complete file of `opt.format`.
 bool encode_image(const OIIO::ImageBuf& img, const WriteOptions& opt,

@@ -68,7 +68,8 @@ Tool::Tool(std::string name, std::string summary, std::string example)
     m_ap.arg("--help", &m_help).help("Print this help and exit");
     m_ap.arg("-o %s:OUTPUT", &m_output).help("Output file (default -, standard output); format from the extension");
     m_ap.arg("--format %s:FMT", &m_format)
-        .help("Format on standard output: exr (float32, uncompressed; the default), pfm, hdr, tiff, png");
+        .help("Format on standard output: exr (float32, uncompressed; the default), pfm, hdr, tiff, png "
+              "(a file's is its name's: a --format that contradicts -o's name is an error)");
     m_ap.arg("-d %s:TYPE", &m_dtype_text)
         .help("Data type of the output, file or stream: half, float (EXR's default), uint8 (PNG's, "
               "JPEG's, DPX's), uint16, and uint10, uint12 for DPX and TIFF");
@@ -280,13 +281,20 @@ void Tool::parse(int argc, const char** argv)
 void Tool::check_output_name() const
 {
     // A file's format is its name's (oiiotool's rule): a name no writer
-    // knows is a usage error before any input is read, not a failure once
-    // the frame is made.  (A folder is the writer's to refuse: "is a folder".)
+    // knows, or a --format that contradicts it, is a usage error before any
+    // input is read, not a failure (or a silent EXR) once the frame is made.
+    // (A folder is the writer's to refuse: "is a folder".)
     if (m_output == "-" || Filesystem::is_directory(m_output))
         return;
     std::string err;
-    if (output_format(m_output, err).empty())
+    const std::string fmt = output_format(m_output, err);
+    if (fmt.empty())
         usage_error(m_output + ": " + err);
+    // --format names standard output's format; for a file it would not
+    // apply, so one that says otherwise than the name is refused.
+    if (!m_format.empty() && m_format != fmt)
+        usage_error("--format " + m_format + " contradicts -o " + m_output + " (" + fmt +
+                    " by its name; --format is for standard output)");
 }
 
 double Tool::number(const char* option, const std::string& text, double lo, double hi) const

@@ -25,7 +25,14 @@ for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
     # An output name no writer knows: refused before the input is read.
     expect_error 2 "^$tool: $T/o.xyz: cannot tell the output format from the name" "$T/o.xyz" -- \
         $tool "$T/no-such-input.exr" -o "$T/o.xyz"
+    # --format names standard output's format: one that contradicts -o's name
+    # is refused, before reading, rather than silently not applied.
+    expect_error 2 "^$tool: --format png contradicts -o $T/o.exr " "$T/o.exr" -- \
+        $tool --format png "$T/no-such-input.exr" -o "$T/o.exr"
+    expect_error 2 "^$tool: --format tiff contradicts -o $T/o.#.exr " "" -- \
+        $tool --format tif "$T/no-such-input.exr" -o "$T/o.#.exr"
 done
+check "--format that agrees with -o's name" bash -c "hdrgamma --format jpg '$IMG' -o '$T/agree.jpeg' && iinfo '$T/agree.jpeg' | grep -q jpeg"
 expect_error 2 "^hdrgamma: --gamut: 'wide' is not" "" -- hdrgamma --gamut wide "$IMG"
 expect_error 2 "^hdrgamma: --gamma: 0 is out of range" "" -- hdrgamma --gamma 0 "$IMG"
 expect_error 2 "^hdrdither: --bits: 9 is not 8, 10, 12 or 16" "" -- hdrdither --bits 9 "$IMG"

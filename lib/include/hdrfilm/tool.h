@@ -282,7 +282,8 @@ private:
     std::string m_frames_text;
     std::vector<int> m_frames;          // --frames
     bool m_progress = false, m_no_progress = false;
-    // parse(): OUTPUT's name names a format (a usage error if not).
+    // parse(): OUTPUT's name names a format, and --format (if given)
+    // agrees with it (usage errors if not).
     void check_output_name() const;
     // A frame's output: its file (or "-"), whether it carries its number,
     // how it is written (`opt`, and --format on standard output).

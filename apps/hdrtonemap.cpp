@@ -52,7 +52,7 @@ int main(int argc, const char** argv)
         .help("Stream: each frame's statistics a moving average of the frames' up to it, time "
               "constant N frames (temporal adaptation in one pass)");
     tool.list_option("--stats-in", "Tone map with these frames' merged statistics (a shot; "
-                     "FILE may be a pattern, st.#.json)", &stats_in);
+                     "FILE may be a pattern, st.#.json, whose files --frames picks)", &stats_in);
     tool.parse(argc, argv);
     tool.set_frame_copies(tone_frame_copies(p.op));
     p.nonlinear.white = p.reinhard02.white;  // one option, two operators' parameters

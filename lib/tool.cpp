@@ -168,6 +168,13 @@ void Tool::list_option(const std::string& option, const std::string& help,
     m_lists.emplace_back(option, values);
 }
 
+bool Tool::list_has_pattern() const
+{
+    return std::any_of(m_lists.begin(), m_lists.end(), [](const auto& l) {
+        return std::any_of(l.second->begin(), l.second->end(), has_frame_pattern);
+    });
+}
+
 bool Tool::given(const std::string& option) const
 {
     return std::find(m_args.begin(), m_args.end(), option) != m_args.end();
@@ -229,6 +236,11 @@ void Tool::parse(int argc, const char** argv)
             usage_error("--frames: '" + m_frames_text + "': " + err);
         if (!m_positional.empty() && std::none_of(m_inputs.begin(), m_inputs.end(), has_frame_pattern))
             usage_error("--frames selects frames of a pattern INPUT (f.#.exr); none given");
+        // Standard input is a stream, whose frames come as they are; a list
+        // option's pattern is the one use of --frames without an INPUT
+        // (hdrtonemap --stats-in 'st.#.json' --frames A-B: docs/farm.md).
+        if (m_positional.empty() && !list_has_pattern())
+            usage_error("--frames selects frames of a pattern INPUT (f.#.exr); standard input has none");
     }
     if (m_progress && m_no_progress)
         usage_error("--progress and --no-progress are alternatives; give one");

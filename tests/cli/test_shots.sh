@@ -130,6 +130,14 @@ for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x"; do
     expect_error 2 "^hdrgamma: --frames: '$spec'" "" -- hdrgamma 'pat/h.#.exr' --frames "$spec"
 done
 expect_error 2 "^hdrgamma: --frames selects frames of a pattern" "" -- hdrgamma "$IMG" --frames 1-3
+# Standard input is a stream, not a pattern: --frames was ignored there (an
+# output pattern alone, as of hdrfilter's sample streams, gives it nothing).
+expect_error 2 "^hdrgamma: --frames selects frames of a pattern INPUT \(f.#.exr\); standard input has none" "" -- \
+    bash -c "hdrgamma --frames 1-3 < '$IMG' > /dev/null"
+printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\nsamples 1\nend\n0.5 0.5 1 1 1\n' > fr_s.txt
+expect_error 2 "^hdrfilter: --frames selects frames of a pattern INPUT" "" -- \
+    bash -c "cat fr_s.txt fr_s.txt | hdrfilter --frames 2 -o 'fr.#.exr'"
+check "--frames with standard input: nothing written" bash -c "! ls fr.* 2>/dev/null | grep -q ."
 expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" "" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
 check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
 # A frame that is there but not an image, or cut short: found before anything
@@ -257,6 +265,9 @@ hdrtonemap 'shot/f.#.exr' --stats-out st.#.json
 hdrtonemap 'shot/f.#.exr' --stats-out run.json
 hdrtonemap --stats-in st.0001.json st.0002.json st.0003.json st.0004.json st.0005.json st.0006.json --stats-out merged.json
 check "--stats-out of a run = its per-frame files merged" same run.json merged.json
+# --frames picks the files of a --stats-in pattern, with no INPUT (docs/farm.md's merge step).
+hdrtonemap --stats-in 'st.#.json' --frames 1-6 --stats-out merged_frames.json
+check "--frames with --stats-in's pattern and no INPUT merges those files" same merged_frames.json merged.json
 hdrtonemap --stats-in run.json 'shot/f.#.exr' -o 'm1.#.exr'
 hdrtonemap --stats-in st.0001.json st.0002.json st.0003.json st.0004.json st.0005.json st.0006.json shot/f.0004.exr -o m2.exr
 check "--stats-in maps every frame with the shot's statistics" same m1.0004.exr m2.exr

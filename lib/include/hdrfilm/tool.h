@@ -268,6 +268,7 @@ private:
     OIIO::ArgParse m_ap;
     std::vector<std::string> m_positional;
     std::vector<std::pair<std::string, std::vector<std::string>*>> m_lists;
+    bool list_has_pattern() const;  // a list option's value is a frame pattern
     std::vector<std::pair<std::string, std::vector<std::string>>> m_values;  // list_values()
     std::string m_list;                                                     // --list
     [[noreturn]] void print_list();

@@ -359,6 +359,10 @@ bool expand_names(const std::vector<std::string>& names, const std::vector<int>&
         }
         std::vector<int> numbers = frames;
         bad = name;
+        // Checked with --frames's numbers too: frame_name() fills in the
+        // first marker only, and would leave a second one as text.
+        if (FramePattern p; !parse_frame_pattern(name, p, err))
+            return false;
         if (numbers.empty()) {
             if (!existing_frames(name, numbers, err))
                 return false;

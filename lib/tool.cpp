@@ -168,6 +168,24 @@ void Tool::list_option(const std::string& option, const std::string& help,
     m_lists.emplace_back(option, values);
 }
 
+void Tool::check_patterns() const
+{
+    // Every name with a frame marker is one pattern, by sequence.h's rules
+    // (one marker, zero-padded): frame_name() fills in the first marker
+    // only, and a second one went into the names as text (q.0001.#.exr).
+    std::vector<std::string> names = m_positional;
+    if (m_output != "-")
+        names.push_back(m_output);
+    for (const auto& l : m_lists)
+        names.insert(names.end(), l.second->begin(), l.second->end());
+    for (const auto& name : names) {
+        FramePattern p;
+        std::string err;
+        if (has_frame_pattern(name) && !parse_frame_pattern(name, p, err))
+            usage_error(name + ": " + err);
+    }
+}
+
 bool Tool::list_has_pattern() const
 {
     return std::any_of(m_lists.begin(), m_lists.end(), [](const auto& l) {
@@ -230,6 +248,7 @@ void Tool::parse(int argc, const char** argv)
     m_input = m_inputs[0];
     if (m_inputs.size() > 1 && std::count(m_inputs.begin(), m_inputs.end(), "-"))
         usage_error("standard input (-) is a stream of its own: give it alone");
+    check_patterns();
     if (given("--frames")) {
         std::string err;
         if (!parse_frames(m_frames_text, m_frames, err))

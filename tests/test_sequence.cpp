@@ -403,3 +403,16 @@ TEST(ExpandNames, SeveralPlainNamesAreNumberedByTheirNames)
     EXPECT_EQ(files[0].number, 0);
     EXPECT_EQ(files[0].path, "f.0000.exr");
 }
+
+TEST(ExpandNames, TwoFrameMarkersAreRefusedWithFramesToo)
+{
+    // With --frames's numbers the names were made from the first marker,
+    // the second left as text (f.0001.#.exr).
+    std::vector<SequenceFile> files;
+    std::string bad, err;
+    for (const char* name : {"f.#.#.exr", "f.#.%04d.exr", "f.@.%d.exr"}) {
+        EXPECT_FALSE(expand_names({name}, {1, 2}, files, bad, err)) << name;
+        EXPECT_EQ(bad, name);
+        EXPECT_NE(err.find("more than one frame pattern"), std::string::npos) << err;
+    }
+}

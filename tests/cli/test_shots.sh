@@ -138,6 +138,18 @@ printf 'HDRSAMPLES 1\nresolution 4 3\nchannels R G B\nsamples 1\nend\n0.5 0.5 1 
 expect_error 2 "^hdrfilter: --frames selects frames of a pattern INPUT" "" -- \
     bash -c "cat fr_s.txt fr_s.txt | hdrfilter --frames 2 -o 'fr.#.exr'"
 check "--frames with standard input: nothing written" bash -c "! ls fr.* 2>/dev/null | grep -q ."
+# Two frame markers in one name: the second was taken as literal text
+# (q.0001.#.exr), for an output, and for an input with --frames.
+expect_error 2 "^hdrgamma: q.#.#.exr: more than one frame pattern \('#' and '#'\)" "" -- \
+    hdrgamma no-such-input.exr -o 'q.#.#.exr'
+expect_error 2 "^hdrgamma: q.#.%04d.exr: more than one frame pattern \('#' and '%04d'\)" "" -- \
+    bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o 'q.#.%04d.exr'"
+cp pat/h.0007.exr pat/h.0007.0007.exr
+expect_error 2 "^hdrgamma: pat/h.#.#.exr: more than one frame pattern \('#' and '#'\)" "" -- \
+    hdrgamma 'pat/h.#.#.exr' --frames 7 -o q.exr
+expect_error 2 "^hdrgamma: pat/h.@.%d.exr: more than one frame pattern" "" -- hdrgamma 'pat/h.@.%d.exr' -o 'q.#.exr'
+rm pat/h.0007.0007.exr
+check "two frame markers: nothing written" bash -c "! ls q.* 2>/dev/null | grep -q ."
 expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" "" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
 check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
 # A frame that is there but not an image, or cut short: found before anything

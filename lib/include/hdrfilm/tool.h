@@ -269,6 +269,9 @@ private:
     std::vector<std::string> m_positional;
     std::vector<std::pair<std::string, std::vector<std::string>*>> m_lists;
     bool list_has_pattern() const;  // a list option's value is a frame pattern
+    // parse(): each INPUT, OUTPUT and list value with a frame marker is one
+    // valid pattern (a usage error naming it if not: two markers, '%4d').
+    void check_patterns() const;
     std::vector<std::pair<std::string, std::vector<std::string>>> m_values;  // list_values()
     std::string m_list;                                                     // --list
     [[noreturn]] void print_list();

@@ -61,6 +61,8 @@ int main(int argc, const char** argv)
         tool.usage_error("--resolution: '" + resolution + "' is not WxH");
     if (every && tool.output() == "-")
         tool.usage_error("--write-every rewrites a file: give -o FILE");
+    if (!to.empty())  // before the input: a renderer's stream may take hours
+        tool.colorspace_arg("--to", to);
     FilmFrames(tool, film_p, *f, p).run();
     return kExitOk;
 }

@@ -46,10 +46,20 @@ int main(int argc, const char** argv)
         p.gamut = tool.choice("--gamut", gamut, kGamuts);
 
     const ColorConfig& cfg = tool.colors();
-    if (!p.to.empty() && cfg.find(p.to).empty())
-        tool.fail(cfg.path(), "unknown colour space '" + p.to + "'");
-    // --display and --view against the config before any input is read: the
-    // pipeline from the config's scene_linear (each frame's own is built
+    // The names of the options in use against the config, before any input
+    // is read: one it lacks is a usage error, as an unknown --gamut is.
+    if (!p.to.empty()) {
+        tool.colorspace_arg("--to", p.to);
+    } else if (!tool.given("--gamma")) {
+        std::string display, view, err;
+        if (!find_display_view(cfg, p, display, view, err))
+            tool.usage_error(cfg.path() + ": " + err);
+        if (!p.display_linear.empty())
+            tool.colorspace_arg("--display-linear", p.display_linear);
+    }
+    // Then what the config makes of them (a space --gamma needs that it
+    // lacks, a view naming no colour space: the config's fault, exit 1),
+    // in the pipeline from its scene_linear (each frame's own is built
     // from its colour space).
     if (const std::string lin = cfg.find(kDefaultColorSpace); !lin.empty()) {
         DisplayPipeline probe;

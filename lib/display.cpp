@@ -187,6 +187,41 @@ bool factor_display(const ColorConfig& cfg, const std::string& display_cs,
     return true;
 }
 
+bool find_display_view(const ColorConfig& cfg, const DisplayParams& p, std::string& display,
+                       std::string& view, std::string& err)
+{
+    auto config = cfg.config();
+    // The display and view, matched case-insensitively; "" = the defaults.
+    const std::string want_display = p.display.empty() ? config->getDefaultDisplay() : p.display;
+    display.clear();
+    for (int i = 0; i < config->getNumDisplays(); ++i)
+        if (Strutil::iequals(config->getDisplay(i), want_display))
+            display = config->getDisplay(i);
+    if (display.empty()) {
+        std::vector<std::string> names;
+        for (int i = 0; i < config->getNumDisplays(); ++i)
+            names.emplace_back(config->getDisplay(i));
+        err = "unknown display '" + want_display + "' (the config has: "
+              + Strutil::join(names, ", ") + ")";
+        return false;
+    }
+    const char* d = display.c_str();
+    const std::string want_view = p.view.empty() ? config->getDefaultView(d) : p.view;
+    view.clear();
+    for (int i = 0; i < config->getNumViews(d); ++i)
+        if (Strutil::iequals(config->getView(d, i), want_view))
+            view = config->getView(d, i);
+    if (view.empty()) {
+        std::vector<std::string> names;
+        for (int i = 0; i < config->getNumViews(d); ++i)
+            names.emplace_back(config->getView(d, i));
+        err = "display '" + display + "' has no view '" + want_view + "' (it has: "
+              + Strutil::join(names, ", ") + ")";
+        return false;
+    }
+    return true;
+}
+
 bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
                             const DisplayParams& p, std::string& err)
 {
@@ -222,34 +257,9 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
         return m_to_linear != nullptr;
     }
 
-    // The display and view, matched case-insensitively; "" = the defaults.
-    const std::string want_display = p.display.empty() ? config->getDefaultDisplay() : p.display;
-    m_display.clear();
-    for (int i = 0; i < config->getNumDisplays(); ++i)
-        if (Strutil::iequals(config->getDisplay(i), want_display))
-            m_display = config->getDisplay(i);
-    if (m_display.empty()) {
-        std::vector<std::string> names;
-        for (int i = 0; i < config->getNumDisplays(); ++i)
-            names.emplace_back(config->getDisplay(i));
-        err = "unknown display '" + want_display + "' (the config has: "
-              + Strutil::join(names, ", ") + ")";
+    if (!find_display_view(cfg, p, m_display, m_view, err))
         return false;
-    }
     const char* display = m_display.c_str();
-    const std::string want_view = p.view.empty() ? config->getDefaultView(display) : p.view;
-    m_view.clear();
-    for (int i = 0; i < config->getNumViews(display); ++i)
-        if (Strutil::iequals(config->getView(display, i), want_view))
-            m_view = config->getView(display, i);
-    if (m_view.empty()) {
-        std::vector<std::string> names;
-        for (int i = 0; i < config->getNumViews(display); ++i)
-            names.emplace_back(config->getView(display, i));
-        err = "display '" + m_display + "' has no view '" + want_view + "' (it has: "
-              + Strutil::join(names, ", ") + ")";
-        return false;
-    }
     const char* view = m_view.c_str();
     m_out_cs = config->getDisplayViewColorSpaceName(display, view);
     if (m_out_cs == OCIO::OCIO_VIEW_USE_DISPLAY_NAME)

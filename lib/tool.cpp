@@ -292,6 +292,8 @@ void Tool::parse(int argc, const char** argv)
         m_quality = int(integer("--quality", m_quality_text, 1, 100));
     if (given("--compression") && m_compression.empty())
         usage_error("--compression needs a NAME");
+    if (!m_colorspace.empty())
+        colorspace_arg("--colorspace", m_colorspace);
 
     std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is reported as EPIPE
     // Each removes the pending temporary, then ends the process as the
@@ -444,6 +446,17 @@ const ColorConfig& Tool::colors()
                          m_colors.load_ms());
     }
     return m_colors;
+}
+
+std::string Tool::colorspace_arg(const std::string& option, const std::string& name)
+{
+    // The names come from the config (--colorconfig): one it lacks is a
+    // mistake on the command line, as an unknown --op is, found before
+    // any input is read.
+    std::string cs = colors().find(name);
+    if (cs.empty())
+        usage_error(colors().path() + ": unknown colour space '" + name + "' (" + option + ")");
+    return cs;
 }
 
 std::string Tool::input_colorspace(ImageBuf& img, const std::string& label)

@@ -31,7 +31,14 @@ for tool in hdrgamma hdrdither hdrtonemap hdrbloom hdrfilter; do
         $tool --format png "$T/no-such-input.exr" -o "$T/o.exr"
     expect_error 2 "^$tool: --format tiff contradicts -o $T/o.#.exr " "" -- \
         $tool --format tif "$T/no-such-input.exr" -o "$T/o.#.exr"
+    # A colour space the config lacks is a usage error, before reading.
+    expect_error 2 "^$tool: [^:]*config.ocio: unknown colour space 'nope' \(--colorspace\)" "" -- \
+        $tool --colorspace nope "$T/no-such-input.exr"
 done
+for tool in hdrgamma hdrfilter; do
+    expect_error 2 "^$tool: [^:]*config.ocio: unknown colour space 'nope' \(--to\)" "" -- $tool --to nope "$T/no-such-input.exr"
+done
+check "--colorspace takes an alias or a role" bash -c "hdrdither --colorspace scene_linear '$IMG' -o '$T/role.png'"
 check "--format that agrees with -o's name" bash -c "hdrgamma --format jpg '$IMG' -o '$T/agree.jpeg' && iinfo '$T/agree.jpeg' | grep -q jpeg"
 expect_error 2 "^hdrgamma: --gamut: 'wide' is not" "" -- hdrgamma --gamut wide "$IMG"
 expect_error 2 "^hdrgamma: --gamma: 0 is out of range" "" -- hdrgamma --gamma 0 "$IMG"
@@ -185,13 +192,14 @@ expect_error 1 "^hdrgamma: $T/garbage.bin: not an image" "$T/o.exr" -- hdrgamma 
 printf 'PF\n100000 100000\n-1.0\n0000' > "$T/huge.pfm"
 expect_error 1 "^hdrgamma: $T/huge.pfm: image is 100000x100000 .*--max-pixels" "$T/o.exr" -- hdrgamma "$T/huge.pfm" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: -: image is 100000x100000" "" -- bash -c "hdrgamma < '$T/huge.pfm' > /dev/null"
-expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --colorspace nope "$IMG" -o "$T/o.exr"
-expect_error 1 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --to nope "$IMG" -o "$T/o.exr"
-expect_error 1 "^hdrgamma: .*: unknown display 'Cinema'" "$T/o.exr" -- hdrgamma --display Cinema "$IMG" -o "$T/o.exr"
+expect_error 2 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --colorspace nope "$IMG" -o "$T/o.exr"
+expect_error 2 "^hdrgamma: .*: unknown colour space 'nope'" "$T/o.exr" -- hdrgamma --to nope "$IMG" -o "$T/o.exr"
+expect_error 2 "^hdrgamma: .*: unknown display 'Cinema'" "$T/o.exr" -- hdrgamma --display Cinema "$IMG" -o "$T/o.exr"
 # Checked against the config before any input is read, and said without the
 # library's function name.
-expect_error 1 "^hdrgamma: [^:]*config.ocio: unknown display 'Cinema' \(the config has: sRGB" "" -- hdrgamma --display Cinema "$T/no-such-input.exr"
-expect_error 1 "^hdrgamma: [^:]*config.ocio: display 'sRGB' has no view 'Vivid' \(it has: " "" -- hdrgamma --view Vivid "$T/no-such-input.exr"
+expect_error 2 "^hdrgamma: [^:]*config.ocio: unknown display 'Cinema' \(the config has: sRGB" "" -- hdrgamma --display Cinema "$T/no-such-input.exr"
+expect_error 2 "^hdrgamma: [^:]*config.ocio: display 'sRGB' has no view 'Vivid' \(it has: " "" -- hdrgamma --view Vivid "$T/no-such-input.exr"
+expect_error 2 "^hdrgamma: [^:]*config.ocio: unknown colour space 'nope'" "" -- hdrgamma --display-linear nope "$T/no-such-input.exr"
 expect_error 1 "^hdrgamma: $T/missing.ocio: colour config not found" "$T/o.exr" -- hdrgamma --colorconfig "$T/missing.ocio" "$IMG" -o "$T/o.exr"
 expect_error 1 "^hdrgamma: $T/no/such/dir/o.png: cannot write: folder '$T/no/such/dir' does not exist" "" -- hdrgamma "$IMG" -o "$T/no/such/dir/o.png"
 expect_error 2 "^hdrgamma: $T/o.xyz: cannot tell the output format" "$T/o.xyz" -- hdrgamma "$IMG" -o "$T/o.xyz"
@@ -200,7 +208,7 @@ expect_error 1 "^hdrgamma: $T: is a folder" "" -- hdrgamma "$IMG" -o "$T"
 # An existing output is untouched by a failing run, and no temporary is left.
 printf 'precious' > "$T/keep.png"
 expect_error 1 "no such file" "" -- hdrgamma "$T/nope.exr" -o "$T/keep.png"
-expect_error 1 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/keep.png"
+expect_error 2 "unknown display" "" -- hdrgamma --display Cinema "$IMG" -o "$T/keep.png"
 # An output that is a symbolic link is written through it (the link stays);
 # a file replaced keeps its mode; a FIFO is written into, not replaced.
 printf old > "$T/target.exr"; chmod 640 "$T/target.exr"; ln -sf target.exr "$T/link.exr"

@@ -79,6 +79,13 @@ bool factor_display(const ColorConfig& cfg, const std::string& display_cs,
 
 /// A display pipeline built once for one source colour space, applied to
 /// any number of pixels.
+/// The display and view `p` names (p.display, p.view; "" = the config's
+/// defaults), matched case-insensitively, as the config spells them: false
+/// and `err` listing the config's if it has no such display, or the display
+/// no such view.
+bool find_display_view(const ColorConfig& cfg, const DisplayParams& p, std::string& display,
+                       std::string& view, std::string& err);
+
 class DisplayPipeline {
 public:
     bool build(const ColorConfig& cfg, const std::string& src_colorspace,

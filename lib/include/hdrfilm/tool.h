@@ -233,6 +233,11 @@ public:
     /// cannot be loaded.
     const ColorConfig& colors();
 
+    /// The colour space `name` given to `option` (--to, --colorspace),
+    /// resolved in the config by name, alias or role; a usage error (exit
+    /// 2, naming the config and the option) if the config has none.
+    std::string colorspace_arg(const std::string& option, const std::string& name);
+
     /// The input's colour space, resolved in the config by name, alias or
     /// role (exits 1 if unknown); `img`'s tag is set to the config's name.
     std::string input_colorspace(OIIO::ImageBuf& img, const std::string& label = "");

@@ -309,7 +309,7 @@ private:
             ReadOptions ro = read_options();
             ro.warning = &warning;
             if (!read_image(in.path, it.frame.image, err, ro)) {
-                give_error(in.path, err);
+                give_error(in.path, err + frame_place(index, files.size()));
                 break;
             }
             if (!warning.empty())
@@ -404,6 +404,11 @@ private:
     std::string m_werror;
 };
 
+std::string frame_place(size_t index, size_t total)
+{
+    return total > 1 ? format(" (frame {} of {})", index, total) : std::string();
+}
+
 void loop_warn(FrameLoop* loop, const std::string& line)
 {
     loop->progress.say(line);
@@ -445,7 +450,6 @@ void Tool::check_sequence_outputs(const std::vector<SequenceFile>& files) const
     // Each frame's number as the frame loop will give it: its name's, else
     // its place (a frame's own hdrfilm:Frame, read with its pixels, can
     // still differ: the loop refuses a number twice then).
-    const bool several = files.size() > 1;
     std::map<int, size_t> first_of;
     std::map<std::pair<dev_t, ino_t>, size_t> input_at;  // an input file, by identity
     for (size_t j = 0; j < files.size(); ++j) {
@@ -453,9 +457,7 @@ void Tool::check_sequence_outputs(const std::vector<SequenceFile>& files) const
         if (::stat(files[j].path.c_str(), &st) == 0)
             input_at.emplace(std::make_pair(st.st_dev, st.st_ino), j);
     }
-    auto of = [&](size_t i) {
-        return several ? Strutil::fmt::format(" (frame {} of {})", i + 1, files.size()) : std::string();
-    };
+    auto of = [&](size_t i) { return frame_place(i + 1, files.size()); };
     for (size_t k = 0; k < files.size(); ++k) {
         const int number = files[k].numbered ? files[k].number : int(k) + 1;
         const std::string out = frame_name(m_output, number);
@@ -601,7 +603,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
 {
     FrameLoop loop(*this);
     const bool stream = m_inputs.size() == 1 && m_inputs[0] == "-";
-    int total = 0;
+    int total = 0;  // a sequence's frames (0: a stream, whose number is not known)
     std::vector<SequenceFile> files;
     if (stream) {
         if (head.empty() && isatty(fd))
@@ -618,9 +620,7 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
             // damaged then ends the run as in a stream).
             std::string err, fmt;
             if (!check_image_file(files[i].path, fmt, err))
-                fail(files[i].path, files.size() > 1
-                                        ? Strutil::fmt::format("{} (frame {} of {})", err, i + 1, files.size())
-                                        : err);
+                fail(files[i].path, err + frame_place(i + 1, files.size()));
         }
         total = int(files.size());
         if (total > 1 && !several_frames_refused(opt).empty())
@@ -644,7 +644,8 @@ int Tool::run(const FrameFn& fn, const WriteOptions& opt, int fd, std::string he
             fail(it.error_label, it.error);
         Frame f = std::move(it.frame);
         m_last_mark = m_timer();
-        f.image = finish_input(std::move(f.image), f.label);
+        // (A stream's frame is named in its label: "- (frame 2)".)
+        f.image = finish_input(std::move(f.image), f.label, frame_place(f.index, total));
         set_output(f, opt);
         claim_output(outputs, f.label, f.number);
         // Several frames of a stream to one file: refused before the first

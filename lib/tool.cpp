@@ -483,7 +483,7 @@ ImageBuf Tool::read_input()
     return finish_input(std::move(img));
 }
 
-ImageBuf Tool::finish_input(ImageBuf img, const std::string& label)
+ImageBuf Tool::finish_input(ImageBuf img, const std::string& label, const std::string& place)
 {
     const std::string& name = label.empty() ? m_input : label;
     if (!m_colorspace.empty())
@@ -492,7 +492,7 @@ ImageBuf Tool::finish_input(ImageBuf img, const std::string& label)
     if (bad > 0) {
         switch (m_nonfinite) {
         case Nonfinite::Error:
-            fail(name, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error)", bad));
+            fail(name, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error){}", bad, place));
         case Nonfinite::Keep:
             warn(Strutil::fmt::format("{}: {} pixels are NaN or Inf, kept (--nonfinite keep)", name, bad));
             break;

@@ -253,6 +253,27 @@ for tool in hdrbloom hdrtonemap hdrdither hdrfilter; do
         bash -c "cmp -s 'bad/o.0001.$x' 'want.$x' && [ \$(ls -A bad | wc -l) = 1 ]"
 done
 
+# --- damage only the pixels show, in the middle of a sequence of files ---------
+# Found when the frame's turn comes (the header check passes it): one line
+# naming the frame as the header check's errors do, the frames before written.
+rm -rf dmg; mkdir dmg
+for i in 1 2 4; do cp "shot/f.000$i.exr" "dmg/c.$i.exr"; done
+python3 - src.1.exr dmg/c.3.exr <<'PY'
+import sys
+d = bytearray(open(sys.argv[1], "rb").read())
+for i in range(len(d) - 200, len(d) - 10):  # inside the last chunk's zip data
+    d[i] ^= 0x5a
+open(sys.argv[2], "wb").write(d)
+PY
+printf 'PF\n2 1\n-1.0\n\000\000\300\177\000\000\200\077\000\000\200\077\000\000\200\077\000\000\200\077\000\000\200\077' > dmg/nan.pfm
+expect_error 1 "^hdrgamma: dmg/c.3.exr: .+ \(frame 3 of 4\)$" "" -- hdrgamma 'dmg/c.@.exr' -o 'dmg/o.#.exr'
+check "damaged pixels in frame 3: frames 1 and 2 written, nothing else" \
+    bash -c "[ -f dmg/o.0002.exr ] && ! ls dmg/o.000[34].exr 2>/dev/null | grep -q ."
+expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\) \(frame 3 of 4\)$" "" -- \
+    hdrgamma --nonfinite error dmg/c.1.exr dmg/c.2.exr dmg/nan.pfm dmg/c.4.exr -o 'dmg/n.#.exr'
+expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\)$" "" -- \
+    hdrgamma --nonfinite error dmg/nan.pfm -o dmg/one.exr
+
 # --- bounded memory: 200 frames hold no more than 20 ---------------------------
 oiiotool --nosoftwareattrib "$IMG" --resize 64x32 -d float --compression none -o tiny.exr
 for i in $(seq 20); do cat tiny.exr; done > s20.exr

@@ -68,6 +68,10 @@ struct SniffedInput;  // samples.h
 /// printed, exit with `code` (tool.cpp's fail and usage_error call it).
 [[noreturn]] void loop_exit(FrameLoop* loop, const std::string& message, int code);
 void loop_warn(FrameLoop* loop, const std::string& line);
+/// Frame `index` (1-based) of a sequence of `total` files in a message, as
+/// every error about one of them ends: " (frame 3 of 24)"; "" for a lone
+/// file (its name says it all).
+std::string frame_place(size_t index, size_t total);
 
 /// hdrfilm's version, "MAJOR.MINOR.PATCH".
 const char* version();
@@ -198,8 +202,10 @@ public:
     OIIO::ImageBuf read_input();
 
     /// The policies of read_input() (--colorspace, --nonfinite, -v) for an
-    /// image the tool read itself.  Exits 1 under --nonfinite error.
-    OIIO::ImageBuf finish_input(OIIO::ImageBuf img, const std::string& label = "");
+    /// image the tool read itself.  Exits 1 under --nonfinite error, the
+    /// message ending in `place` (a sequence's frame_place()).
+    OIIO::ImageBuf finish_input(OIIO::ImageBuf img, const std::string& label = "",
+                                const std::string& place = "");
 
     /// --max-pixels.
     int64_t max_pixels() const { return m_max_pixels; }

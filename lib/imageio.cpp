@@ -1086,7 +1086,14 @@ bool write_image(const ImageBuf& img, const std::string& path,
         // dying process left behind: cli_bad_input, SIGINT while writing).
         char via[64];
         std::snprintf(via, sizeof via, "/proc/self/fd/%d", fd);
-        return encode_with_oiio(img, fmt, opt, ::access(via, F_OK) == 0 ? std::string(via) : tmp, nullptr, e);
+        const std::string opened = ::access(via, F_OK) == 0 ? std::string(via) : tmp;
+        if (encode_with_oiio(img, fmt, opt, opened, nullptr, e))
+            return true;
+        // A writer's message names the file it opened ("Failed to write
+        // pixel data to image file "/proc/self/fd/3"", a full disk): the
+        // user's name instead, the one file the user knows.
+        e = Strutil::replace(e, opened, path, true);
+        return false;
     }, err);
 }
 

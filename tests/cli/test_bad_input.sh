@@ -10,7 +10,7 @@ set -u
 BIN=$1
 SRC=$2
 T=$(mktemp -d /tmp/hdrfilm-bad-XXXXXX)
-trap 'chmod -R u+w "$T" 2>/dev/null; rm -rf "$T"' EXIT
+trap 'umount "$T/full" 2>/dev/null; chmod -R u+w "$T" 2>/dev/null; rm -rf "$T"' EXIT
 export PATH="$BIN:$PATH"
 unset OCIO
 tools="hdrfilter hdrbloom hdrtonemap hdrgamma hdrdither"
@@ -212,6 +212,26 @@ for tool in $tools; do
     attempt "$tool" "closed downstream" 1 "$O/none" \
         "$tool '$SRC/data/courtyard.exr' -o - | head -c 100 > /dev/null; exit \${PIPESTATUS[0]}"
 done
+
+# A full disk while writing a file: a 64 KiB tmpfs, where one can be mounted
+# (as root, outside a container that forbids it; skipped otherwise).  The
+# line names the user's file, not the descriptor's /proc/self/fd/N path nor
+# the hidden temporary that OpenEXR's writer opened.
+mkdir -p "$T/full"
+if mount -t tmpfs -o size=64k hdrfilm-full "$T/full" 2>/dev/null; then
+    for tool in $tools; do
+        x=$(ext "$tool")
+        attempt "$tool" "disk full" 1 "$T/full/o.$x" "$tool '$SRC/data/courtyard.exr' -o '$T/full/o.$x'" \
+            "^$tool: $T/full/o.$x: "
+        if grep -Eq "/proc/self/fd|/\.o\.$x\." "$T/err"; then
+            wrong=$((wrong + 1)); echo "FAIL: $tool, disk full: names another file: $(cat "$T/err")" >&2
+        fi
+        rm -f "$T/full/o.$x"
+    done
+    umount "$T/full"
+else
+    echo "(disk-full attempts skipped: no tmpfs can be mounted here)"
+fi
 
 # SIGTERM and SIGINT while writing a file: the signal is sent once the
 # temporary file beside the output exists.  The tool removes it and dies by

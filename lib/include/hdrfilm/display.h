@@ -77,8 +77,6 @@ inline constexpr double kFactorTolerance = 1e-3;
 bool factor_display(const ColorConfig& cfg, const std::string& display_cs,
                     DisplayFactors& f, std::string& err);
 
-/// A display pipeline built once for one source colour space, applied to
-/// any number of pixels.
 /// The display and view `p` names (p.display, p.view; "" = the config's
 /// defaults), matched case-insensitively, as the config spells them: false
 /// and `err` listing the config's if it has no such display, or the display
@@ -86,6 +84,8 @@ bool factor_display(const ColorConfig& cfg, const std::string& display_cs,
 bool find_display_view(const ColorConfig& cfg, const DisplayParams& p, std::string& display,
                        std::string& view, std::string& err);
 
+/// A display pipeline built once for one source colour space, applied to
+/// any number of pixels.
 class DisplayPipeline {
 public:
     bool build(const ColorConfig& cfg, const std::string& src_colorspace,

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <climits>
 #include <limits>
 #include <numeric>
 #include <type_traits>
@@ -612,31 +613,49 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     // order, the terms outside the film left out), then 1 2 1 down them
     // (2 h_y + h_y-1 + h_y+1); k * 1 likewise (in convert: hv, and along
     // x).  The sums of a treated pixel (rare where samples are dense) are
-    // made directly.
-    std::vector<float> none(m_stable ? size_t(nx) * ps : 0, 0.0f);  // a row outside: no weight
-    auto kline = [&](const float* const* rows, std::vector<double>& kw) {
-        kw.resize(size_t(nx));
-        // (A row outside the film adds +0, which changes nothing the test
-        // reads: at most the sign of a zero k * W, whose magnitude decides.)
-        const float* u = (rows[1] ? rows[1] : none.data()) + nch;
-        const float* m = rows[2] + nch;
-        const float* d = (rows[3] ? rows[3] : none.data()) + nch;
-        auto h = [&](const float* w, int x) {
-            double v = 2.0 * w[size_t(x) * ps];
-            if (x > 0)
-                v += w[size_t(x - 1) * ps];
-            if (x + 1 < nx)
-                v += w[size_t(x + 1) * ps];
-            return v;
-        };
-        auto h_inside = [&](const float* w, int x) {
-            return 2.0 * w[size_t(x) * ps] + w[size_t(x - 1) * ps] + w[size_t(x + 1) * ps];
-        };
-        kw[0] = 2.0 * h(m, 0) + h(u, 0) + h(d, 0);
-        for (int x = 1; x + 1 < nx; ++x)
-            kw[size_t(x)] = 2.0 * h_inside(m, x) + h_inside(u, x) + h_inside(d, x);
+    // made directly.  A film row's h is made once for the three rows that
+    // read it (HRows: a thread converts a run of rows in order), from its
+    // weights copied out of the accumulation first, so that both loops run
+    // over contiguous doubles; every value is the one the per-pixel sums
+    // gave, bit for bit.
+    struct HRows {
+        int tag[3] = {INT_MIN, INT_MIN, INT_MIN};  // the film row each slot holds
+        std::vector<double> h[3], w, kw;
+    };
+    auto hrow = [&](HRows& c, int r) -> const double* {
+        const int slot = ((r % 3) + 3) % 3;
+        std::vector<double>& h = c.h[slot];
+        if (c.tag[slot] == r)
+            return h.data();
+        c.tag[slot] = r;
+        h.assign(size_t(nx), 0.0);  // a row outside the film: no weight
+        if (r < 0 || r >= ny)
+            return h.data();
+        c.w.resize(size_t(nx));
+        const float* src = acc_row(r) + nch;
+        double* w = c.w.data();
+        for (int x = 0; x < nx; ++x)
+            w[x] = src[size_t(x) * ps];
+        h[0] = 2.0 * w[0];
         if (nx > 1)
-            kw[size_t(nx - 1)] = 2.0 * h(m, nx - 1) + h(u, nx - 1) + h(d, nx - 1);
+            h[0] += w[1];
+        for (int x = 1; x + 1 < nx; ++x)
+            h[size_t(x)] = 2.0 * w[x] + w[x - 1] + w[x + 1];
+        if (nx > 1)
+            h[size_t(nx - 1)] = 2.0 * w[nx - 1] + w[nx - 2];
+        return h.data();
+    };
+    // k * W along film row y, into c.kw.  (A row outside the film adds +0,
+    // which changes nothing the test reads: at most the sign of a zero k *
+    // W, whose magnitude decides.)
+    auto kline = [&](HRows& c, int y) {
+        const double* u = hrow(c, y - 1);
+        const double* m = hrow(c, y);
+        const double* d = hrow(c, y + 1);
+        c.kw.resize(size_t(nx));
+        double* kw = c.kw.data();
+        for (int x = 0; x < nx; ++x)
+            kw[x] = 2.0 * m[x] + u[x] + d[x];
     };
     // The binomial kernel of radius R (kBinomial: a product of two along x
     // and y) around pixel x of row y, over the pixels inside the film: sum
@@ -748,22 +767,24 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             v += vs[size_t(y)], w += ws[size_t(y)];
         tau = w > 0 ? 1e-3 * v / w : 0.0;
     }
+    // Whether the key is channels 0, 1, 2 (RGB, RGBA): their sum is then
+    // made without testing the key's bits.
+    const bool rgb_key = key == 7u;
     auto robust = [&](auto NCc, const float* const* rows, auto Rc, int x, double* out, double* plain) {
         constexpr int R = decltype(Rc)::value;
         const int nc = decltype(NCc)::value ? decltype(NCc)::value : nch;
         const double* k = kBinomial[R - 1];
-        struct N {
-            const float* px;
-            double k;
-        };
-        N nb[25];
+        // The neighbours, each array in their order (rows, then x): the
+        // loops below over them read contiguous values.
+        const float* pq[25];    // each neighbour's sums
+        double kq[25], wq[25];  // its kernel weight; its weight sum
         int n = 0;
         double ks = 0, kaw = 0, kw = 0;
         auto add = [&](const float* row, int i, int j) {
             const float* p = row + size_t(i) * ps;
-            const double kk = k[j + 2] * k[i - x + 2];
-            nb[n++] = {p, kk};
-            ks += kk, kaw += kk * std::abs(double(p[nc])), kw += kk * p[nc];
+            const double kk = k[j + 2] * k[i - x + 2], w = p[nc];
+            pq[n] = p, kq[n] = kk, wq[n] = w, ++n;
+            ks += kk, kaw += kk * std::abs(w), kw += kk * w;
         };
         if (inside(rows, R, x)) {
 #pragma GCC unroll 5
@@ -785,7 +806,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             for (int c = 0; c < nc; ++c) {
                 double a = 0;
                 for (int q = 0; q < n; ++q)
-                    a += nb[q].k * nb[q].px[c];
+                    a += kq[q] * pq[q][c];
                 plain[c] = a / kw;
             }
         };
@@ -796,13 +817,21 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             return 0.0;
         }
         double ys[25], sorted[32] = {};  // (sorted: room for the network's padding)
+        const double eps2 = eps * eps;
         for (int q = 0; q < n; ++q) {
-            const double w = nb[q].px[nc];
+            const float* p = pq[q];
             double y = 0;
-            for (int c = 0; c < nc; ++c)
-                if (key >> c & 1)
-                    y += nb[q].px[c];
-            sorted[q] = ys[q] = y * w / max_of(w * w, eps * eps);
+            if (nc >= 3 && rgb_key) {
+                y += p[0];
+                y += p[1];
+                y += p[2];
+            } else {
+                for (int c = 0; c < nc; ++c)
+                    if (key >> c & 1)
+                        y += p[c];
+            }
+            const double w = wq[q];
+            sorted[q] = ys[q] = y * w / max_of(w * w, eps2);
         }
         // The median (the mean of the middle two for an even count): of 9 by
         // Paeth's network; of fewer (at the film's edges) or 25 (the 5 x 5
@@ -822,29 +851,35 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         const double m = median(sorted);
         // The scale: |m| and the median absolute deviation about it (so that
         // rho's band does not shrink to nothing where m passes 0).
+        double dq[25];
         for (int q = 0; q < n; ++q)
-            sorted[q] = std::abs(ys[q] - m);
+            sorted[q] = dq[q] = std::abs(ys[q] - m);
         const double am = std::abs(m) + median(sorted) + tau;
+        // Each neighbour's weight k rho: rho = 1 within s / 8 of the median,
+        // 0 beyond s / 4, smooth between ((s / 4 - d) / (s / 8)).
+        double om[25];
+        if (am > 0) {
+            const double inv = 8 / am;
+            for (int q = 0; q < n; ++q) {
+                const double u = clamp01(2 - dq[q] * inv);
+                om[q] = kq[q] * (u * u * (3 - 2 * u));
+            }
+        } else {
+            for (int q = 0; q < n; ++q)
+                om[q] = kq[q] * (dq[q] == 0 ? 1.0 : 0.0);
+        }
         double sw = 0, a[16];  // nch <= 16 (init)
         std::fill(a, a + nc, 0.0);
-        const double inv = am > 0 ? 8 / am : 0;
         for (int q = 0; q < n; ++q) {
-            const double d = std::abs(ys[q] - m);
-            double rho;
-            if (am > 0) {  // (s / 4 - d) / (s / 8)
-                const double u = clamp01(2 - d * inv);
-                rho = u * u * (3 - 2 * u);
-            } else {
-                rho = d == 0 ? 1.0 : 0.0;
-            }
             // A neighbour outside the band adds nothing (not even 0 * Inf
             // from a sum past float's range): selected, not branched on,
             // since which neighbours those are follows the data.
-            const double om = nb[q].k * rho;
-            const bool in = om != 0;
-            sw += in ? om * nb[q].px[nc] : 0.0;
+            const double o = om[q];
+            const bool in = o != 0;
+            const float* p = pq[q];
+            sw += in ? o * wq[q] : 0.0;
             for (int c = 0; c < nc; ++c)
-                a[c] += in ? om * nb[q].px[c] : 0.0;
+                a[c] += in ? o * p[c] : 0.0;
         }
         const double A = sw / kw;
         if (!(A >= kappa))
@@ -916,8 +951,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     };
     // Row y, on its own (rows are converted in parallel): its counts in
     // zero[y], treated[y].
-    auto convert = [&](int y) {
-        std::vector<double> q(static_cast<size_t>(nch), 0.0), q2(q), q3(q);
+    auto convert = [&](int y, HRows& hr, double* q, double* q2, double* q3) {
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
         // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
@@ -925,9 +959,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
         const double hv = 2.0 + (y > 0) + (y + 1 < ny);
-        thread_local std::vector<double> kws;  // k * W along the row
         if (m_stable)
-            kline(rows, kws);
+            kline(hr, y);
+        const double* kws = hr.kw.data();
         for (int x = 0; x < nx; ++x, px += ps, out += nch) {
             const double W = px[nch];
             double t = 0;
@@ -954,7 +988,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // Wn collapses against the wider one's, Q blends into the 5 x
                 // 5 estimate.  Every channel, alpha too, takes the same
                 // weights: one linear estimator per pixel.
-                const double kw1 = kws[size_t(x)], ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
+                const double kw1 = kws[x], ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
                 // Most pixels are clearly well-conditioned: r = W / Wn1 >=
                 // kappa with room to spare, tested without dividing (ks1 > 0;
                 // a division by a negative Wn1 turns the inequality round),
@@ -965,9 +999,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 const double akw1 = std::abs(kw1);
                 if (!(akw1 >= min_weight * ks1 * (1 + 1e-9) &&
                       (kw1 > 0 ? W : -W) * ks1 >= kappa * akw1 * (1 + 1e-9)))
-                    t = nch == 3   ? treat(std::integral_constant<int, 3>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data())
-                        : nch == 4 ? treat(std::integral_constant<int, 4>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data())
-                                   : treat(std::integral_constant<int, 0>(), rows, x, y, W, kw1, ks1, q.data(), q2.data(), q3.data());
+                    t = nch == 3   ? treat(std::integral_constant<int, 3>(), rows, x, y, W, kw1, ks1, q, q2, q3)
+                        : nch == 4 ? treat(std::integral_constant<int, 4>(), rows, x, y, W, kw1, ks1, q, q2, q3)
+                                   : treat(std::integral_constant<int, 0>(), rows, x, y, W, kw1, ks1, q, q2, q3);
             }
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
@@ -979,7 +1013,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             }
             for (int c = 0; c < nch; ++c) {
                 double v = t == 0 ? px[c] / W
-                                  : t * q[size_t(c)] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
+                                  : t * q[c] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
                 if (c == m_alpha)
                     v = clamp01(v);
                 else if (!m_p.keep_negative && !m_data[size_t(c)])
@@ -1003,7 +1037,13 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     int given = 0;  // blocks given back so far
     for (int y0 = 0; y0 < ny; y0 += kBlockRows) {
         const int y1 = std::min(ny, y0 + kBlockRows);
-        parallel_for(int64_t(y0), int64_t(y1), [&](int64_t y) { convert(int(y)); }, coarse(nthreads));
+        // (Each thread a run of rows, in order, for HRows.)
+        parallel_chunks(y0, y1, nthreads, [&](int64_t b0, int64_t b1) {
+            HRows hr;
+            std::vector<double> q(size_t(nch) * 3, 0.0);
+            for (int64_t y = b0; y < b1; ++y)
+                convert(int(y), hr, q.data(), q.data() + nch, q.data() + 2 * nch);
+        });
         for (; take && y1 < ny && (given + 1) * kBlockRows - 1 + reach < y1; ++given) {
             std::vector<float>& block = (*give_back)[size_t(given)];
             drop_pages(block.data(), block.size() * sizeof(float));

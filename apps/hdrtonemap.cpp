@@ -43,7 +43,7 @@ int main(int argc, const char** argv)
     tool.num_arg("--fov", "DEG", &p.ward97.fov, 1, 360)
         .help("ward97: field of view across the width, degrees (default 40)");
     ap.arg("--human", &p.ward97.human).help("ward97: the human contrast-sensitivity ceiling");
-    ap.arg("--stats-out %s:FILE", &stats_out)
+    tool.file_arg("--stats-out", "FILE", &stats_out)
         .help("Write the statistics (JSON): a frame's, the run's merged, or one file per frame "
               "with a pattern (st.#.json); without -o, only that; with --stats-in and no "
               "INPUT, the files merged");

@@ -168,6 +168,13 @@ void Tool::list_option(const std::string& option, const std::string& help,
     m_lists.emplace_back(option, values);
 }
 
+OIIO::ArgParse::Arg& Tool::file_arg(const std::string& option, const std::string& meta,
+                                    std::string* target)
+{
+    m_files.push_back(target);
+    return m_ap.arg((option + " %s:" + meta).c_str(), target);
+}
+
 void Tool::check_patterns() const
 {
     // Every name with a frame marker is one pattern, by sequence.h's rules
@@ -178,6 +185,12 @@ void Tool::check_patterns() const
         names.push_back(m_output);
     for (const auto& l : m_lists)
         names.insert(names.end(), l.second->begin(), l.second->end());
+    // A tool's own file options too (hdrtonemap's --stats-out 'st.#.json'
+    // writes frame_name()'s files, which would keep a second marker as
+    // text: st.0001.#.json).
+    for (const std::string* f : m_files)
+        if (!f->empty())
+            names.push_back(*f);
     for (const auto& name : names) {
         FramePattern p;
         std::string err;

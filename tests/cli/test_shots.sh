@@ -150,6 +150,16 @@ expect_error 2 "^hdrgamma: pat/h.#.#.exr: more than one frame pattern \('#' and 
 expect_error 2 "^hdrgamma: pat/h.@.%d.exr: more than one frame pattern" "" -- hdrgamma 'pat/h.@.%d.exr' -o 'q.#.exr'
 rm pat/h.0007.0007.exr
 check "two frame markers: nothing written" bash -c "! ls q.* 2>/dev/null | grep -q ."
+# hdrtonemap's statistics files alike: --stats-out 'sq.#.#.json' wrote
+# sq.0001.#.json, and 'sq.%4d.json' sq.0001.json, without a word.
+expect_error 2 "^hdrtonemap: sq.#.#.json: more than one frame pattern \('#' and '#'\) \(try 'hdrtonemap --help'\)$" "" -- \
+    hdrtonemap 'pat/h.#.exr' --stats-out 'sq.#.#.json'
+expect_error 2 "^hdrtonemap: sq.#.%04d.json: more than one frame pattern \('#' and '%04d'\)" "" -- \
+    hdrtonemap 'pat/h.#.exr' --stats-out 'sq.#.%04d.json' -o 'q.#.exr'
+expect_error 2 "^hdrtonemap: sq.%4d.json: '%4d' pads with spaces" "" -- hdrtonemap "$IMG" --stats-out 'sq.%4d.json'
+expect_error 2 "^hdrtonemap: sq.#.@.json: more than one frame pattern \('#' and '@'\)" "" -- \
+    hdrtonemap --stats-in 'sq.#.@.json' "$IMG" -o q.exr
+check "two frame markers in --stats-out: nothing written" bash -c "! ls sq.* q.* 2>/dev/null | grep -q ."
 expect_error 1 "^hdrgamma: pat/h.0010.exr: no such file \(frame 4 of 5\)" "" -- hdrgamma 'pat/h.#.exr' --frames 7-11 -o 'pat/m.#.exr'
 check "a missing frame: nothing written" bash -c "! ls pat/m.* 2>/dev/null | grep -q ."
 # A frame that is there but not an image, or cut short: found before anything

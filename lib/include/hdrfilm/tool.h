@@ -110,6 +110,12 @@ public:
     /// error if no value follows.  Add before parse().
     void list_option(const std::string& option, const std::string& help,
                      std::vector<std::string>* values);
+    /// An option that names one file, bound to `target` (`--stats-out
+    /// st.json`).  Its name may be a frame pattern (st.#.json), which
+    /// parse() checks as it checks INPUT's and OUTPUT's: two markers, or
+    /// '%4d', are a usage error.  Returns the parser's entry, for .help().
+    OIIO::ArgParse::Arg& file_arg(const std::string& option, const std::string& meta,
+                                  std::string* target);
     /// An option that names one of `table`'s values (names.h), bound to
     /// `target`, whose value is the default: after parse() it holds the
     /// value named (a usage error listing the names otherwise).  `--list`
@@ -279,9 +285,11 @@ private:
     OIIO::ArgParse m_ap;
     std::vector<std::string> m_positional;
     std::vector<std::pair<std::string, std::vector<std::string>*>> m_lists;
+    std::vector<const std::string*> m_files;  // file_arg()'s values
     bool list_has_pattern() const;  // a list option's value is a frame pattern
-    // parse(): each INPUT, OUTPUT and list value with a frame marker is one
-    // valid pattern (a usage error naming it if not: two markers, '%4d').
+    // parse(): each INPUT, OUTPUT, list value and file_arg() value with a
+    // frame marker is one valid pattern (a usage error naming it if not:
+    // two markers, '%4d').
     void check_patterns() const;
     std::vector<std::pair<std::string, std::vector<std::string>>> m_values;  // list_values()
     std::string m_list;                                                     // --list

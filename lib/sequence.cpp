@@ -93,19 +93,43 @@ bool parse_int(const std::string& s, int& v)
     return true;
 }
 
-bool match(const FramePattern& p, const std::string& name, int& frame)
+// Whether `mid` is printf's "%0*d" spelling (`digits` wide, the sign
+// counted) of a whole number of any size, as number() would write it if an
+// int could hold it.
+bool canonical_number(const std::string& mid, int digits)
+{
+    const bool neg = !mid.empty() && mid[0] == '-';
+    const std::string d = mid.substr(neg ? 1 : 0);
+    if (d.empty() || d.find_first_not_of("0123456789") != std::string::npos)
+        return false;
+    const std::string core = d.substr(std::min(d.find_first_not_of('0'), d.size() - 1));
+    if (neg && core == "0")
+        return false;
+    const size_t width = core.size() + (neg ? 1 : 0);
+    const size_t pad = size_t(digits) > width ? size_t(digits) - width : 0;
+    return mid == (neg ? "-" : "") + std::string(pad, '0') + core;
+}
+
+// What a name is to a pattern: none of its names, frame `frame`, or the
+// name of a number beyond int (f.99999999999.exr), which no frame can be:
+// existing_frames() refuses it, where skipping it lost the file unsaid.
+enum class Match { None, Frame, BeyondInt };
+
+Match match(const FramePattern& p, const std::string& name, int& frame)
 {
     if (name.size() <= p.prefix.size() + p.suffix.size()
         || name.compare(0, p.prefix.size(), p.prefix) != 0
         || name.compare(name.size() - p.suffix.size(), p.suffix.size(), p.suffix) != 0)
-        return false;
+        return Match::None;
     const std::string mid
         = name.substr(p.prefix.size(), name.size() - p.prefix.size() - p.suffix.size());
     int n;
-    if (mid.size() > 32 || !parse_int(mid, n) || number(n, p.digits) != mid)
-        return false;
+    if (!parse_int(mid, n))
+        return canonical_number(mid, p.digits) ? Match::BeyondInt : Match::None;
+    if (number(n, p.digits) != mid)
+        return Match::None;
     frame = n;
-    return true;
+    return Match::Frame;
 }
 
 }  // namespace
@@ -279,15 +303,18 @@ bool frame_of(const std::string& pattern, const std::string& path, int& frame)
 {
     FramePattern p;
     std::string err;
-    return parse_frame_pattern(pattern, p, err) && match(p, path, frame);
+    return parse_frame_pattern(pattern, p, err) && match(p, path, frame) == Match::Frame;
 }
 
-bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err)
+bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err,
+                     std::string* bad_file)
 {
     frames.clear();
     FramePattern p;
     if (!parse_frame_pattern(pattern, p, err))
         return false;
+    const size_t folder = p.prefix.rfind('/') + 1;  // 0 without one
+    const std::string shown = p.prefix.substr(0, folder);  // a file as the pattern names it
     if (p.suffix.find('/') != std::string::npos) {
         err = "the frame pattern is in a folder name (only file names are numbered)";
         return false;
@@ -307,21 +334,39 @@ bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::
                                  : "cannot read the folder: " + std::string(strerror(errno));
         return false;
     }
+    std::string beyond;  // the first, by name, of the files numbered beyond int
     errno = 0;
     while (const dirent* e = readdir(d)) {
         int n;
-        if (!match(p, e->d_name, n))
+        const Match m = match(p, e->d_name, n);
+        if (m == Match::None)
             continue;
         struct stat st;
         const std::string path = dir + "/" + e->d_name;
-        if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode))
-            frames.push_back(n);
+        if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+            if (m == Match::Frame)
+                frames.push_back(n);
+            else if (beyond.empty() || e->d_name < beyond)
+                beyond = e->d_name;
+        }
         errno = 0;
     }
     const int read_errno = errno;
     closedir(d);
     if (read_errno != 0) {
         err = "cannot read the folder: " + std::string(strerror(read_errno));
+        frames.clear();
+        return false;
+    }
+    if (!beyond.empty()) {
+        const std::string digits = beyond.substr(
+            p.prefix.size(), beyond.size() - p.prefix.size() - p.suffix.size());
+        err = "frame number " + digits + " is out of range ("
+              + std::to_string(std::numeric_limits<int>::min()) + " to "
+              + std::to_string(std::numeric_limits<int>::max()) + ") for the pattern '"
+              + pattern + "'";
+        if (bad_file)
+            *bad_file = shown + beyond;
         frames.clear();
         return false;
     }
@@ -364,7 +409,7 @@ bool expand_names(const std::vector<std::string>& names, const std::vector<int>&
         if (FramePattern p; !parse_frame_pattern(name, p, err))
             return false;
         if (numbers.empty()) {
-            if (!existing_frames(name, numbers, err))
+            if (!existing_frames(name, numbers, err, &bad))
                 return false;
             if (numbers.empty()) {
                 err = "no file matches the frame pattern";

@@ -309,6 +309,57 @@ TEST(ExistingFrames, GapsAndNonMatchingFiles)
     EXPECT_TRUE(frames.empty());
 }
 
+TEST(ExistingFrames, NumbersBeyondIntAreRefused)
+{
+    // A file that the pattern names with a number beyond int was skipped
+    // unsaid: f.0001.exr and f.99999999999.exr were a shot of one frame.
+    const std::string dir = temp_dir();
+    touch(dir + "/f.0001.exr");
+    touch(dir + "/f.99999999999.exr");
+    touch(dir + "/f.2147483648.exr");
+    std::vector<int> frames = {5};
+    std::string err, bad;
+    EXPECT_FALSE(existing_frames(dir + "/f.#.exr", frames, err, &bad));
+    EXPECT_TRUE(frames.empty());
+    EXPECT_EQ(bad, dir + "/f.2147483648.exr");  // the first by name
+    EXPECT_NE(err.find("frame number 2147483648 is out of range (-2147483648 to 2147483647)"),
+              std::string::npos) << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+    // Below int too, and through expand_names(), whose `bad` is the file.
+    touch(dir + "/g.-2147483649.exr");
+    touch(dir + "/g.0002.exr");
+    std::vector<SequenceFile> files;
+    EXPECT_FALSE(expand_names({dir + "/g.#.exr"}, {}, files, bad, err));
+    EXPECT_EQ(bad, dir + "/g.-2147483649.exr");
+    EXPECT_NE(err.find("frame number -2147483649 is out of range"), std::string::npos) << err;
+    // int's own ends are frames.  A name that is not printf's spelling of a
+    // number is no frame, however long (as f.00012.exr is not frame 12),
+    // and neither is a folder.
+    touch(dir + "/h.2147483647.exr");
+    touch(dir + "/h.-2147483648.exr");
+    touch(dir + "/h.099999999999.exr");
+    touch(dir + "/h.-099999999999.exr");
+    touch(dir + "/h.-0.exr");
+    touch(dir + "/h.9999999999x.exr");
+    ASSERT_EQ(mkdir((dir + "/h.99999999999.exr").c_str(), 0755), 0);
+    ASSERT_TRUE(existing_frames(dir + "/h.#.exr", frames, err, &bad)) << err;
+    EXPECT_EQ(frames, std::vector<int>({-2147483647 - 1, 2147483647}));
+    // Unpadded and wider patterns alike; a relative pattern's file is named
+    // as the pattern names it.
+    touch(dir + "/k.12345678901234567890123.exr");
+    EXPECT_FALSE(existing_frames(dir + "/k.%d.exr", frames, err, &bad));
+    EXPECT_EQ(bad, dir + "/k.12345678901234567890123.exr");
+    touch(dir + "/m.00000000099999999999.exr");
+    EXPECT_FALSE(existing_frames(dir + "/m.%020d.exr", frames, err, &bad));
+    EXPECT_EQ(bad, dir + "/m.00000000099999999999.exr");
+    char cwd[4096];
+    ASSERT_TRUE(getcwd(cwd, sizeof(cwd)));
+    ASSERT_EQ(chdir(dir.c_str()), 0);
+    EXPECT_FALSE(existing_frames("f.#.exr", frames, err, &bad));
+    EXPECT_EQ(bad, "f.2147483648.exr");
+    ASSERT_EQ(chdir(cwd), 0);
+}
+
 TEST(ExistingFrames, RelativePatternAndErrors)
 {
     const std::string dir = temp_dir();

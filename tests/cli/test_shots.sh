@@ -126,7 +126,7 @@ check "several names without numbers: numbered by their place" bash -c \
     "[ -f pat/o7.0001.exr ] && [ -f pat/o7.0002.exr ] && idiff -q pat/o7.0001.exr pat/o6.0008.exr >/dev/null"
 hdrtonemap --stats-in 'st-none.#.json' "$IMG" > /dev/null 2> nomatch.txt
 check "--stats-in pattern matching nothing is an error" grep -q "no file matches" nomatch.txt
-for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x"; do
+for spec in "1-" "a-b" "1-10x0" "1,,2" "" "3x" "99999999999" "1-2147483648" "1--2147483649"; do
     expect_error 2 "^hdrgamma: --frames: '$spec'" "" -- hdrgamma 'pat/h.#.exr' --frames "$spec"
 done
 expect_error 2 "^hdrgamma: --frames selects frames of a pattern" "" -- hdrgamma "$IMG" --frames 1-3
@@ -176,6 +176,19 @@ expect_error 1 "^hdrgamma: bad/b.5.exr: .*(truncated|past its end|short).* \(fra
     hdrgamma 'bad/b.@.exr' --frames 1,2,4,5 -o 'bad/o.t.#.exr'
 check "an unreadable frame: nothing written" bash -c "! ls bad/o.* 2>/dev/null | grep -q ."
 expect_error 1 "^hdrgamma: pat/z.#.exr: no file matches" "" -- hdrgamma 'pat/z.#.exr' -o 'x.#.exr'
+# A file that a pattern names with a number beyond int was skipped unsaid
+# (pat/h.#.exr was 3 frames, the fourth file lost): bad input, named.
+cp pat/h.0007.exr pat/h.99999999999.exr
+expect_error 1 "^hdrgamma: pat/h.99999999999.exr: frame number 99999999999 is out of range \(-2147483648 to 2147483647\) for the pattern 'pat/h.#.exr'$" "" -- \
+    hdrgamma 'pat/h.#.exr' -o 'big.#.exr'
+check "a frame number beyond int: nothing written" bash -c "! ls big.* 2>/dev/null | grep -q ."
+check "--frames picks the frames within int beside it" bash -c \
+    "hdrgamma 'pat/h.#.exr' --frames 7-9 -o 'big.#.exr' && ls big.* | wc -l | grep -qx 3"
+rm pat/h.99999999999.exr big.*
+touch stb.0001.json stb.-2147483649.json
+expect_error 1 "^hdrtonemap: stb.-2147483649.json: frame number -2147483649 is out of range" "" -- \
+    hdrtonemap --stats-in 'stb.#.json' "$IMG" -o big.exr
+rm stb.*
 expect_error 2 "^hdrgamma: 3 frames to one file 'one1.exr': give -o a frame pattern" "" -- hdrgamma 'pat/h.#.exr' -o one1.exr
 expect_error 2 "^hdrgamma: several frames to one file 'one2.exr'" "" -- bash -c "cat shot/f.0001.exr shot/f.0002.exr | hdrgamma -o one2.exr"
 check "several frames to one file: nothing written" bash -c "! [ -e one1.exr ] && ! [ -e one2.exr ]"

@@ -41,7 +41,9 @@
 // means the same frame can never match twice ("f.0012.exr" is frame 12 for
 // "f.#.exr"; "f.12.exr" and "f.00012.exr" are not frames of it) and every
 // matched name round-trips through frame_name().  Negative frames written
-// by frame_name() are found too.
+// by frame_name() are found too.  A name spelled so for a number outside
+// int ("f.99999999999.exr") is no frame, and existing_frames() refuses it
+// rather than skip a file of the shot unsaid.
 //
 // Errors: false and a one-line `err` that does not repeat the name.
 #pragma once
@@ -87,9 +89,12 @@ bool parse_frames(const std::string& spec, std::vector<int>& frames, std::string
 /// The frame numbers of the existing files (regular files, or links to
 /// them) whose names match `pattern` in its folder (see the top of this
 /// file), sorted ascending; none is not an error.  False and `err` if the
-/// pattern is bad, its pattern lies in a folder name, or the folder cannot
-/// be read.
-bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err);
+/// pattern is bad, its pattern lies in a folder name, the folder cannot
+/// be read, or a file's name is the pattern's spelling of a number beyond
+/// int (then `*bad_file`, if given, is the first such file by name, with
+/// the pattern's folder).
+bool existing_frames(const std::string& pattern, std::vector<int>& frames, std::string& err,
+                     std::string* bad_file = nullptr);
 
 /// A named file of a sequence: its path and frame number, if its name
 /// gives one (`numbered`).
@@ -111,7 +116,8 @@ bool number_in_name(const std::string& path, int& number);
 /// are the same (f.1001.exr f.1002.exr are 1001, 1002), else not numbered
 /// (a.exr b.exr: the reader numbers them by their place, or the frame's
 /// own hdrfilm:Frame).  False with `bad` the name and `err` the reason when
-/// a pattern matches no file or cannot be read.
+/// a pattern matches no file or cannot be read; `bad` is the file when one
+/// matches it with a number beyond int (existing_frames()).
 bool expand_names(const std::vector<std::string>& names, const std::vector<int>& frames,
                   std::vector<SequenceFile>& files, std::string& bad, std::string& err);
 

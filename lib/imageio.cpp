@@ -26,6 +26,7 @@
 #include <limits>
 #include <memory>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 namespace hdrfilm {
@@ -1117,6 +1118,34 @@ bool check_output_path(const std::string& path, std::string& err)
     return true;
 }
 
+namespace {
+
+// A failed write into `fd`'s file because the disk is full says so: ": No
+// space left on device" ends `err`, unless it says so already (write_all's
+// "write failed: ...").  OpenEXR's exception text ("Failed to write pixel
+// data to image file ...") and OIIO's TIFF and HDR writers' messages drop
+// errno, and errno may be another call's by the time the writer gives up:
+// so a write that left ENOSPC in `write_errno` is one, and so is one into a
+// file system with no block left to the writer (statvfs's f_bavail, or
+// f_bfree for root, who may use the reserve).  Only for a `regular` file:
+// the file system of a device's or a FIFO's name is not where its data go.
+void note_full_disk(int fd, int write_errno, bool regular, std::string& err)
+{
+    const std::string why = strerror(ENOSPC);
+    if (err.find(why) != std::string::npos)
+        return;
+    struct statvfs vfs;
+    if (write_errno != ENOSPC
+        && !(regular && fstatvfs(fd, &vfs) == 0
+             && (geteuid() == 0 ? vfs.f_bfree : vfs.f_bavail) == 0))
+        return;
+    while (!err.empty() && (err.back() == '.' || err.back() == ' '))
+        err.pop_back();  // "... File output failed." goes on: "failed: No space ..."
+    err += (err.empty() ? "" : ": ") + why;
+}
+
+}  // namespace
+
 bool write_file_atomic(const std::string& named,
                        const std::function<bool(int, const std::string&, std::string&)>& fill,
                        std::string& err)
@@ -1135,7 +1164,10 @@ bool write_file_atomic(const std::string& named,
             err = strerror(errno);
             return false;
         }
+        errno = 0;  // what the writer leaves, if a write of its failed
         bool ok = fill(fd, path, err);
+        if (!ok)
+            note_full_disk(fd, errno, false, err);
         if (::close(fd) != 0 && ok) {
             err = std::string("write failed: ") + strerror(errno);
             ok = false;
@@ -1171,7 +1203,10 @@ bool write_file_atomic(const std::string& named,
     umask(mask);
     fchmod(fd, 0666 & ~mask);  // mkstemp makes 0600; give the usual mode
 
+    errno = 0;  // what the writer leaves, if a write of its failed
     bool ok = fill(fd, tmp, err);
+    if (!ok)
+        note_full_disk(fd, errno, true, err);  // (the temporary still holds its blocks)
     // The file it replaces keeps its mode (a private 0600 file stays so),
     // and as root its owner; set once written (a read-only mode would stop
     // a writer that opens the temporary again).

@@ -216,15 +216,25 @@ done
 # A full disk while writing a file: a 64 KiB tmpfs, where one can be mounted
 # (as root, outside a container that forbids it; skipped otherwise).  The
 # line names the user's file, not the descriptor's /proc/self/fd/N path nor
-# the hidden temporary that OpenEXR's writer opened.
+# the hidden temporary that OpenEXR's writer opened, and says why, once:
+# OpenEXR's "Failed to write pixel data ... File output failed." (and OIIO's
+# TIFF and HDR messages) did not.
 mkdir -p "$T/full"
 if mount -t tmpfs -o size=64k hdrfilm-full "$T/full" 2>/dev/null; then
-    for tool in $tools; do
-        x=$(ext "$tool")
-        attempt "$tool" "disk full" 1 "$T/full/o.$x" "$tool '$SRC/data/courtyard.exr' -o '$T/full/o.$x'" \
-            "^$tool: $T/full/o.$x: "
+    # TOOL EXT [OPTIONS]: EXR from every tool but hdrdither (PNG), and the
+    # other formats and compressions from hdrgamma.
+    for run in "hdrfilter exr" "hdrbloom exr" "hdrtonemap exr" "hdrgamma exr" "hdrdither png" \
+               "hdrgamma exr --compression zip" "hdrgamma exr -d half" "hdrgamma png -d uint16" \
+               "hdrgamma tif" "hdrgamma hdr" "hdrgamma pfm"; do
+        set -- $run
+        tool=$1 x=$2; shift 2
+        attempt "$tool" "disk full ($x $*)" 1 "$T/full/o.$x" "$tool '$SRC/data/courtyard.exr' $* -o '$T/full/o.$x'" \
+            "^$tool: $T/full/o.$x: .*No space left on device$"
         if grep -Eq "/proc/self/fd|/\.o\.$x\." "$T/err"; then
             wrong=$((wrong + 1)); echo "FAIL: $tool, disk full: names another file: $(cat "$T/err")" >&2
+        fi
+        if [ "$(grep -o 'No space left on device' "$T/err" | wc -l)" -gt 1 ]; then
+            wrong=$((wrong + 1)); echo "FAIL: $tool, disk full: says it twice: $(cat "$T/err")" >&2
         fi
         rm -f "$T/full/o.$x"
     done

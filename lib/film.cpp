@@ -816,7 +816,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 set_plain();
             return 0.0;
         }
-        double ys[25], sorted[32] = {};  // (sorted: room for the network's padding)
+        double ys[25], sorted[32];  // (sorted: room for the network's padding, which median() fills)
         const double eps2 = eps * eps;
         for (int q = 0; q < n; ++q) {
             const float* p = pq[q];
@@ -949,9 +949,36 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         }
         return t;
     };
+    // Each channel's clamp, fixed for the film (looked up in the row loop
+    // rather than tested from the film's members and options per pixel):
+    // alpha to [0, 1]; a colour channel at 0 (pbrt clamps negative pixels)
+    // unless --keep-negative; a data channel as it is.
+    enum : unsigned char { kClampAlpha, kClampFloor, kClampNone };
+    unsigned char clamp_kind[16];  // nch <= 16 (init)
+    for (int c = 0; c < nch; ++c)
+        clamp_kind[c] = c == m_alpha ? kClampAlpha
+                        : !m_p.keep_negative && !m_data[size_t(c)] ? kClampFloor
+                                                                    : kClampNone;
+    // pbrt's premultiplyalpha: the colour channels (neither alpha nor data) times alpha.
+    const bool premultiply = m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied;
+    bool colour[16];
+    for (int c = 0; c < nch; ++c)
+        colour[c] = c != m_alpha && !m_data[size_t(c)];
+    const int alpha = m_alpha;
+    // The fast test's threshold min_weight * ks1 * (1 + 1e-9) for each of
+    // the three values of ks1 / hv (a row's first and last pixels have one
+    // neighbour along x, the others two), as the test makes it.
+    const double ksx[3] = {2.0 + 0 + (nx > 1), 2.0 + 1 + 1, 2.0 + (nx > 1) + 0};
+    // (all_floor: every channel is a colour one clamped at 0, RGB's case,
+    // given to convert as a constant so that its clamp is not looked up.)
+    bool all_floor = true;
+    for (int c = 0; c < nch; ++c)
+        all_floor = all_floor && clamp_kind[c] == kClampFloor;
     // Row y, on its own (rows are converted in parallel): its counts in
     // zero[y], treated[y].
-    auto convert = [&](int y, HRows& hr, double* q, double* q2, double* q3) {
+    auto convert = [&](auto NCc, auto FloorC, int y, HRows& hr, double* q, double* q2, double* q3) {
+        // (The channel count, a constant where the caller knows it.)
+        const int nch = decltype(NCc)::value ? decltype(NCc)::value : this->m_nch;
         float* out = static_cast<float*>(img.pixeladdr(m_x0, m_y0 + y));
         const float* px = acc_row(y);
         // The rows y - 2 .. y + 2 inside the film (rows outside have no weight).
@@ -959,6 +986,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
         const double hv = 2.0 + (y > 0) + (y + 1 < ny);
+        const double ks_of[3] = {ksx[0] * hv, ksx[1] * hv, ksx[2] * hv};
+        const double thr_of[3] = {min_weight * ks_of[0] * (1 + 1e-9), min_weight * ks_of[1] * (1 + 1e-9),
+                                  min_weight * ks_of[2] * (1 + 1e-9)};
         if (m_stable)
             kline(hr, y);
         const double* kws = hr.kw.data();
@@ -988,7 +1018,8 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // Wn collapses against the wider one's, Q blends into the 5 x
                 // 5 estimate.  Every channel, alpha too, takes the same
                 // weights: one linear estimator per pixel.
-                const double kw1 = kws[x], ks1 = (2.0 + (x > 0) + (x + 1 < nx)) * hv;
+                const int xc = x == 0 ? 0 : x + 1 < nx ? 1 : 2;  // (a film one pixel wide: 0)
+                const double kw1 = kws[x], ks1 = ks_of[xc];
                 // Most pixels are clearly well-conditioned: r = W / Wn1 >=
                 // kappa with room to spare, tested without dividing (ks1 > 0;
                 // a division by a negative Wn1 turns the inequality round),
@@ -997,11 +1028,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // (r0 >= kappa, t = 0): the image is the same bit for bit,
                 // and the two divisions, in one chain, leave the common path.
                 const double akw1 = std::abs(kw1);
-                if (!(akw1 >= min_weight * ks1 * (1 + 1e-9) &&
+                if (!(akw1 >= thr_of[xc] &&
                       (kw1 > 0 ? W : -W) * ks1 >= kappa * akw1 * (1 + 1e-9)))
-                    t = nch == 3   ? treat(std::integral_constant<int, 3>(), rows, x, y, W, kw1, ks1, q, q2, q3)
-                        : nch == 4 ? treat(std::integral_constant<int, 4>(), rows, x, y, W, kw1, ks1, q, q2, q3)
-                                   : treat(std::integral_constant<int, 0>(), rows, x, y, W, kw1, ks1, q, q2, q3);
+                    t = treat(NCc, rows, x, y, W, kw1, ks1, q, q2, q3);
             }
             // pbrt's division (where r >= kappa, exactly as --normalize pbrt):
             // negative lobes (mitchell, sinc) can cancel: no reliable value.
@@ -1011,21 +1040,27 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                     out[c] = 0;
                 continue;
             }
-            for (int c = 0; c < nch; ++c) {
-                double v = t == 0 ? px[c] / W
-                                  : t * q[c] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0);
-                if (c == m_alpha)
+            auto put = [&](int c, double v) {
+                if (decltype(FloorC)::value)
+                    v = max_of(0.0, v);
+                else if (clamp_kind[c] == kClampAlpha)
                     v = clamp01(v);
-                else if (!m_p.keep_negative && !m_data[size_t(c)])
+                else if (clamp_kind[c] == kClampFloor)
                     v = max_of(0.0, v);  // pbrt clamps negative pixels
                 // (A sum past float's range, Inf, is the largest float, not
                 // black; a NaN, Inf - Inf from lobes of both signs, is 0.)
                 out[c] = std::isnan(v) ? 0.0f : float(clamp_of(v, -3.0e38, 3.0e38));
-            }
-            if (m_alpha >= 0 && !m_p.straight_alpha && !m_premultiplied)  // pbrt's premultiplyalpha
+            };
+            if (t == 0)
                 for (int c = 0; c < nch; ++c)
-                    if (c != m_alpha && !m_data[size_t(c)])
-                        out[c] *= out[m_alpha];
+                    put(c, px[c] / W);
+            else
+                for (int c = 0; c < nch; ++c)
+                    put(c, t * q[c] + (t < 1 ? (1 - t) * (px[c] / W) : 0.0));
+            if (premultiply)
+                for (int c = 0; c < nch; ++c)
+                    if (colour[c])
+                        out[c] *= out[alpha];
         }
     };
     // Block by block, each block's rows in parallel (the result is the same
@@ -1042,7 +1077,18 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             HRows hr;
             std::vector<double> q(size_t(nch) * 3, 0.0);
             for (int64_t y = b0; y < b1; ++y)
-                convert(int(y), hr, q.data(), q.data() + nch, q.data() + 2 * nch);
+                if (nch == 3 && all_floor)
+                    convert(std::integral_constant<int, 3>(), std::true_type(), int(y), hr, q.data(), q.data() + nch,
+                            q.data() + 2 * nch);
+                else if (nch == 3)
+                    convert(std::integral_constant<int, 3>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
+                            q.data() + 2 * nch);
+                else if (nch == 4)
+                    convert(std::integral_constant<int, 4>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
+                            q.data() + 2 * nch);
+                else
+                    convert(std::integral_constant<int, 0>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
+                            q.data() + 2 * nch);
         });
         for (; take && y1 < ny && (given + 1) * kBlockRows - 1 + reach < y1; ++given) {
             std::vector<float>& block = (*give_back)[size_t(given)];

@@ -738,6 +738,17 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         key = (1u << nch) - 1;
     // tau, the band's floor: over the whole film, once (its rows in
     // parallel; only where some pixel may be treated).
+    // Calls f with the channel count as a constant where it is 3 or 4, so
+    // that the loops over the channels unroll, else with 0 (the count read
+    // at run time).
+    auto with_nch = [nch](auto&& f) {
+        if (nch == 3)
+            f(std::integral_constant<int, 3>());
+        else if (nch == 4)
+            f(std::integral_constant<int, 4>());
+        else
+            f(std::integral_constant<int, 0>());
+    };
     double tau = 0;
     if (m_stable) {
         std::vector<double> vs(size_t(ny), 0.0), ws(size_t(ny), 0.0);
@@ -755,12 +766,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             vs[size_t(y)] = v, ws[size_t(y)] = w;
         };
         parallel_for(int64_t(0), int64_t(ny), [&](int64_t y) {
-            if (nch == 3)
-                row(std::integral_constant<int, 3>(), int(y));
-            else if (nch == 4)
-                row(std::integral_constant<int, 4>(), int(y));
-            else
-                row(std::integral_constant<int, 0>(), int(y));
+            with_nch([&](auto NCc) { row(NCc, int(y)); });
         }, coarse(nthreads));
         double v = 0, w = 0;
         for (int y = 0; y < ny; ++y)
@@ -964,11 +970,9 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
     bool colour[16];
     for (int c = 0; c < nch; ++c)
         colour[c] = c != m_alpha && !m_data[size_t(c)];
-    const int alpha = m_alpha;
-    // The fast test's threshold min_weight * ks1 * (1 + 1e-9) for each of
-    // the three values of ks1 / hv (a row's first and last pixels have one
-    // neighbour along x, the others two), as the test makes it.
-    const double ksx[3] = {2.0 + 0 + (nx > 1), 2.0 + 1 + 1, 2.0 + (nx > 1) + 0};
+    // ks1 / hv, the 1 2 1 kernel's sum along x, for a row's first pixel,
+    // the others, and its last (a film one pixel wide: its first alone).
+    const double ksx[3] = {nx > 1 ? 3.0 : 2.0, 4.0, 3.0};
     // (all_floor: every channel is a colour one clamped at 0, RGB's case,
     // given to convert as a constant so that its clamp is not looked up.)
     bool all_floor = true;
@@ -986,9 +990,11 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         for (int j = -2; j <= 2; ++j)
             rows[j + 2] = m_stable && y + j >= 0 && y + j < ny ? acc_row(y + j) : nullptr;
         const double hv = 2.0 + (y > 0) + (y + 1 < ny);
-        const double ks_of[3] = {ksx[0] * hv, ksx[1] * hv, ksx[2] * hv};
-        const double thr_of[3] = {min_weight * ks_of[0] * (1 + 1e-9), min_weight * ks_of[1] * (1 + 1e-9),
-                                  min_weight * ks_of[2] * (1 + 1e-9)};
+        // ks1 for each place in the row, and the fast test's threshold
+        // min_weight * ks1 * (1 + 1e-9), made once per row as the test made them.
+        double ks_of[3], thr_of[3];
+        for (int i = 0; i < 3; ++i)
+            ks_of[i] = ksx[i] * hv, thr_of[i] = min_weight * ks_of[i] * (1 + 1e-9);
         if (m_stable)
             kline(hr, y);
         const double* kws = hr.kw.data();
@@ -1018,7 +1024,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
                 // Wn collapses against the wider one's, Q blends into the 5 x
                 // 5 estimate.  Every channel, alpha too, takes the same
                 // weights: one linear estimator per pixel.
-                const int xc = x == 0 ? 0 : x + 1 < nx ? 1 : 2;  // (a film one pixel wide: 0)
+                const int xc = x == 0 ? 0 : x + 1 < nx ? 1 : 2;
                 const double kw1 = kws[x], ks1 = ks_of[xc];
                 // Most pixels are clearly well-conditioned: r = W / Wn1 >=
                 // kappa with room to spare, tested without dividing (ks1 > 0;
@@ -1060,7 +1066,7 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
             if (premultiply)
                 for (int c = 0; c < nch; ++c)
                     if (colour[c])
-                        out[c] *= out[alpha];
+                        out[c] *= out[m_alpha];
         }
     };
     // Block by block, each block's rows in parallel (the result is the same
@@ -1076,19 +1082,14 @@ ImageBuf Film::make_image(const std::vector<std::string>& names, int64_t* zero_w
         parallel_chunks(y0, y1, nthreads, [&](int64_t b0, int64_t b1) {
             HRows hr;
             std::vector<double> q(size_t(nch) * 3, 0.0);
-            for (int64_t y = b0; y < b1; ++y)
-                if (nch == 3 && all_floor)
-                    convert(std::integral_constant<int, 3>(), std::true_type(), int(y), hr, q.data(), q.data() + nch,
-                            q.data() + 2 * nch);
-                else if (nch == 3)
-                    convert(std::integral_constant<int, 3>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
-                            q.data() + 2 * nch);
-                else if (nch == 4)
-                    convert(std::integral_constant<int, 4>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
-                            q.data() + 2 * nch);
-                else
-                    convert(std::integral_constant<int, 0>(), std::false_type(), int(y), hr, q.data(), q.data() + nch,
-                            q.data() + 2 * nch);
+            auto run = [&](auto NCc, auto FloorC) {
+                for (int64_t y = b0; y < b1; ++y)
+                    convert(NCc, FloorC, int(y), hr, q.data(), q.data() + nch, q.data() + 2 * nch);
+            };
+            if (nch == 3 && all_floor)
+                run(std::integral_constant<int, 3>(), std::true_type());
+            else
+                with_nch([&](auto NCc) { run(NCc, std::false_type()); });
         });
         for (; take && y1 < ny && (given + 1) * kBlockRows - 1 + reach < y1; ++given) {
             std::vector<float>& block = (*give_back)[size_t(given)];

@@ -578,6 +578,10 @@ TEST(ToneStatsJson, MalformedFilesAreRefused)
     refused(good.substr(0, good.size() / 2), "not JSON");
     refused("[1, 2]", "expected a JSON object");
     refused("{\"count\": 3}", "incomplete statistics");
+    // min and max are required: the operators use them (a file without
+    // "max" was read with max 0, and its rewrite refused).
+    refused(with("\"min\": 1.005,", ""), "incomplete statistics");
+    refused(with("\"max\": 1.005,", ""), "incomplete statistics");
     refused(with("\"hdrfilm-tonestats 1\"", "\"other 1\""), "not an hdrfilm statistics file");
     refused(with("[-10,10,4000]", "[-10,10,400]"), "histogram layout");
     refused(with("\"count\": 2", "\"count\": -2"), "'count'");

@@ -218,8 +218,9 @@ void add_fovea_stats(ToneStats& s, const Luminance& L, double K, double fov)
 //   p50, p90, p99, p99.9, zeros, hist_log10 [lo, hi, bins], hist [bins],
 //   and, with the ward97 histogram, fovea_count, fovea_min, fovea_max,
 //   fovea_hist.
-// Read back: count, log_sum and hist are required; log_average and the
-// percentiles are for people and are recomputed.
+// Read back: count, log_sum, min, max and hist are required (the operators
+// use min and max: without them a file read as if its largest pixel were 0);
+// log_average and the percentiles are for people and are recomputed.
 
 namespace {
 
@@ -334,8 +335,9 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
             return false;
         }
     }
-    if (!j.contains("count") || !j.contains("log_sum") || !j.contains("hist")) {
-        err = "incomplete statistics (count, log_sum and hist are required)";
+    if (!j.contains("count") || !j.contains("log_sum") || !j.contains("min") || !j.contains("max")
+        || !j.contains("hist")) {
+        err = "incomplete statistics (count, log_sum, min, max and hist are required)";
         return false;
     }
     // Each member: read when present, and then it must be well formed.
@@ -346,8 +348,8 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
     const Member members[] = {
         {"count", json_count(j.at("count"), count) && count > 0},
         {"log_sum", json_real(j.at("log_sum"), log_sum)},
-        {"min", !j.contains("min") || json_real(j.at("min"), ymin)},
-        {"max", !j.contains("max") || json_real(j.at("max"), ymax)},
+        {"min", json_real(j.at("min"), ymin)},
+        {"max", json_real(j.at("max"), ymax)},
         {"zeros", !j.contains("zeros") || json_count(j.at("zeros"), zeros)},
         {"hist", json_hist(j.at("hist"), hist)},
         {"fovea_count", !j.contains("fovea_count") || json_count(j.at("fovea_count"), fovea_count)},
@@ -361,7 +363,7 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
             err = std::string("malformed '") + m.key + "' in the statistics";
             return false;
         }
-    if (!consistent(j.contains("min"), j.contains("max"), err)) {
+    if (!consistent(true, true, err)) {
         *this = ToneStats();
         err = "inconsistent statistics: " + err;
         return false;

@@ -363,7 +363,7 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
             err = std::string("malformed '") + m.key + "' in the statistics";
             return false;
         }
-    if (!consistent(true, true, err)) {
+    if (!consistent(err)) {
         *this = ToneStats();
         err = "inconsistent statistics: " + err;
         return false;
@@ -378,7 +378,7 @@ bool ToneStats::from_json(const std::string& text, std::string& err)
 // ToneAdaptation's bins are shares of a mass (not whole, the sum within
 // rounding); fast_log is within 7.6e-6 and fast_log10 within 3.8e-6 of
 // the exact logarithm.
-bool ToneStats::consistent(bool have_min, bool have_max, std::string& err) const
+bool ToneStats::consistent(std::string& err) const
 {
     using Strutil::fmt::format;
     const double n = double(count);
@@ -393,22 +393,22 @@ bool ToneStats::consistent(bool have_min, bool have_max, std::string& err) const
         err = format("the histogram and 'zeros' hold {:.17g} pixels, 'count' says {}", binned, count);
         return false;
     }
-    if ((have_min && ymin < 0) || (have_max && ymax < 0)) {
+    if (ymin < 0 || ymax < 0) {
         err = format("negative 'min' or 'max' ({:.17g}, {:.17g})", ymin, ymax);
         return false;
     }
-    if (have_min && have_max && ymin > ymax) {
+    if (ymin > ymax) {
         err = format("'min' ({:.17g}) exceeds 'max' ({:.17g})", ymin, ymax);
         return false;
     }
     // The mean of ln(delta + Y): at least ln(delta) (Y >= 0), at most
     // ln(delta + max).
     const double mean = log_sum / n, tol = 1e-5;
-    const double lo = std::log(kDelta), hi = have_max ? std::log(kDelta + ymax) : HUGE_VAL;
+    const double lo = std::log(kDelta), hi = std::log(kDelta + ymax);
     if (!(mean >= lo - tol && mean <= hi + tol)) {
         err = format("'log_sum' / 'count' = {:.17g} is not a mean of ln({} + Y) for Y in [0, "
                      "{:.17g}] (between {:.9g} and {:.9g})",
-                     mean, kDelta, have_max ? ymax : HUGE_VAL, lo, hi);
+                     mean, kDelta, ymax, lo, hi);
         return false;
     }
     // The largest pixel lies in the highest occupied bin and the smallest
@@ -425,7 +425,7 @@ bool ToneStats::consistent(bool have_min, bool have_max, std::string& err) const
         return format("[{:.9g}, {:.9g})", std::pow(10.0, kLogLo + i * step),
                       std::pow(10.0, kLogLo + (i + 1) * step));
     };
-    if (first >= 0 && have_max) {
+    if (first >= 0) {
         const double l = ymax > 0 ? std::log10(ymax) : -HUGE_VAL;
         if (!(l >= kLogLo + last * step - slack
               && (last == kBins - 1 || l <= kLogLo + (last + 1) * step + slack))) {
@@ -434,7 +434,7 @@ bool ToneStats::consistent(bool have_min, bool have_max, std::string& err) const
             return false;
         }
     }
-    if (first >= 0 && have_min) {
+    if (first >= 0) {
         const double l = ymin > 0 ? std::log10(ymin) : -HUGE_VAL;
         if (!(ymin > 0 && l <= kLogLo + (first + 1) * step + slack
               && (l < kLogLo || l >= kLogLo + first * step - slack))) {

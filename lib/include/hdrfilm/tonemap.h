@@ -74,9 +74,9 @@ struct ToneStats {
     bool from_json(const std::string& text, std::string& err);
     /// The members agree with what they mean: the bins and zeros sum to
     /// count, log_sum / count is a mean of ln(kDelta + Y) for Y in [0, max],
-    /// min <= max, min and max in the lowest and highest occupied bins (only
-    /// when the file gave them); false with the reason in `err`.
-    bool consistent(bool have_min, bool have_max, std::string& err) const;
+    /// min <= max, min and max in the lowest and highest occupied bins;
+    /// false with the reason in `err`.
+    bool consistent(std::string& err) const;
 };
 
 /// Temporal adaptation over a stream of frames (hdrtonemap --adapt-frames,

@@ -33,11 +33,17 @@ int main(int argc, const char** argv)
         .help("Linear space with the display's primaries, where the gamut rule acts (default: "
               "found from the display's colour space)");
     tool.num_arg("--peak-nits", "N", &p.peak_nits, 1, 10000).help("PQ/HLG displays: nits of 1.0 (default 100)");
+    bool exact = false;
+    ap.arg("--ocio-exact", &exact)
+        .help("Encode with OCIO's processor alone (default: a matrix and curves, as sRGB, Rec.1886 "
+              "and PQ encode, as the matrix and a table of OCIO's curve values, within 2e-6 of its "
+              "codes and faster; docs/color.md)");
     ap.arg("--grey", &p.grey)
         .help("A luminance image (one Y channel), encoded as grey R = G = B: write one channel, not "
               "three");
     tool.list_values("--gamut", kGamuts);
     tool.parse(argc, argv);
+    p.tabulate = !exact;
     tool.set_frame_copies(2);  // the peak measured at 2K and 8K (docs/scale.md)
     if (!p.to.empty() && tool.given("--gamma"))
         tool.usage_error("--to and --gamma are alternatives; give one");

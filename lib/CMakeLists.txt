@@ -18,6 +18,7 @@ add_library(hdrfilm SHARED
   blue_noise.cpp
   channels.cpp
   color.cpp
+  curve_table.cpp
   display.cpp
   exr_pipe.cpp
   exr_zip.cpp

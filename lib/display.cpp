@@ -225,6 +225,21 @@ bool find_display_view(const ColorConfig& cfg, const DisplayParams& p, std::stri
 bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
                             const DisplayParams& p, std::string& err)
 {
+    OCIO::ConstTransformRcPtr encode;  // m_encode's transform
+    m_table = CurveTable();
+    if (!build_processors(cfg, src, p, encode, err))
+        return false;
+    // The encoding as its matrix and curve table where it has that shape
+    // (curve_table.h): OCIO's values to within CurveTable::kTolerance.
+    if (p.tabulate && encode && m_encode && !m_encode->isNoOp())
+        m_table.build(cfg.config(), encode, p.optimization, m_encode);
+    return true;
+}
+
+bool DisplayPipeline::build_processors(const ColorConfig& cfg, const std::string& src,
+                                       const DisplayParams& p, OCIO::ConstTransformRcPtr& encode_t,
+                                       std::string& err)
+{
     auto config = cfg.config();
     m_gamut = p.gamut;
     m_bound = 1;
@@ -300,14 +315,14 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
             if (!m_to_linear)
                 return false;
             dvt->setSrc(p.display_linear.c_str());
-            m_encode = cpu(dvt);
+            m_encode = cpu(dvt), encode_t = dvt;
             return true;
         }
         dvt->setSrc(src.c_str());
         // Raw (data) views pass the pixels unchanged, as OCIO does.
         if (out_cs->isData() || (m_gamut == Gamut::None && m_scale == 1)) {
             m_gamut = Gamut::None;
-            m_encode = cpu(dvt);
+            m_encode = cpu(dvt), encode_t = dvt;
             return true;
         }
         DisplayFactors f;
@@ -318,7 +333,7 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
                         + " (name one with --display-linear)";
             m_gamut = Gamut::None;
             m_scale = 1;
-            m_encode = cpu(dvt);
+            m_encode = cpu(dvt), encode_t = dvt;
             return true;
         }
         const std::string xyz = cfg.xyz(err);
@@ -338,7 +353,7 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
         encode->setDst(m_out_cs.c_str());
         enc->appendTransform(encode);
         m_to_linear = cpu(to_lin);
-        m_encode = cpu(enc);
+        m_encode = cpu(enc), encode_t = enc;
         if (tone_maps)
             m_bound = float(f.code_one);
     } catch (const OCIO::Exception& e) {
@@ -396,7 +411,9 @@ void DisplayPipeline::apply_rows(float* rows, int width, int nrows, int nch,
                 p[0] = r * m_scale, p[1] = g * m_scale, p[2] = b * m_scale;
             }
         }
-        if (m_encode && !m_encode->isNoOp())
+        if (m_table.ok())
+            m_table.apply_rows(base, width, n, nch, row_pixels);
+        else if (m_encode && !m_encode->isNoOp())
             apply_processor_rows(m_encode, base, width, n, nch, row_pixels);
         for (int j = 0; j < n; ++j) {
             float* p = base + size_t(j) * row_pixels * nch;

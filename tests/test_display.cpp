@@ -4,6 +4,7 @@
 
 #include <OpenImageIO/filesystem.h>
 
+#include <array>
 #include <cfloat>
 #include <cstdio>
 #include <fstream>
@@ -439,4 +440,118 @@ TEST(Display, AcesDefaultsAndViewsAsOCIODefinesThem)
     hdr.peak_nits = 1000;
     ASSERT_TRUE(pipe.build(cg, "ACEScg", hdr, err)) << err;
     EXPECT_NE(pipe.warning().find("--peak-nits is ignored"), std::string::npos) << pipe.warning();
+}
+
+namespace {
+
+// Colours that test a curve table (curve_table.h) against OCIO: channels
+// log-uniform over 2^-20 .. 2^6, a tenth negative, some exactly 0, dark
+// channels beside bright ones (where the matrix's small off-diagonal terms
+// count), and values outside the table's range (2^-32 .. 2^32).
+OIIO::ImageBuf curve_probe()
+{
+    return make_image(64, 64, 3, [](int x, int y, int c) {
+        const float u = hash01(x, y, c), s = hash01(y, x, c + 7);
+        if (y == 0)  // outside the table's range, and its edges
+            return float(std::array<double, 8>{0.0, 1e-12, -1e-11, 0x1p-32, 0x1p32, 1e12, -1e13, 0x1p-33}[size_t(x + c) % 8]);
+        if (y == 1)  // dark beside bright
+            return c == x % 3 ? 1e-3f * (1 + u) : 10.0f * (1 + u);
+        if (s < 0.05f)
+            return 0.0f;
+        return (s < 0.15f ? -1.0f : 1.0f) * std::exp2(-20.0f + 26.0f * u);
+    });
+}
+
+}  // namespace
+
+TEST(Display, CurveTableIsOCIOWithinItsTolerance)
+{
+    // Every display/view of the shipped configs, with the gamut rule and
+    // without: the tabulated encoding against OCIO's processor.
+    const OIIO::ImageBuf img = curve_probe();
+    int pairs = 0, tabulated = 0;
+    double worst = 0;
+    for (const char* name : kShipped) {
+        const ColorConfig& cc = shipped(name);
+        auto cfg = cc.config();
+        const std::string src = std::string(name) == "config" ? "lin_rec709" : "ACEScg";
+        for (int d = 0; d < cfg->getNumDisplays(); ++d) {
+            const char* display = cfg->getDisplay(d);
+            for (int v = 0; v < cfg->getNumViews(display); ++v)
+                for (Gamut g : {Gamut::Scale, Gamut::None}) {
+                    DisplayParams p;
+                    p.display = display, p.view = cfg->getView(display, v), p.gamut = g;
+                    DisplayParams plain = p;
+                    plain.tabulate = false;
+                    DisplayPipeline a, b;
+                    std::string err;
+                    ASSERT_TRUE(a.build(cc, src, p, err)) << err;
+                    ASSERT_TRUE(b.build(cc, src, plain, err)) << err;
+                    EXPECT_FALSE(b.tabulated());
+                    ++pairs;
+                    if (!a.tabulated())
+                        continue;
+                    ++tabulated;
+                    EXPECT_LE(a.table_error(), CurveTable::kTolerance);
+                    OIIO::ImageBuf ta = img, tb = img;  // (copies)
+                    a.apply_rows(static_cast<float*>(ta.localpixels()), 64, 64, 3);
+                    b.apply_rows(static_cast<float*>(tb.localpixels()), 64, 64, 3);
+                    for (int y = 0; y < 64; ++y)
+                        for (int x = 0; x < 64; ++x)
+                            for (int c = 0; c < 3; ++c) {
+                                const double want = px(tb, x, y, c), got = px(ta, x, y, c);
+                                const double e = std::abs(got - want) / std::max(1.0, std::abs(want));
+                                worst = std::max(worst, e);
+                                ASSERT_LE(e, CurveTable::kTolerance)
+                                    << name << " '" << display << "' '" << p.view << "' at " << x << "," << y
+                                    << " channel " << c << ": " << got << " against OCIO's " << want;
+                            }
+                }
+        }
+    }
+    std::printf("%d of %d display/view/gamut pipelines tabulated; largest difference %.2g\n", tabulated,
+                pairs, worst);
+    // sRGB, Rec.1886, gamma 2.2, P3 and PQ encode as a matrix and curves
+    // in all three configs (63 of the 136 here; not the Raw views, nor
+    // HLG, whose OOTF mixes the channels, nor a tone-mapping view's whole
+    // transform under --gamut none): a table never used would test nothing.
+    EXPECT_GE(tabulated, 60);
+}
+
+TEST(Display, CurveTableOnlyForAMatrixThenCurves)
+{
+    auto cfg = test_config().config();
+    auto build = [&](const OCIO::ConstTransformRcPtr& t) {
+        auto whole = cfg->getProcessor(t)->getDefaultCPUProcessor();
+        CurveTable table;
+        return table.build(cfg, t, OCIO::OPTIMIZATION_DEFAULT, whole);
+    };
+    auto gamma = [] {
+        auto e = OCIO::ExponentTransform::Create();
+        const double v[4] = {2.2, 2.2, 2.2, 1};
+        e->setValue(v);
+        e->setDirection(OCIO::TRANSFORM_DIR_INVERSE);
+        return e;
+    };
+    auto mix = [] {
+        const double m[16] = {0.8, 0.1, 0.1, 0, 0.2, 0.7, 0.1, 0, 0.1, 0.1, 0.8, 0, 0, 0, 0, 1};
+        auto t = OCIO::MatrixTransform::Create();
+        t->setMatrix(m);
+        return t;
+    };
+    auto group = [](std::initializer_list<OCIO::TransformRcPtr> ts) {
+        auto g = OCIO::GroupTransform::Create();
+        for (const auto& t : ts)
+            g->appendTransform(t);
+        return g;
+    };
+    EXPECT_TRUE(build(gamma()));                    // curves alone
+    EXPECT_TRUE(build(group({mix(), gamma()})));    // a matrix, then curves
+    EXPECT_FALSE(build(group({gamma(), mix()})));   // a matrix after the curves
+    EXPECT_FALSE(build(mix()));                     // a matrix alone: OCIO's
+    auto cdl = OCIO::CDLTransform::Create();        // saturation mixes channels
+    cdl->setSat(0.5);
+    EXPECT_FALSE(build(group({gamma(), cdl})));
+    auto log = OCIO::LogTransform::Create();        // not finite for x <= 0
+    EXPECT_FALSE(build(log));
 }

@@ -109,6 +109,28 @@ check "ACES SDR view default: that red is 0, green and blue OCIO's" bash -c \
     "oiiotool '$T/green-oiio.exr' --clamp:min=0:max=1 -d float -o '$T/green-clamped.exr' 2>/dev/null \
      && idiff -q -fail 2e-4 -failpercent 0 '$T/green-h.exr' '$T/green-clamped.exr' >/dev/null"
 
+# --- the encoding's curve table (curve_table.h) and --ocio-exact ------------
+# The configs' default displays (sRGB) encode as a matrix and curves: by
+# default through the table, which differs from OCIO's processor
+# (--ocio-exact) by at most 2e-6 in code, and does differ (else the table
+# would not be in use).
+for cfg in "$OURS" "$CG"; do
+    src=lin_rec709
+    [ "$cfg" = "$CG" ] && src=ACEScg
+    hdrgamma --colorconfig "$cfg" --colorspace $src "$IMG" -o "$T/tab.exr"
+    hdrgamma --colorconfig "$cfg" --colorspace $src --ocio-exact "$IMG" -o "$T/exact.exr"
+    check "$(basename "$cfg") sRGB: the curve table within 2e-6 of --ocio-exact" \
+        idiff -q -fail 2e-6 -failpercent 0 "$T/tab.exr" "$T/exact.exr"
+    check "$(basename "$cfg") sRGB: the curve table in use (not --ocio-exact's bytes)" \
+        bash -c "! cmp -s '$T/tab.exr' '$T/exact.exr'"
+done
+# A view that is not a matrix and curves under --gamut none (the ACES
+# output transform) is OCIO's processor either way: the same bytes.
+hdrgamma --colorconfig "$CG" --colorspace ACEScg --gamut none "$IMG" -o "$T/aces-tab.exr"
+hdrgamma --colorconfig "$CG" --colorspace ACEScg --gamut none --ocio-exact "$IMG" -o "$T/aces-exact.exr"
+check "ACES view, --gamut none: OCIO's processor with or without --ocio-exact (cmp)" \
+    cmp -s "$T/aces-tab.exr" "$T/aces-exact.exr"
+
 # --- the issue's command, and defaults --------------------------------------
 cp "$CG" "$T/cg-config.ocio"
 check "hdrgamma --colorconfig cg-config.ocio --display 'sRGB - Display' --view 'ACES 1.0 - SDR Video' -> png, silent" \

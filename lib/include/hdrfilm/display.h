@@ -15,6 +15,7 @@
 #pragma once
 
 #include "hdrfilm/color.h"
+#include "hdrfilm/curve_table.h"
 #include "hdrfilm/names.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -42,6 +43,9 @@ struct DisplayParams {
     /// written back as one channel (named as its Y), else as R, G, B.
     bool grey = false;
     OCIO::OptimizationFlags optimization = OCIO::OPTIMIZATION_DEFAULT;
+    /// The encoding as its matrix and a table of its curves where OCIO's
+    /// processor has that shape (curve_table.h); false: OCIO's processor.
+    bool tabulate = true;
 };
 
 /// A display colour space as code = f(G * M * xyz): M a 3x3 matrix from
@@ -104,8 +108,18 @@ public:
     const std::string& display() const { return m_display; }
     const std::string& view() const { return m_view; }
 
+    /// Whether the encoding runs as a curve table (curve_table.h), and the
+    /// table's largest difference from OCIO on its probes.
+    bool tabulated() const { return m_table.ok(); }
+    double table_error() const { return m_table.error(); }
+
 private:
+    bool build_processors(const ColorConfig& cfg, const std::string& src,
+                          const DisplayParams& p, OCIO::ConstTransformRcPtr& encode,
+                          std::string& err);
+
     OCIO::ConstCPUProcessorRcPtr m_to_linear, m_encode;
+    CurveTable m_table;
     Gamut m_gamut = Gamut::None;
     float m_bound = 1;      // the gamut rule's 1.0, in display linear
     float m_scale = 1;      // peak-nits scale before the encoding

@@ -69,8 +69,10 @@ int main(int argc, const char** argv)
     // from its colour space).
     if (const std::string lin = cfg.find(kDefaultColorSpace); !lin.empty()) {
         DisplayPipeline probe;
+        DisplayParams checked = p;
+        checked.tabulate = false;  // only its errors are wanted here
         std::string err;
-        if (!probe.build(cfg, lin, p, err))
+        if (!probe.build(cfg, lin, checked, err))
             tool.fail(cfg.path(), err);
     }
     bool warned = false;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <random>
 
 namespace hdrfilm {
 
@@ -46,16 +47,6 @@ bool per_channel(const OCIO::ConstTransformRcPtr& t)
         return lut->getHueAdjust() == OCIO::HUE_NONE;  // hue-restoring: not per channel
     return false;
 }
-
-// A small deterministic generator for the probes (the same every build).
-struct Lcg {
-    uint64_t s = 0x9e3779b97f4a7c15ull;
-    double next()  // [0, 1)
-    {
-        s = s * 6364136223846793005ull + 1442695040888963407ull;
-        return double(s >> 11) * (1.0 / 9007199254740992.0);
-    }
-};
 
 }  // namespace
 
@@ -159,13 +150,14 @@ bool CurveTable::build(const OCIO::ConstConfigRcPtr& config, const OCIO::ConstTr
     }
     // The probes, against the whole processor.
     std::vector<float> probe;
-    Lcg rng;
+    std::mt19937_64 rng;  // the default seed: the same probes every build
+    auto uniform = [&rng] { return double(rng() >> 11) * 0x1p-53; };  // [0, 1)
     for (int i = 0; i <= 1024; ++i)  // a grey ramp over [0, 1.5]
         for (int c = 0; c < 3; ++c)
             probe.push_back(1.5f * float(i) / 1024);
     for (int i = 0; i < 4096; ++i)
         for (int c = 0; c < 3; ++c) {
-            const double r = rng.next(), e = -24 + 36 * rng.next();
+            const double r = uniform(), e = -24 + 36 * uniform();
             // 1 in 20 exactly 0, 1 in 10 negative, else 2^e, e in [-24, 12)
             probe.push_back(r < 0.05 ? 0.0f : float((r < 0.15 ? -1 : 1) * std::exp2(e)));
         }

@@ -231,7 +231,8 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
         return false;
     // The encoding as its matrix and curve table where it has that shape
     // (curve_table.h): OCIO's values to within CurveTable::kTolerance.
-    if (p.tabulate && encode && m_encode && !m_encode->isNoOp())
+    // (CurveTable::build refuses a missing or no-op processor itself.)
+    if (p.tabulate && encode)
         m_table.build(cfg.config(), encode, p.optimization, m_encode);
     return true;
 }

@@ -6,7 +6,7 @@
 // curve, Rec.1886's and gamma 2.2's powers, ST 2084 (PQ).  Debian's
 // OpenColorIO 2.1 evaluates those curves with scalar powf (it is built
 // without the SSE paths that OPTIMIZATION_FAST_LOG_EXP_POW selects):
-// about 30 % of hdrgamma's CPU on a shot.  Where the processor is that
+// 26 % of hdrgamma's CPU over a stream of 2048x1024 frames (docs/color.md).  Where the processor is that
 // shape, the matrix is applied here in OCIO's float arithmetic and each
 // curve read from a table of OCIO's own values, interpolated linearly.
 //

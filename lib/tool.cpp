@@ -503,17 +503,22 @@ ImageBuf Tool::finish_input(ImageBuf img, const std::string& label, const std::s
         img.specmod().attribute("oiio:ColorSpace", m_colorspace);
     int64_t bad = repair_nonfinite(img, m_nonfinite, m_threads);
     if (bad > 0) {
+        const bool one = bad == 1;
+        const char* pixels = one ? "pixel" : "pixels";
         switch (m_nonfinite) {
         case Nonfinite::Error:
-            fail(name, Strutil::fmt::format("{} pixels are NaN or Inf (--nonfinite error){}", bad, place));
+            fail(name, Strutil::fmt::format("{} {} {} NaN or Inf (--nonfinite error){}", bad, pixels,
+                                            one ? "is" : "are", place));
         case Nonfinite::Keep:
-            warn(Strutil::fmt::format("{}: {} pixels are NaN or Inf, kept (--nonfinite keep)", name, bad));
+            warn(Strutil::fmt::format("{}: {} {} {} NaN or Inf, kept (--nonfinite keep)", name, bad, pixels,
+                                      one ? "is" : "are"));
             break;
         case Nonfinite::Fix:
-            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels replaced by their finite 3x3 mean", name, bad));
+            warn(Strutil::fmt::format("{}: {} NaN/Inf {} replaced by {} finite 3x3 mean", name, bad, pixels,
+                                      one ? "its" : "their"));
             break;
         case Nonfinite::Black:
-            warn(Strutil::fmt::format("{}: {} NaN/Inf pixels set to black", name, bad));
+            warn(Strutil::fmt::format("{}: {} NaN/Inf {} set to black", name, bad, pixels));
             break;
         }
     }

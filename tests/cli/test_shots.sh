@@ -292,9 +292,9 @@ printf 'PF\n2 1\n-1.0\n\000\000\300\177\000\000\200\077\000\000\200\077\000\000\
 expect_error 1 "^hdrgamma: dmg/c.3.exr: .+ \(frame 3 of 4\)$" "" -- hdrgamma 'dmg/c.@.exr' -o 'dmg/o.#.exr'
 check "damaged pixels in frame 3: frames 1 and 2 written, nothing else" \
     bash -c "[ -f dmg/o.0002.exr ] && ! ls dmg/o.000[34].exr 2>/dev/null | grep -q ."
-expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\) \(frame 3 of 4\)$" "" -- \
+expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixel is NaN or Inf \(--nonfinite error\) \(frame 3 of 4\)$" "" -- \
     hdrgamma --nonfinite error dmg/c.1.exr dmg/c.2.exr dmg/nan.pfm dmg/c.4.exr -o 'dmg/n.#.exr'
-expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\)$" "" -- \
+expect_error 1 "^hdrgamma: dmg/nan.pfm: 1 pixel is NaN or Inf \(--nonfinite error\)$" "" -- \
     hdrgamma --nonfinite error dmg/nan.pfm -o dmg/one.exr
 
 # --- bounded memory: 200 frames hold no more than 20 ---------------------------

@@ -71,9 +71,12 @@ f1='\000\000\200\077' fnan='\000\000\300\177'
 printf "PF\n1 1\n-1.0\n$f1$f1$f1" > "$T/one.pfm"
 check "1x1 image" bash -c "hdrgamma '$T/one.pfm' | hdrdither -o '$T/one.png' && iinfo '$T/one.png' | grep -q '1 x    1'"
 printf "PF\n2 1\n-1.0\n$fnan$f1$f1$f1$f1$f1" > "$T/nan.pfm"
-check "NaN fixed with one warning" bash -c "[ \"\$(hdrgamma '$T/nan.pfm' 2>&1 >'$T/nan.exr' | grep -c 'warning: .*1 NaN/Inf pixels replaced')\" = 1 ]"
+check "NaN fixed with one warning" bash -c "[ \"\$(hdrgamma '$T/nan.pfm' 2>&1 >'$T/nan.exr' | grep -c 'warning: .*1 NaN/Inf pixel replaced by its')\" = 1 ]"
 check "fixed pixel is finite" bash -c "oiiotool '$T/nan.exr' --printstats 2>/dev/null | grep -q 'NanCount: 0 0 0'"
-expect_error 1 "^hdrgamma: .*nan.pfm: 1 pixels are NaN or Inf \(--nonfinite error\)" "$T/e.exr" -- hdrgamma --nonfinite error "$T/nan.pfm" -o "$T/e.exr"
+expect_error 1 "^hdrgamma: .*nan.pfm: 1 pixel is NaN or Inf \(--nonfinite error\)" "$T/e.exr" -- hdrgamma --nonfinite error "$T/nan.pfm" -o "$T/e.exr"
+printf "PF\n2 1\n-1.0\n$fnan$f1$f1$f1$fnan$f1" > "$T/nan2.pfm"
+expect_error 1 "^hdrgamma: .*nan2.pfm: 2 pixels are NaN or Inf \(--nonfinite error\)" "$T/e.exr" -- hdrgamma --nonfinite error "$T/nan2.pfm" -o "$T/e.exr"
+check "two NaN pixels: one warning, in the plural" bash -c "[ \"\$(hdrgamma '$T/nan2.pfm' 2>&1 >'$T/nan2.exr' | grep -c 'warning: .*2 NaN/Inf pixels replaced by their')\" = 1 ]"
 
 # --- hdrtonemap -------------------------------------------------------------
 check "hdrtonemap --help" bash -c "hdrtonemap --help | grep -q 'reinhard02-local'"

@@ -76,10 +76,13 @@ int main(int argc, const char** argv)
             tool.fail(cfg.path(), err);
     }
     bool warned = false;
+    // The pipeline kept from frame to frame: built again only when a
+    // frame's colour space differs from the one before.
+    DisplayPipeline pipe;
     tool.run([&](Frame& f) {
         const std::string cs = tool.input_colorspace(f.image, f.label);
         std::string warning;
-        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning)) {
+        if (!display_encode(f.image, f.image, cfg, cs, p, {}, tool.threads(), &warning, &pipe)) {
             // The library's message names its function (ImageBufAlgo's way).
             constexpr std::string_view kPrefix = "display_encode: ";
             std::string err = f.image.geterror();

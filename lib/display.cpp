@@ -227,6 +227,7 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
 {
     OCIO::ConstTransformRcPtr encode;  // m_encode's transform
     m_table = CurveTable();
+    m_built = false;
     if (!build_processors(cfg, src, p, encode, err))
         return false;
     // The encoding as its matrix and curve table where it has that shape
@@ -234,6 +235,10 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
     // (CurveTable::build refuses a missing or no-op processor itself.)
     if (p.tabulate && encode)
         m_table.build(cfg.config(), encode, p.optimization, m_encode);
+    m_built = true;
+    m_built_config = cfg.config();
+    m_built_src = src;
+    m_built_params = p;
     return true;
 }
 
@@ -433,7 +438,8 @@ namespace {
 // stays grey through a display whose white is the source's, so the three
 // agree to rounding: G, whose weight in the luminance is largest, is kept.
 bool encode_grey(ImageBuf& img, const ColorConfig& cfg, const std::string& src_cs,
-                 const DisplayParams& p, ROI roi, int nthreads, std::string* warning)
+                 const DisplayParams& p, ROI roi, int nthreads, std::string* warning,
+                 DisplayPipeline* reuse)
 {
     const ImageSpec& s = img.spec();
     const std::string yname = s.channel_name(0);
@@ -451,7 +457,7 @@ bool encode_grey(ImageBuf& img, const ColorConfig& cfg, const std::string& src_c
     }
     rgb.specmod().alpha_channel = alpha >= 1 ? alpha + 2 : -1;
     roi.chend = rgb.nchannels();
-    if (!display_encode(rgb, rgb, cfg, src_cs, p, roi, nthreads, warning)) {
+    if (!display_encode(rgb, rgb, cfg, src_cs, p, roi, nthreads, warning, reuse)) {
         img.errorfmt("{}", rgb.geterror());
         return false;
     }
@@ -474,15 +480,16 @@ bool encode_grey(ImageBuf& img, const ColorConfig& cfg, const std::string& src_c
 
 bool display_encode(ImageBuf& dst, const ImageBuf& src, const ColorConfig& cfg,
                     const std::string& src_cs, const DisplayParams& p, ROI roi, int nthreads,
-                    std::string* warning)
+                    std::string* warning, DisplayPipeline* reuse)
 {
     if (!prep(dst, src, roi, 1, "display_encode"))
         return false;
     if (colour_channels(dst.spec()) == 1)
-        return encode_grey(dst, cfg, src_cs, p, roi, nthreads, warning);
-    DisplayPipeline pipe;
+        return encode_grey(dst, cfg, src_cs, p, roi, nthreads, warning, reuse);
+    DisplayPipeline local;
+    DisplayPipeline& pipe = reuse ? *reuse : local;
     std::string err;
-    if (!pipe.build(cfg, src_cs, p, err)) {
+    if (!pipe.built_for(cfg, src_cs, p) && !pipe.build(cfg, src_cs, p, err)) {
         dst.errorfmt("display_encode: {}", err);
         return false;
     }

@@ -234,6 +234,62 @@ TEST(Display, UnknownNamesAreErrors)
     EXPECT_NE(out.geterror().find("float"), std::string::npos) << out.geterror();
 }
 
+// A pipeline kept between calls (hdrgamma's, from frame to frame) gives
+// every frame the pixels of one built for it alone: it is built again when
+// the colour space, any parameter or the config changes, and after a failed
+// build, and used as it is only for the inputs it was built for.
+TEST(Display, ReusedPipelineIsTheOneBuiltForEachFrame)
+{
+    OIIO::ImageBuf img = make_image(37, 11, 3, [](int x, int y, int c) {
+        return 4.0f * hash01(x, y, c) - 0.5f;
+    });
+    OIIO::ImageBuf lum = make_image(37, 11, 1, [](int x, int y, int) { return 3.0f * hash01(y, x, 5); });
+    lum.specmod().channelnames = {"Y"};
+    DisplayParams srgb, pq, pq1000, exact, clip;
+    pq.display = pq1000.display = "Rec.2100-PQ";
+    pq1000.peak_nits = 1000;
+    exact.tabulate = false;
+    clip.gamut = Gamut::Clip;
+    struct Step {
+        const OIIO::ImageBuf* image;
+        std::string cs;
+        DisplayParams p;
+    };
+    const Step steps[] = {
+        {&img, "lin_rec709", srgb},   {&img, "lin_rec709", srgb}, {&img, "ACES2065-1", srgb},
+        {&img, "ACES2065-1", pq},     {&img, "ACES2065-1", pq1000}, {&img, "ACES2065-1", exact},
+        {&img, "ACES2065-1", clip},   {&lum, "lin_rec709", srgb}, {&img, "lin_rec709", srgb},
+        {&img, "CIE-XYZ-D65", srgb},
+    };
+    DisplayPipeline kept;
+    for (size_t i = 0; i < std::size(steps); ++i) {
+        const Step& s = steps[i];
+        OIIO::ImageBuf out, want;
+        ASSERT_TRUE(display_encode(out, *s.image, test_config(), s.cs, s.p, {}, 0, nullptr, &kept))
+            << i << ": " << out.geterror();
+        EXPECT_TRUE(kept.built_for(test_config(), s.cs, s.p)) << i;
+        ASSERT_TRUE(display_encode(want, *s.image, test_config(), s.cs, s.p)) << want.geterror();
+        expect_same_pixels(out, want);
+        EXPECT_EQ(out.spec().get_string_attribute("oiio:ColorSpace"),
+                  want.spec().get_string_attribute("oiio:ColorSpace"))
+            << i;
+    }
+    // A failed build leaves nothing to reuse, and the next call builds.
+    DisplayParams bad;
+    bad.display = "Nope";
+    OIIO::ImageBuf out, want;
+    EXPECT_FALSE(display_encode(out, img, test_config(), "lin_rec709", bad, {}, 0, nullptr, &kept));
+    EXPECT_FALSE(kept.built_for(test_config(), "CIE-XYZ-D65", srgb));
+    ASSERT_TRUE(display_encode(out, img, test_config(), "CIE-XYZ-D65", srgb, {}, 0, nullptr, &kept));
+    ASSERT_TRUE(display_encode(want, img, test_config(), "CIE-XYZ-D65", srgb));
+    expect_same_pixels(out, want);
+    // Another config (the same file loaded again is another config object).
+    ColorConfig other;
+    std::string err;
+    ASSERT_TRUE(other.load(test_config().path(), err)) << err;
+    EXPECT_FALSE(kept.built_for(other, "CIE-XYZ-D65", srgb));
+}
+
 // A luminance image (channels.h) is the grey R = G = B = Y through the same
 // pipeline: three channels, or one with p.grey; its alpha and data after.
 TEST(Display, LuminanceIsEncodedAsGrey)

@@ -46,6 +46,14 @@ struct DisplayParams {
     /// The encoding as its matrix and a table of its curves where OCIO's
     /// processor has that shape (curve_table.h); false: OCIO's processor.
     bool tabulate = true;
+
+    bool operator==(const DisplayParams& o) const
+    {
+        return display == o.display && view == o.view && to == o.to && gamma == o.gamma
+               && gamut == o.gamut && display_linear == o.display_linear && peak_nits == o.peak_nits
+               && grey == o.grey && optimization == o.optimization && tabulate == o.tabulate;
+    }
+    bool operator!=(const DisplayParams& o) const { return !(*this == o); }
 };
 
 /// A display colour space as code = f(G * M * xyz): M a 3x3 matrix from
@@ -113,6 +121,16 @@ public:
     bool tabulated() const { return m_table.ok(); }
     double table_error() const { return m_table.error(); }
 
+    /// Whether the last build() succeeded for this config, source colour
+    /// space and parameters (a pipeline kept between frames is then used
+    /// as it is: display_encode's `reuse`).
+    bool built_for(const ColorConfig& cfg, const std::string& src_colorspace,
+                   const DisplayParams& p) const
+    {
+        return m_built && m_built_config == cfg.config() && m_built_src == src_colorspace
+               && m_built_params == p;
+    }
+
 private:
     bool build_processors(const ColorConfig& cfg, const std::string& src,
                           const DisplayParams& p, OCIO::ConstTransformRcPtr& encode,
@@ -125,6 +143,11 @@ private:
     float m_scale = 1;      // peak-nits scale before the encoding
     float m_inv_gamma = 0;  // > 0: plain power law instead of m_encode
     std::string m_out_cs, m_warning, m_display, m_view;
+    // What the last successful build() was for (built_for).
+    bool m_built = false;
+    OCIO::ConstConfigRcPtr m_built_config;
+    std::string m_built_src;
+    DisplayParams m_built_params;
 };
 
 /// ImageBufAlgo-shaped (algo.h): `dst` = `src` display-encoded within
@@ -132,8 +155,15 @@ private:
 /// Errors ("display_encode: unknown display ...", or view, or colour
 /// space) on `dst`.  The pipeline's warning(), if any, in `*warning`.
 /// A luminance image becomes R, G, B (or one grey channel, p.grey).
+/// `reuse`, if given, is a pipeline kept between calls (the frames of a
+/// stream): built here unless it is already built_for(cfg, src_colorspace,
+/// p), and used as it is otherwise, so that a stream of frames in one
+/// colour space builds its pipeline (OCIO's processors, the display's
+/// factors, the curve table and its check) once.  The pixels are the same
+/// either way.
 bool display_encode(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const ColorConfig& cfg,
                     const std::string& src_colorspace, const DisplayParams& p,
-                    OIIO::ROI roi = {}, int nthreads = 0, std::string* warning = nullptr);
+                    OIIO::ROI roi = {}, int nthreads = 0, std::string* warning = nullptr,
+                    DisplayPipeline* reuse = nullptr);
 
 }  // namespace hdrfilm

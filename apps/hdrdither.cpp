@@ -64,6 +64,16 @@ int main(int argc, const char** argv)
         if (fmt == "jpeg" && p.max_value > 255)
             tool.usage_error("JPEG holds 8 bits; use --bits 8 or a .png, .tif or .dpx output");
     }
+    // A PNG of dithered codes: "auto" rather than PNG's rle, zlib's
+    // Huffman coding alone for each piece of rows that is noise, whose
+    // repeats LZ77 seldom finds, and rle for one with long runs (black
+    // bars, clipped whites): on the shared HDRIs' dithered frames 2.5 %
+    // smaller files and a faster deflate (lib/png_encode.cpp,
+    // docs/formats.md).  --compression decides when given.
+    const bool noise = p.method == DitherMethod::FloydSteinberg
+                       || (p.method != DitherMethod::None && p.amplitude > 0);
+    if (fmt == "png" && noise)
+        wo.compression = "auto";
 
     tool.run([&](Frame& f) {
         DitherParams fp = p;

@@ -468,9 +468,10 @@ const std::vector<FormatRule>& format_rules()
           {"pxr24", 1, 0}, {"b44", 1, 0}, {"b44a", 1, 0}, {"dwaa", 1, 100000}, {"dwab", 1, 100000}},
          false},
         // PNG's rle and huffman are zlib's strategies Z_RLE and
-        // Z_HUFFMAN_ONLY, by OIIO's names for them.
+        // Z_HUFFMAN_ONLY, by OIIO's names for them; auto, one of the two
+        // for each piece of rows (png_encode.cpp).
         {"png", "PNG", {"uint8", "uint16"},
-         {{"none", 1, 0}, {"zip", 0, 9}, {"rle", 1, 0}, {"huffman", 1, 0}}, false},
+         {{"none", 1, 0}, {"zip", 0, 9}, {"auto", 1, 0}, {"rle", 1, 0}, {"huffman", 1, 0}}, false},
         // OIIO 2.4's TIFF writer stores half as float: not offered.
         {"tiff", "TIFF", {"uint8", "uint16", "uint10", "uint12", "float"},
          {{"none", 1, 0}, {"lzw", 1, 0}, {"zip", 1, 9}}, false},
@@ -546,7 +547,8 @@ std::string default_compression(const std::string& format, bool to_stream, TypeD
     if (format == "png")
         // zlib's Z_RLE strategy after the "sub" filter (docs/formats.md):
         // on the shared HDRIs' frames, dithered or not, files smaller than
-        // level 3's in level 1's time.
+        // level 3's in level 1's time.  (hdrdither's dithered codes take
+        // "auto", which on smooth undithered frames wrote 1 % more.)
         return "rle";
     return "";
 }
@@ -825,8 +827,8 @@ ImageSpec output_spec(const ImageSpec& src, const std::string& fmt,
         if (std::all_of(name.begin(), name.end(), ::isdigit))
             level = std::stoi(name);
         spec.attribute("png:compressionLevel", std::clamp(level, 0, 9));
-        if (name == "rle" || name == "huffman")
-            spec.attribute("compression", name);  // OIIO's name of the strategy
+        if (name == "rle" || name == "huffman" || name == "auto")
+            spec.attribute("compression", name);  // OIIO's name of the strategy (auto: ours)
         // libpng's "sub" filter (0x10) alone: at zlib levels 1-3 the fastest
         // choice measured (bench/formats), for files about 10% larger than
         // with libpng's adaptive choice, kept for the higher levels.

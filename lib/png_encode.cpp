@@ -24,6 +24,21 @@
 //    are inflated back to rows (zlib, at memory speed).
 // The pixels decode exactly as from OIIO's writer (tests/test_imageio.cpp
 // checks both, and the chunks).
+//
+// The strategy "auto" (the default) picks zlib's Z_RLE or Z_HUFFMAN_ONLY
+// for each piece: after the "sub" filter a dithered or noisy piece is bytes
+// whose repeats LZ77 seldom finds, where Huffman coding alone is smaller
+// and its deflate about a quarter faster, while flat areas (black borders,
+// letterboxes, clipped whites) are long runs of one byte, which Huffman
+// coding alone cannot write in less than a bit a byte and Z_RLE writes as a
+// few matches. The line between them was drawn by measurement
+// (bench/png-strategy, docs/formats.md): on 2048x1024 frames of the shared
+// HDRIs, dithered and not, 8 and 16 bits, and with black bars and strips
+// added (38 frames, 314 pieces of about 1 MiB), Huffman coding alone was
+// the smaller up to 11.2 % of a piece's bytes in runs of 32 or more
+// (png_long_run_share counts them by aligned words), Z_RLE from 2.7 %, and
+// a line at 10 % gave 0.014 % more in all than the smaller of the two for
+// every piece: 3.0 % less than rle alone, 2.0 % less than Huffman alone.
 #include "png_encode.h"
 
 #include "hdrfilm/parallel.h"
@@ -34,6 +49,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstring>
 
 using namespace OIIO;
@@ -64,6 +80,48 @@ void put_chunk(std::vector<unsigned char>& out, const char* type, const unsigned
     put_be32(out, uint32_t(crc32(0L, out.data() + at, uInt(size + 4))));
 }
 
+// "auto": each piece's strategy from its bytes (png_piece_strategy).
+constexpr int kAutoStrategy = -1;
+
+}  // namespace
+
+double png_long_run_share(const unsigned char* p, size_t n)
+{
+    // The bytes in long runs of one value, counted by aligned 8-byte words:
+    // a word is flat when its 8 bytes are equal, and a chain of at least
+    // kLongRunWords flat words of one value counts whole.  (Byte by byte,
+    // the test whether each byte equals the one before mispredicts on
+    // noise about every other byte: about 15 ms of a 2048x1024 frame, as much as
+    // Huffman coding saves.  A word's test is rarely mispredicted: noise
+    // is almost never flat, a flat area almost always.)
+    constexpr uint64_t kOnes = 0x0101010101010101ull;
+    size_t in_runs = 0, chain = 0;
+    uint64_t prev = 0;
+    for (size_t k = 0; k < n / 8; ++k) {
+        uint64_t w;
+        std::memcpy(&w, p + 8 * k, 8);
+        const bool flat = w == (w & 0xff) * kOnes;
+        if (flat && chain > 0 && w == prev) {
+            ++chain;
+        } else {
+            if (chain >= kLongRunWords)
+                in_runs += 8 * chain;
+            chain = flat ? 1 : 0;
+        }
+        prev = w;
+    }
+    if (chain >= kLongRunWords)
+        in_runs += 8 * chain;
+    return n > 0 ? double(in_runs) / double(n) : 0.0;
+}
+
+int png_piece_strategy(const unsigned char* p, size_t n)
+{
+    return png_long_run_share(p, n) >= kRunShare ? Z_RLE : Z_HUFFMAN_ONLY;
+}
+
+namespace {
+
 // The deflate of rows [r0, r1) of `raw` (rows of `stride` bytes), primed
 // with up to 32 KiB of the data before it; the last piece ends the stream.
 struct Piece {
@@ -76,6 +134,8 @@ struct Piece {
 void deflate_piece(const unsigned char* raw, size_t begin, size_t end, bool last, int level,
                    int strategy, Piece& piece)
 {
+    if (strategy == kAutoStrategy)
+        strategy = png_piece_strategy(raw + begin, end - begin);
     z_stream zs;
     std::memset(&zs, 0, sizeof zs);
     // Raw deflate (negative window bits): the zlib header and trailer are
@@ -106,7 +166,10 @@ namespace {
 
 int zlib_strategy(const std::string& strategy)
 {
-    return strategy == "rle" ? Z_RLE : strategy == "huffman" ? Z_HUFFMAN_ONLY : Z_DEFAULT_STRATEGY;
+    return strategy == "auto"      ? kAutoStrategy
+           : strategy == "rle"     ? Z_RLE
+           : strategy == "huffman" ? Z_HUFFMAN_ONLY
+                                   : Z_DEFAULT_STRATEGY;
 }
 
 // A PNG file's layout, as OIIO wrote it: where its image data starts and

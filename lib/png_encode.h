@@ -1,14 +1,30 @@
 // PNG files deflated on every thread (lib/png_encode.cpp).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
 namespace hdrfilm {
 
+/// Long runs, as "auto" counts them: chains of at least kLongRunWords
+/// aligned 8-byte words whose bytes all have one value (runs of 32 bytes
+/// or more); and the share of a piece's bytes in them from which "auto"
+/// deflates it with Z_RLE (png_encode.cpp says how both were chosen).
+inline constexpr size_t kLongRunWords = 4;
+inline constexpr double kRunShare = 0.10;
+
+/// The share of the bytes [p, p + n) that lie in long runs (0 if n = 0).
+double png_long_run_share(const unsigned char* p, size_t n);
+
+/// The zlib strategy "auto" gives the filtered bytes [p, p + n): Z_RLE
+/// where at least kRunShare of them lie in long runs, else Z_HUFFMAN_ONLY.
+int png_piece_strategy(const unsigned char* p, size_t n);
+
 /// `png`, a whole PNG file as OIIO's writer made it at zlib level 0 with no
 /// filter, rewritten in place with PNG's "sub" filter and deflated at zlib
 /// `level` (1-9) with `strategy` ("rle": Z_RLE, "huffman": Z_HUFFMAN_ONLY,
+/// "auto": one of the two for each piece of rows, png_piece_strategy();
 /// else zlib's default) on every thread of OIIO's pool.  Every chunk but the
 /// image data is kept byte for byte; the pixels decode the same.  False
 /// with `err` if `png` is not such a file.

@@ -75,8 +75,9 @@ Tool::Tool(std::string name, std::string summary, std::string example)
               "JPEG's, DPX's), uint16, and uint10, uint12 for DPX and TIFF");
     m_ap.arg("--compression %s:NAME", &m_compression)
         .help("NAME[:LEVEL]: EXR none (the default, but piz for -d half files), rle, zip, zips, piz, "
-              "pxr24, b44, b44a, dwaa, dwab (zip:1-9, dwaa:45); PNG rle (the default), huffman "
-              "(zlib's strategies), zip:0-9 (zlib level); "
+              "pxr24, b44, b44a, dwaa, dwab (zip:1-9, dwaa:45); PNG rle (the default), huffman (zlib's "
+              "strategies), auto (rle or huffman for each piece of rows, whichever its runs favour: "
+              "hdrdither's default for dithered codes), zip:0-9 (zlib level); "
               "TIFF none (default), lzw, zip[:1-9]");
     m_ap.arg("--quality %s:Q", &m_quality_text).help("JPEG quality, 1-100 (default 98)");
     m_ap.arg("-v", &m_verbose).help("Verbose: per-stage timings and image statistics on stderr");

@@ -1,6 +1,7 @@
 // Image I/O: formats, PFM writer, stream round trips, atomic writes, limits.
 #include "hdrfilm/imageio.h"
 #include "exr_zip.h"
+#include "png_encode.h"
 #include "util.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -13,6 +14,8 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <random>
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -791,7 +794,7 @@ TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
         const std::string ref = temp_dir() + "/oiio.png";
         ASSERT_TRUE(src.write(ref, type.dtype)) << src.geterror();
         const ImageBuf want = read_back(ref);
-        for (const char* comp : {"zip:1", "zip:3", "rle", "huffman"}) {
+        for (const char* comp : {"zip:1", "zip:3", "rle", "huffman", "auto"}) {
             SCOPED_TRACE(std::to_string(k.w) + "x" + std::to_string(k.h) + "x" + std::to_string(k.nch) + " "
                          + k.type + " " + comp);
             WriteOptions wo = type;
@@ -828,6 +831,70 @@ TEST(WriteOptions, PngDeflatedInPiecesMatchesOIIOsWriter)
                 ASSERT_EQ(rows[size_t(y) * stride], 1) << "row " << y << " not sub-filtered";
         }
     }
+}
+
+// "auto" (png_encode.h): Z_RLE for a piece with at least a tenth of its
+// bytes in runs of one value 32 bytes long or more, aligned, else Huffman
+// coding alone.
+TEST(PngEncode, AutoStrategyFromLongRuns)
+{
+    const size_t n = size_t(1) << 20;
+    std::mt19937_64 rng;
+    std::vector<unsigned char> noise(n);
+    for (auto& b : noise)
+        b = (unsigned char)(rng() % 5);  // the small differences of a dithered frame's rows
+    EXPECT_EQ(png_piece_strategy(noise.data(), n), Z_HUFFMAN_ONLY);
+    const std::vector<unsigned char> flat(n, 0);
+    EXPECT_EQ(png_piece_strategy(flat.data(), n), Z_RLE);
+    // Noise with aligned runs of 64 bytes of one value over a share of it.
+    auto with_runs = [&](double share, size_t run, unsigned char value) {
+        std::vector<unsigned char> v = noise;
+        const size_t runs = size_t(share * double(n) / double(run));
+        const size_t step = n / runs / 8 * 8;
+        for (size_t r = 0; r < runs; ++r)
+            std::fill(v.begin() + long(r * step), v.begin() + long(r * step + run), value);
+        return png_piece_strategy(v.data(), n);
+    };
+    EXPECT_EQ(with_runs(0.12, 64, 0), Z_RLE);
+    EXPECT_EQ(with_runs(0.12, 64, 255), Z_RLE);
+    EXPECT_EQ(with_runs(0.08, 64, 0), Z_HUFFMAN_ONLY);
+    // Runs of 24 bytes (three words) are not long, however many.
+    EXPECT_EQ(with_runs(0.5, 24, 0), Z_HUFFMAN_ONLY);
+    EXPECT_EQ(with_runs(0.5, 32, 0), Z_RLE);
+}
+
+// With "auto" a frame whose top is black and the rest dithered is smaller
+// than with either strategy alone (each piece takes the one that suits it),
+// and decodes to the same pixels.
+TEST(PngEncode, AutoIsSmallerThanEitherStrategyAlone)
+{
+    const int w = 1024, h = 768;
+    std::mt19937_64 rng(7);
+    std::vector<float> pixels(size_t(w) * h * 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const int code = y < h / 3 ? 0 : 20 + (x + y + 40 * c) * 200 / (w + h) + int(rng() % 3) - 1;
+                pixels[(size_t(y) * w + x) * 3 + c] = float(code) / 255.0f;
+            }
+    ImageBuf src(OIIO::ImageSpec(w, h, 3, OIIO::TypeFloat));
+    src.set_pixels(src.roi(), OIIO::TypeFloat, pixels.data());
+    std::map<std::string, size_t> size;
+    ImageBuf first;
+    for (const char* comp : {"rle", "huffman", "auto"}) {
+        WriteOptions wo;
+        wo.compression = comp;
+        std::string err, path = temp_dir() + "/auto_" + comp + ".png";
+        ASSERT_TRUE(write_image(src, path, wo, err)) << err;
+        size[comp] = slurp(path).size();
+        ImageBuf back = read_back(path);
+        if (first.initialized())
+            expect_same_pixels(first, back, 3);
+        else
+            first = back.copy(OIIO::TypeFloat);
+    }
+    EXPECT_LT(size["auto"], size["rle"]);
+    EXPECT_LT(size["auto"], size["huffman"]);
 }
 
 // The stream written straight into a descriptor (lib/exr_pipe.cpp) is, byte

@@ -96,11 +96,29 @@ check "png levels lossless" bash -c "same '$T/l0.png' '$T/l9.png' && same '$T/l0
 # zlib's strategies, by OIIO's names: lossless, and on these smooth frames
 # smaller than level 1 (bench/formats measures them on the shared HDRIs).
 pass "$T/disp.exr" --compression zip:1 -o "$T/l1.png"
-for c in rle huffman; do
+for c in rle huffman auto; do
     pass "$T/disp.exr" --compression $c -o "$T/$c.png"
     check "png $c lossless" same "$T/$c.png" "$T/iref_uint8.png"
 done
 check "png rle smaller than zip:1" bash -c "[ \$(stat -c %s '$T/rle.png') -lt \$(stat -c %s '$T/l1.png') ]"
+# The default, rle; hdrdither's when it dithers, auto (rle or huffman for
+# each piece of rows), and on a dithered frame with a black letterbox no
+# larger than either alone.
+pass "$T/disp.exr" -o "$T/def.png"
+check "png default is rle" cmp -s "$T/def.png" "$T/rle.png"
+oiiotool "$T/disp.exr" --resize 1024x512 --fill:color=0,0,0 1024x128+0+0 --fill:color=0,0,0 1024x128+0+384 \
+    -o "$T/lbox.exr" 2> /dev/null
+for c in rle huffman auto; do
+    hdrdither "$T/lbox.exr" --seed 1 --compression $c -o "$T/lbox_$c.png"
+done
+check "dithered letterbox: auto no larger than rle or huffman" bash -c "a=\$(stat -c %s '$T/lbox_auto.png'); \
+    [ \$a -le \$(stat -c %s '$T/lbox_rle.png') ] && [ \$a -le \$(stat -c %s '$T/lbox_huffman.png') ]"
+check "dithered letterbox: auto lossless" same "$T/lbox_auto.png" "$T/lbox_rle.png"
+hdrdither "$T/lbox.exr" --seed 1 -o "$T/lbox_def.png"
+check "hdrdither's png default is auto" cmp -s "$T/lbox_def.png" "$T/lbox_auto.png"
+hdrdither "$T/lbox.exr" --method none -o "$T/lbox_none.png"
+hdrdither "$T/lbox.exr" --method none --compression rle -o "$T/lbox_none_rle.png"
+check "hdrdither --method none: png default rle" cmp -s "$T/lbox_none.png" "$T/lbox_none_rle.png"
 # The defaults: EXR files none (float) and piz (half), TIFF none; the stream
 # uncompressed float (below).
 pass "$T/lin.exr" -o "$T/def.exr"
@@ -132,7 +150,7 @@ expect_error 2 "^hdrgamma: --compression: 'lz4' is not one of OpenEXR's: none, r
 expect_error 2 "^hdrgamma: --compression: 'zip:12' is not one of OpenEXR's" "$X.exr" -- pass "$T/lin.exr" --compression zip:12 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'piz:3' is not one of OpenEXR's" "$X.exr" -- pass "$T/lin.exr" --compression piz:3 -o "$X.exr"
 expect_error 2 "^hdrgamma: --compression: 'zip:x' is not" "$X.exr" -- pass "$T/lin.exr" --compression zip:x -o "$X.exr"
-expect_error 2 "^hdrgamma: --compression: 'piz' is not one of PNG's: none, zip\[:0-9\], rle or huffman" "$X.png" -- pass "$T/disp.exr" --compression piz -o "$X.png"
+expect_error 2 "^hdrgamma: --compression: 'piz' is not one of PNG's: none, zip\[:0-9\], auto, rle or huffman" "$X.png" -- pass "$T/disp.exr" --compression piz -o "$X.png"
 expect_error 2 "^hdrgamma: --compression: 'piz' is not one of TIFF's: none, lzw or zip\[:1-9\]" "$X.tif" -- pass "$T/disp.exr" --compression piz -o "$X.tif"
 expect_error 2 "^hdrgamma: --compression: JPEG has no choice of compression \(use --quality\)" "$X.jpg" -- pass "$T/disp.exr" --compression zip -o "$X.jpg"
 expect_error 2 "^hdrgamma: --compression: PFM has no choice" "$X.pfm" -- pass "$T/lin.exr" --compression zip -o "$X.pfm"

@@ -115,7 +115,7 @@ bool check_write_options(const std::string& format, const WriteOptions& opt, std
 /// when none is asked for (docs/formats.md says why): EXR "none" on
 /// standard output (the stream between tools), in files
 /// kDefaultExrCompression for float and kDefaultExrHalfCompression for
-/// half; PNG zlib level 1; TIFF kDefaultTiffCompression; "" for formats
+/// half; PNG "rle" (zlib's Z_RLE strategy); TIFF kDefaultTiffCompression; "" for formats
 /// without a choice.
 std::string default_compression(const std::string& format, bool to_stream,
                                 OIIO::TypeDesc dtype = OIIO::TypeUnknown);

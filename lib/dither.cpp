@@ -170,9 +170,35 @@ bool dither(ImageBuf& dst, const ImageBuf& src, const DitherParams& p, ROI roi, 
     // noise function is inlined into each.
     auto run = [&](auto noise) {
         ImageBufAlgo::parallel_image(roi, paropt(nthreads), [&](ROI r) {
+            // Where every channel is quantized (no data channels), a row's
+            // noise is made first, then its values are quantized in one
+            // loop over the row that the compiler vectorizes: the same
+            // operations on the same values as the loop below, so the same
+            // bits.  (v + noise is at most 2 max + 16 < 2^31, so quantize's
+            // truncation is the int conversion alone, and a negative t,
+            // where quantize gives 0, truncates to at most 0, which the max
+            // with 0 makes +0.)
+            const int n = r.width() * nch;
+            std::vector<float> row_noise(nq == nch ? size_t(n) : 0);
             for (int y = r.ybegin; y < r.yend; ++y) {
                 const float* in = static_cast<const float*>(src.pixeladdr(r.xbegin, y));
                 float* out = static_cast<float*>(dst.pixeladdr(r.xbegin, y));
+                if (nq == nch) {
+                    float* nz = row_noise.data();
+                    for (int x = r.xbegin; x < r.xend; ++x)
+                        for (int c = 0; c < nch; ++c)
+                            *nz++ = noise(x, y, c);
+                    nz = row_noise.data();
+                    for (int i = 0; i < n; ++i) {
+                        float v = in[i];
+                        v = v - v == 0.0f ? v : (v > 0 ? 1.0f : 0.0f);  // std::isfinite(v)
+                        v = std::clamp(v, -1.0f, 2.0f) * maxv;
+                        const float t = v + nz[i] + 0.5f;
+                        const float q = std::min(std::max(float(int32_t(t)), 0.0f), maxv);
+                        out[i] = q / maxv;
+                    }
+                    continue;
+                }
                 for (int x = r.xbegin; x < r.xend; ++x, in += nch, out += nch) {
                     for (int c = 0; c < nq; ++c) {
                         float v = in[c];

@@ -2,6 +2,10 @@
 #include "hdrfilm/dither.h"
 #include "util.h"
 
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+#include <iterator>
 #include <set>
 
 using namespace hdrfilm;
@@ -84,6 +88,52 @@ TEST(Dither, DataChannelsAreUntouched)
         EXPECT_EQ(px(out, 5, 3, 3), px(in, 5, 3, 3));
         EXPECT_EQ(px(out, 5, 3, 0), px(img, 5, 3, 0));
     }
+}
+
+// An image whose every channel is quantized goes through the row loop
+// (lib/dither.cpp: a row's noise first, then one vectorized pass); one with
+// a data channel through the per-value one.  Both are quantize(v + noise)
+// / max: the colour channels agree bit for bit, on hard values too (NaN,
+// Inf, +-FLT_MAX, denormals, -0, values past [0, 1]), for every method and
+// depth, and in place.
+TEST(Dither, RowLoopIsThePerValueLoop)
+{
+    const float hard[] = {NAN, INFINITY, -INFINITY, FLT_MAX, -FLT_MAX, 1e-42f, -1e-42f, 0.0f, -0.0f,
+                          1.0f, 2.0f, 2.5f, -1.0f, -2.0f, 0.5f, 0.999f, 1e-5f, 0.5f / 255, -0.5f / 255};
+    const int w = 53, h = 9;
+    auto value = [&](int x, int y, int c) {
+        const uint32_t k = uint32_t(x * 7 + y * 131 + c * 17);
+        return k % 3 == 0 ? hard[k % std::size(hard)] : 1.5f * hash01(x, y, c) - 0.25f;
+    };
+    OIIO::ImageBuf rgb = make_image(w, h, 3, value);
+    OIIO::ImageBuf rgbz = make_image(w, h, 4, [&](int x, int y, int c) { return c < 3 ? value(x, y, c) : 9.0f; });
+    rgbz.specmod().channelnames = {"R", "G", "B", "Z"};
+    rgbz.specmod().alpha_channel = -1;  // Z: a data channel, so the per-value loop
+    for (DitherMethod m : {DitherMethod::None, DitherMethod::Uniform, DitherMethod::TPDF,
+                           DitherMethod::Ordered, DitherMethod::BlueNoise})
+        for (int maxv : {255, 1023, 65535})
+            for (float amplitude : {0.5f, 3.0f}) {
+                SCOPED_TRACE(std::string(dither_method_name(m)) + " " + std::to_string(maxv) + " "
+                             + std::to_string(amplitude));
+                DitherParams p;
+                p.method = m;
+                p.max_value = maxv;
+                p.amplitude = amplitude;
+                p.seed = 11;
+                OIIO::ImageBuf a, b, in_place = rgb.copy(OIIO::TypeFloat);
+                ASSERT_TRUE(dither(a, rgb, p));
+                ASSERT_TRUE(dither(b, rgbz, p));
+                ASSERT_TRUE(dither(in_place, in_place, p));
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x)
+                        for (int c = 0; c < 3; ++c) {
+                            const float va = px(a, x, y, c), vb = px(b, x, y, c);
+                            ASSERT_EQ(std::memcmp(&va, &vb, 4), 0) << x << " " << y << " " << c << ": " << va
+                                                                   << " against " << vb;
+                            ASSERT_EQ(px(in_place, x, y, c), va);
+                            ASSERT_TRUE(std::isfinite(va));
+                        }
+            }
 }
 
 TEST(Dither, MeanOfConstantFieldIsPreserved)

@@ -1,11 +1,11 @@
 // bench_png: how "auto" (lib/png_encode.cpp) chooses zlib's strategy for
 // each piece of a PNG's rows, against both strategies on every piece.
 //   bench_png FILE.png ...
-// Each file's rows are "sub"-filtered and cut into pieces of about 1 MiB,
-// as the encoder cuts them; each piece is deflated at level 1 with Z_RLE
-// and with Z_HUFFMAN_ONLY, primed with the 32 KiB before it (as the
-// encoder primes it), and its share of bytes in long runs is the one
-// png_piece_strategy() counts.  Prints a line per piece (share, the two
+// Each file's rows are "sub"-filtered and cut into pieces as the encoder
+// filters and cuts them (png_filtered_rows, png_piece_rows); each piece is
+// deflated at level 1 with Z_RLE and with Z_HUFFMAN_ONLY, primed with the
+// 32 KiB before it (as the encoder primes it), and its share of bytes in
+// long runs is the one png_piece_strategy() counts.  Prints a line per piece (share, the two
 // sizes, the smaller), then the totals for every file: rle alone, Huffman
 // alone, the smaller of the two for every piece, and the rule at several
 // lines, kRunShare's among them.  bench/png-strategy makes the frames.
@@ -16,9 +16,7 @@
 #include <zlib.h>
 
 #include <algorithm>
-#include <cstring>
 #include <cstdio>
-#include <map>
 #include <vector>
 
 namespace {
@@ -65,25 +63,11 @@ int main(int argc, char** argv)
         const size_t bps = t.size(), bpp = size_t(s.nchannels) * bps, rowbytes = size_t(s.width) * bpp;
         std::vector<unsigned char> px(rowbytes * size_t(s.height));
         in->read_image(0, 0, 0, s.nchannels, t, px.data());
-        // The rows as PNG stores them (16-bit big-endian), each with its
-        // filter byte, "sub"-filtered.
+        // The rows as the encoder deflates them, and its pieces.
         const size_t stride = 1 + rowbytes;
-        std::vector<unsigned char> raw(stride * size_t(s.height));
-        for (int y = 0; y < s.height; ++y) {
-            unsigned char* r = &raw[size_t(y) * stride];
-            const unsigned char* p = &px[size_t(y) * rowbytes];
-            std::vector<unsigned char> be(p, p + rowbytes);
-            if (bps == 2)
-                for (size_t i = 0; i < rowbytes; i += 2) {
-                    uint16_t v;
-                    std::memcpy(&v, p + i, 2);
-                    be[i] = (unsigned char)(v >> 8), be[i + 1] = (unsigned char)v;
-                }
-            r[0] = 1;
-            for (size_t i = 0; i < rowbytes; ++i)
-                r[1 + i] = (unsigned char)(be[i] - (i >= bpp ? be[i - bpp] : 0));
-        }
-        const size_t rows_per = std::max<size_t>(1, (size_t(1) << 20) / stride);
+        const std::vector<unsigned char> raw
+            = hdrfilm::png_filtered_rows(px.data(), size_t(s.width), size_t(s.height), s.nchannels, int(8 * bps));
+        const size_t rows_per = hdrfilm::png_piece_rows(stride);
         for (size_t y0 = 0, k = 0; y0 < size_t(s.height); y0 += rows_per, ++k) {
             const size_t b = y0 * stride, e = std::min<size_t>(s.height, y0 + rows_per) * stride;
             Row r{hdrfilm::png_long_run_share(&raw[b], e - b), deflated_size(raw.data(), b, e, Z_RLE),

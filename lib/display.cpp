@@ -227,7 +227,7 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
 {
     OCIO::ConstTransformRcPtr encode;  // m_encode's transform
     m_table = CurveTable();
-    m_built = false;
+    m_built_config.reset();
     if (!build_processors(cfg, src, p, encode, err))
         return false;
     // The encoding as its matrix and curve table where it has that shape
@@ -235,7 +235,6 @@ bool DisplayPipeline::build(const ColorConfig& cfg, const std::string& src,
     // (CurveTable::build refuses a missing or no-op processor itself.)
     if (p.tabulate && encode)
         m_table.build(cfg.config(), encode, p.optimization, m_encode);
-    m_built = true;
     m_built_config = cfg.config();
     m_built_src = src;
     m_built_params = p;

@@ -25,7 +25,7 @@
 // The pixels decode exactly as from OIIO's writer (tests/test_imageio.cpp
 // checks both, and the chunks).
 //
-// The strategy "auto" (the default) picks zlib's Z_RLE or Z_HUFFMAN_ONLY
+// The strategy "auto" (hdrdither's default for dithered codes) picks zlib's Z_RLE or Z_HUFFMAN_ONLY
 // for each piece: after the "sub" filter a dithered or noisy piece is bytes
 // whose repeats LZ77 seldom finds, where Huffman coding alone is smaller
 // and its deflate about a quarter faster, while flat areas (black borders,
@@ -91,9 +91,9 @@ double png_long_run_share(const unsigned char* p, size_t n)
     // a word is flat when its 8 bytes are equal, and a chain of at least
     // kLongRunWords flat words of one value counts whole.  (Byte by byte,
     // the test whether each byte equals the one before mispredicts on
-    // noise about every other byte: about 15 ms of a 2048x1024 frame, as much as
-    // Huffman coding saves.  A word's test is rarely mispredicted: noise
-    // is almost never flat, a flat area almost always.)
+    // noise about every other byte: about 15 ms of a 2048x1024 frame, as
+    // much as Huffman coding saves.  A word's test is rarely mispredicted:
+    // noise is almost never flat, a flat area almost always.)
     constexpr uint64_t kOnes = 0x0101010101010101ull;
     size_t in_runs = 0, chain = 0;
     uint64_t prev = 0;
@@ -113,6 +113,13 @@ double png_long_run_share(const unsigned char* p, size_t n)
     if (chain >= kLongRunWords)
         in_runs += 8 * chain;
     return n > 0 ? double(in_runs) / double(n) : 0.0;
+}
+
+size_t png_piece_rows(size_t stride)
+{
+    // About 1 MiB each, so that two threads stay busy while the machine is
+    // shared, and no more pieces than rows.
+    return std::max<size_t>(1, (size_t(1) << 20) / stride);
 }
 
 int png_piece_strategy(const unsigned char* p, size_t n)
@@ -236,9 +243,7 @@ void sub_filter(unsigned char* px, size_t nbytes, size_t bpp)
 bool replace_data(std::vector<unsigned char>& png, const PngLayout& l, const std::vector<unsigned char>& raw,
                   size_t stride, int level, int zstrategy, std::string& err)
 {
-    // Pieces of whole rows: about 1 MiB each, so that two threads stay
-    // busy while the machine is shared, and no more pieces than rows.
-    const size_t rows_per = std::max<size_t>(1, (size_t(1) << 20) / stride);
+    const size_t rows_per = png_piece_rows(stride);
     const size_t npieces = (l.height + rows_per - 1) / rows_per;
     std::vector<Piece> pieces(npieces);
     parallel_chunks(0, int64_t(npieces), 0, [&](int64_t p0, int64_t p1) {
@@ -333,6 +338,35 @@ bool png_recompress(std::vector<unsigned char>& png, int level, const std::strin
     return replace_data(png, l, raw, stride, level, zlib_strategy(strategy), err);
 }
 
+std::vector<unsigned char> png_filtered_rows(const unsigned char* rows, size_t width, size_t height, int nch,
+                                             int bitdepth)
+{
+    // Each row: the filter byte, the samples (16-bit ones big-endian, as
+    // PNG stores them), sub-filtered.
+    const size_t bps = size_t(bitdepth / 8), bpp = size_t(nch) * bps;
+    const size_t rowbytes = width * bpp, stride = 1 + rowbytes;
+    std::vector<unsigned char> raw(stride * height);
+    parallel_chunks(0, int64_t(height), 0, [&](int64_t j0, int64_t j1) {
+        for (int64_t j = j0; j < j1; ++j) {
+            unsigned char* row = raw.data() + size_t(j) * stride;
+            const unsigned char* src = rows + size_t(j) * rowbytes;
+            row[0] = 1;
+            if (bps == 1) {
+                std::memcpy(row + 1, src, rowbytes);
+            } else {
+                for (size_t i = 0; i < rowbytes; i += 2) {
+                    uint16_t v;
+                    std::memcpy(&v, src + i, 2);
+                    row[1 + i] = (unsigned char)(v >> 8);
+                    row[2 + i] = (unsigned char)v;
+                }
+            }
+            sub_filter(row + 1, rowbytes, bpp);
+        }
+    });
+    return raw;
+}
+
 bool png_from_rows(std::vector<unsigned char>& png, const unsigned char* rows, int height, int level,
                    const std::string& strategy, std::string& err)
 {
@@ -351,29 +385,8 @@ bool png_from_rows(std::vector<unsigned char>& png, const unsigned char* rows, i
     for (int b = 0; b < 4; ++b)
         png[l.ihdr + 21 + size_t(b)] = (unsigned char)(crc >> (24 - 8 * b));
 
-    // Each row: the filter byte, the samples (16-bit ones big-endian, as
-    // PNG stores them), sub-filtered.
-    const size_t bps = size_t(l.bitdepth / 8), bpp = size_t(l.nch) * bps;
-    const size_t rowbytes = size_t(l.width) * bpp, stride = 1 + rowbytes;
-    std::vector<unsigned char> raw(stride * l.height);
-    parallel_chunks(0, int64_t(l.height), 0, [&](int64_t j0, int64_t j1) {
-        for (int64_t j = j0; j < j1; ++j) {
-            unsigned char* row = raw.data() + size_t(j) * stride;
-            const unsigned char* src = rows + size_t(j) * rowbytes;
-            row[0] = 1;
-            if (bps == 1) {
-                std::memcpy(row + 1, src, rowbytes);
-            } else {
-                for (size_t i = 0; i < rowbytes; i += 2) {
-                    uint16_t v;
-                    std::memcpy(&v, src + i, 2);
-                    row[1 + i] = (unsigned char)(v >> 8);
-                    row[2 + i] = (unsigned char)v;
-                }
-            }
-            sub_filter(row + 1, rowbytes, bpp);
-        }
-    });
+    const size_t stride = 1 + size_t(l.width) * size_t(l.nch) * size_t(l.bitdepth / 8);
+    const std::vector<unsigned char> raw = png_filtered_rows(rows, l.width, l.height, l.nch, l.bitdepth);
     return replace_data(png, l, raw, stride, level, zlib_strategy(strategy), err);
 }
 

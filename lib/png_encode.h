@@ -17,6 +17,16 @@ inline constexpr double kRunShare = 0.10;
 /// The share of the bytes [p, p + n) that lie in long runs (0 if n = 0).
 double png_long_run_share(const unsigned char* p, size_t n);
 
+/// The rows of a piece the encoder deflates on its own: whole rows of
+/// `stride` bytes (a filter byte and the row's), about 1 MiB.
+size_t png_piece_rows(size_t stride);
+
+/// `height` rows of `width` pixels of `nch` native samples (8 or 16-bit in
+/// the machine's byte order) as PNG deflates them: each row its filter
+/// byte and its bytes (16-bit big-endian), "sub"-filtered.
+std::vector<unsigned char> png_filtered_rows(const unsigned char* rows, size_t width, size_t height, int nch,
+                                             int bitdepth);
+
 /// The zlib strategy "auto" gives the filtered bytes [p, p + n): Z_RLE
 /// where at least kRunShare of them lie in long runs, else Z_HUFFMAN_ONLY.
 int png_piece_strategy(const unsigned char* p, size_t n);

@@ -53,7 +53,6 @@ struct DisplayParams {
                && gamut == o.gamut && display_linear == o.display_linear && peak_nits == o.peak_nits
                && grey == o.grey && optimization == o.optimization && tabulate == o.tabulate;
     }
-    bool operator!=(const DisplayParams& o) const { return !(*this == o); }
 };
 
 /// A display colour space as code = f(G * M * xyz): M a 3x3 matrix from
@@ -127,7 +126,7 @@ public:
     bool built_for(const ColorConfig& cfg, const std::string& src_colorspace,
                    const DisplayParams& p) const
     {
-        return m_built && m_built_config == cfg.config() && m_built_src == src_colorspace
+        return m_built_config && m_built_config == cfg.config() && m_built_src == src_colorspace
                && m_built_params == p;
     }
 
@@ -143,8 +142,8 @@ private:
     float m_scale = 1;      // peak-nits scale before the encoding
     float m_inv_gamma = 0;  // > 0: plain power law instead of m_encode
     std::string m_out_cs, m_warning, m_display, m_view;
-    // What the last successful build() was for (built_for).
-    bool m_built = false;
+    // What the last successful build() was for (built_for; no config
+    // after a failed one).
     OCIO::ConstConfigRcPtr m_built_config;
     std::string m_built_src;
     DisplayParams m_built_params;

@@ -20,8 +20,8 @@ add_library(hdrfilm SHARED
   color.cpp
   curve_table.cpp
   display.cpp
+  exr_decode.cpp
   exr_pipe.cpp
-  exr_zip.cpp
   dither.cpp
   film.cpp
   film_frames.cpp
@@ -78,7 +78,7 @@ target_link_libraries(hdrfilm PRIVATE nlohmann_json::nlohmann_json)
 find_package(ZLIB REQUIRED)
 target_link_libraries(hdrfilm PRIVATE ZLIB::ZLIB)
 # libdeflate (MIT, Debian's libdeflate-dev) inflates ZIP-compressed OpenEXR
-# twice as fast as the zlib OpenEXR 3.1 uses (exr_zip.h).
+# twice as fast as the zlib OpenEXR 3.1 uses (exr_decode.h).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 target_link_libraries(hdrfilm PRIVATE PkgConfig::LIBDEFLATE)

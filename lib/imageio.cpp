@@ -5,7 +5,7 @@
 #include "hdrfilm/memory.h"
 #include "hdrfilm/parallel.h"
 #include "exr_pipe.h"
-#include "exr_zip.h"
+#include "exr_decode.h"
 #include "png_encode.h"
 
 #include <OpenImageIO/filesystem.h>
@@ -186,19 +186,21 @@ bool check_spec(const ImageSpec& spec, const ReadOptions& opt, std::string& err)
     return frame_allowed(spec.width, int64_t(spec.height) * spec.depth, spec.nchannels, opt, err);
 }
 
-// Whether the opened file is an OpenEXR whose pixels exr::decode_zip may
-// decode (it says for certain).
-bool zip_exr(const ImageInput& in, const std::string& fmt)
+// Whether the opened file is an OpenEXR whose pixels exr::decode_scanlines
+// may decode (it says for certain): ZIP or ZIPS, or also uncompressed if
+// `plain` (the frames of a stream, which are in memory anyway).
+bool decodable_exr(const ImageInput& in, const std::string& fmt, bool plain)
 {
     if (fmt != "openexr" || in.spec().tile_width > 0)
         return false;
     const std::string comp = in.spec().get_string_attribute("compression");
-    return comp == "zip" || comp == "zips";
+    return comp == "zip" || comp == "zips" || (plain && comp == "none");
 }
 
 // Reads the first subimage of an opened ImageInput as float pixels.
 // `file_bytes`, when given, is the whole file (`file_size` bytes): ZIP-compressed
-// OpenEXR is then decoded by exr::decode_zip where it can.
+// and uncompressed OpenEXR is then decoded by exr::decode_scanlines where it
+// can.
 bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
                  std::string& err, const ReadOptions& opt,
                  const unsigned char* file_bytes = nullptr, size_t file_size = 0)
@@ -242,9 +244,9 @@ bool read_opened(ImageInput& in, const std::string& fmt, ImageBuf& dst,
     // through one scratch buffer here, converted by OIIO's convert_image.
     const bool uniform = std::all_of(file.channelformats.begin(), file.channelformats.end(),
                                      [&](TypeDesc t) { return t == file.format; });
-    if (file_bytes && zip_exr(in, fmt)
-        && exr::decode_zip(file_bytes, file_size, file, reinterpret_cast<float*>(pixels), 0)) {
-        // decoded (exr_zip.h); else OIIO reads it below
+    if (file_bytes && decodable_exr(in, fmt, true)
+        && exr::decode_scanlines(file_bytes, file_size, file, reinterpret_cast<float*>(pixels), 0)) {
+        // decoded (exr_decode.h); else OIIO reads it below
     } else if (spec.tile_width > 0 || spec.depth > 1) {
         ok = in.read_image(0, 0, 0, spec.nchannels, TypeFloat, pixels);
     } else if (uniform && file.format == TypeFloat) {
@@ -761,11 +763,13 @@ bool read_image(const std::string& path, ImageBuf& dst, std::string& err,
     const int parts = in->spec().get_int_attribute("oiio:subimages", 1);
     if (parts > 1 && opt.warning)
         *opt.warning = Strutil::fmt::format("{} parts (subimages): only the first is read", parts);
-    // ZIP-compressed OpenEXR: the whole file for exr::decode_zip (it
-    // reads the chunks from memory; a short read leaves it to OIIO).
+    // ZIP-compressed OpenEXR: the whole file for exr::decode_scanlines (it
+    // reads the chunks from memory; a short read leaves it to OIIO).  An
+    // uncompressed file is read by OIIO, straight into the frame, instead
+    // of being held twice.
     std::vector<unsigned char> bytes;
     struct stat st;
-    if (zip_exr(*in, fmt) && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    if (decodable_exr(*in, fmt, false) && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
         if (FILE* f = fopen(path.c_str(), "rb")) {
             bytes.resize(size_t(st.st_size));
             if (fread(bytes.data(), 1, bytes.size(), f) != bytes.size())

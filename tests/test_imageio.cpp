@@ -1,6 +1,6 @@
 // Image I/O: formats, PFM writer, stream round trips, atomic writes, limits.
 #include "hdrfilm/imageio.h"
-#include "exr_zip.h"
+#include "exr_decode.h"
 #include "png_encode.h"
 #include "util.h"
 
@@ -265,13 +265,14 @@ TEST(Read, EveryPixelTypeMatchesOIIOsConvertingRead)
     }
 }
 
-// exr::decode_zip against OpenEXR's own decoder (OIIO's read): ZIP and
-// ZIPS, half, float and mixed channels, layers whose names sort apart from
-// OIIO's channel order, a data window off the origin, a height that is not
-// a whole number of chunks, and a chunk of noise that packing does not
-// shrink (stored raw).  decode_zip is called directly, so a file it
-// declined could not pass unnoticed; then read_image, which uses it.
-TEST(Read, ZipExrDecodedAsOpenExrDecodesIt)
+// exr::decode_scanlines against OpenEXR's own decoder (OIIO's read): ZIP,
+// ZIPS and uncompressed, half, float and mixed channels, layers whose names
+// sort apart from OIIO's channel order, a data window off the origin, a
+// height that is not a whole number of chunks, and a chunk of noise that
+// packing does not shrink (stored raw).  decode_scanlines is called
+// directly, so a file it declined could not pass unnoticed; then read_image
+// and the read from memory, which use it.
+TEST(Read, ScanlineExrDecodedAsOpenExrDecodesIt)
 {
     std::string err;
     OIIO::ImageSpec spec(333, 77, 5, OIIO::TypeFloat);
@@ -303,6 +304,10 @@ TEST(Read, ZipExrDecodedAsOpenExrDecodesIt)
         {"zip_half", "zip", OIIO::TypeHalf, {}},
         {"zips_mixed", "zips", OIIO::TypeHalf,
          {OIIO::TypeHalf, OIIO::TypeFloat, OIIO::TypeHalf, OIIO::TypeHalf, OIIO::TypeFloat}},
+        {"none_float", "none", OIIO::TypeFloat, {}},
+        {"none_half", "none", OIIO::TypeHalf, {}},
+        {"none_mixed", "none", OIIO::TypeHalf,
+         {OIIO::TypeFloat, OIIO::TypeHalf, OIIO::TypeFloat, OIIO::TypeHalf, OIIO::TypeHalf}},
     };
     for (const Case& c : cases) {
         SCOPED_TRACE(c.name);
@@ -319,7 +324,7 @@ TEST(Read, ZipExrDecodedAsOpenExrDecodesIt)
         ASSERT_TRUE(ref.read(0, 0, true, OIIO::TypeFloat)) << ref.geterror();
         const std::vector<unsigned char> bytes = slurp(path);
         std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels, -1.0f);
-        ASSERT_TRUE(exr::decode_zip(bytes.data(), bytes.size(), ref.nativespec(), px.data(), 0));
+        ASSERT_TRUE(exr::decode_scanlines(bytes.data(), bytes.size(), ref.nativespec(), px.data(), 0));
         ImageBuf ours_direct(ref.spec(), px.data());
         expect_same_pixels(ref, ours_direct, spec.nchannels);
         ImageBuf ours;
@@ -330,27 +335,64 @@ TEST(Read, ZipExrDecodedAsOpenExrDecodesIt)
         ASSERT_TRUE(read_image_from_memory(bytes, mem, err)) << err;
         expect_same_pixels(ref, mem, spec.nchannels);
 
-        // A damaged chunk: decode_zip declines, and the read fails in
-        // one line (OpenEXR's message) instead of returning garbage.
+        // A damaged chunk (packed: its zlib stream; uncompressed: its size
+        // field): decode_scanlines declines, and the read fails in one line
+        // (OpenEXR's message) instead of returning garbage.
         std::vector<unsigned char> bad = bytes;
-        bad[bad.size() - 20] ^= 0x5a;
-        EXPECT_FALSE(exr::decode_zip(bad.data(), bad.size(), ref.nativespec(), px.data(), 0));
+        const bool plain = std::string(c.compression) == "none";
+        size_t row_bytes = 0;
+        for (int i = 0; i < spec.nchannels; ++i)
+            row_bytes += spec.width * (c.channel_types.empty() ? c.type : c.channel_types[i]).size();
+        // the last line's chunk: its y, its size, the line
+        const size_t last_chunk_size_field = bytes.size() - row_bytes - 4;
+        bad[plain ? last_chunk_size_field : bad.size() - 20] ^= 0x5a;
+        EXPECT_FALSE(exr::decode_scanlines(bad.data(), bad.size(), ref.nativespec(), px.data(), 0));
         ImageBuf damaged;
         EXPECT_FALSE(read_image_from_memory(bad, damaged, err));
         EXPECT_FALSE(err.empty());
         EXPECT_EQ(err.find('\n'), std::string::npos) << err;
         // Truncated inside the offset table or a chunk: declined too.
         for (size_t cut : {size_t(400), bytes.size() / 2, bytes.size() - 1})
-            EXPECT_FALSE(exr::decode_zip(bytes.data(), cut, ref.nativespec(), px.data(), 0)) << cut;
+            EXPECT_FALSE(exr::decode_scanlines(bytes.data(), cut, ref.nativespec(), px.data(), 0)) << cut;
     }
-    // Not its kind: uncompressed, or a spec that is not the file's.
-    const std::string plain = temp_dir() + "/zipdec_none.exr";
+    // Not its kind: PIZ.
+    const std::string plain = temp_dir() + "/zipdec_piz.exr";
     WriteOptions wo;
-    wo.compression = "none";
+    wo.compression = "piz";
     ASSERT_TRUE(write_image(src, plain, wo, err)) << err;
     const std::vector<unsigned char> pb = slurp(plain);
     std::vector<float> px(size_t(spec.width) * spec.height * spec.nchannels);
-    EXPECT_FALSE(exr::decode_zip(pb.data(), pb.size(), spec, px.data(), 0));
+    EXPECT_FALSE(exr::decode_scanlines(pb.data(), pb.size(), spec, px.data(), 0));
+}
+
+// ZIP's predictor undone 16 bytes at a time gives the bytes of the plain
+// loop (OpenEXR's, "Technical Introduction": each byte the one before plus
+// it, less 128, then the two halves interleaved), for every length around
+// the vector's and past it, on random bytes and on runs that wrap.
+TEST(Read, UnpredictIsThePlainLoop)
+{
+    uint32_t rng = 99;
+    std::vector<size_t> sizes;
+    for (size_t n = 0; n <= 70; ++n)
+        sizes.push_back(n);
+    sizes.push_back(100003);
+    for (size_t n : sizes) {
+        for (int kind = 0; kind < 2; ++kind) {
+            std::vector<unsigned char> in(n);
+            for (size_t i = 0; i < n; ++i) {
+                rng = rng * 1664525u + 1013904223u;
+                in[i] = kind == 0 ? static_cast<unsigned char>(rng >> 24) : (i % 7 ? 255 : 3);
+            }
+            std::vector<unsigned char> plain = in, want(n), got(n, 0xaa);
+            for (size_t i = 1; i < n; ++i)
+                plain[i] = static_cast<unsigned char>(plain[i - 1] + plain[i] - 128);
+            for (size_t i = 0; i < n; ++i)
+                want[i] = i % 2 == 0 ? plain[i / 2] : plain[(n + 1) / 2 + i / 2];
+            std::vector<unsigned char> work = in;
+            exr::unpredict(work.data(), n, got.data());
+            EXPECT_EQ(got, want) << "n " << n << " kind " << kind;
+        }
+    }
 }
 
 TEST(Read, AbsurdHeaderIsRefusedBeforeAllocating)

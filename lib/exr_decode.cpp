@@ -1,14 +1,17 @@
-// OpenEXR ZIP/ZIPS scanline decoding with libdeflate (exr_zip.h).
+// OpenEXR scanline decoding: uncompressed, and ZIP/ZIPS with libdeflate
+// (exr_decode.h).
 //
-// The layout is OpenEXR's ("OpenEXR File Layout", "Technical Introduction":
-// ZIP_COMPRESSION): a chunk is its first line's y, its packed size and the
-// data; the data is a zlib stream, or the raw lines when packing did not
-// make them smaller.  Inflated, the bytes were (1) split into the even- and
-// the odd-numbered bytes, the even ones first, and (2) delta-coded, each
-// byte stored as the difference from the one before plus 128 (modulo 256).
-// Each line holds, channel after channel in the channel list's (sorted)
-// order, the channel's values for the whole line, little-endian.
-#include "exr_zip.h"
+// The layout is OpenEXR's ("OpenEXR File Layout", "Technical Introduction"):
+// a chunk is its first line's y, its data's size and the data.  Uncompressed
+// (NO_COMPRESSION), a chunk is one line, stored as it is.  ZIP_COMPRESSION
+// (16 lines a chunk) and ZIPS (1): the data is a zlib stream, or the raw
+// lines when packing did not make them smaller.  Inflated, the bytes were
+// (1) split into the even- and the odd-numbered bytes, the even ones first,
+// and (2) delta-coded, each byte stored as the difference from the one
+// before plus 128 (modulo 256).  Each line holds, channel after channel in
+// the channel list's (sorted) order, the channel's values for the whole
+// line, little-endian.
+#include "exr_decode.h"
 #include "exr_layout.h"
 #include "hdrfilm/parallel.h"
 
@@ -19,6 +22,9 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <string>
 #include <vector>
 
@@ -113,28 +119,76 @@ bool parse_header(const unsigned char* b, size_t size, Layout& L)
         p += n;
     }
     L.offsets_at = p;
-    return have_channels && have_window && (L.compression == 2 || L.compression == 3);
+    return have_channels && have_window
+           && (L.compression == 0 || L.compression == 2 || L.compression == 3);
 }
 
-// Undoes ZIP's byte reordering and delta coding: `in` (n bytes, as
-// inflated) into `out`.
-void unpredict(unsigned char* in, size_t n, unsigned char* out)
+
+// One line's values of a channel into every nch-th float of `out`.
+template <int kType>
+void scatter(const unsigned char* v, int64_t width, int nch, float* out)
 {
-    for (size_t i = 1; i < n; ++i)
-        in[i] = static_cast<unsigned char>(in[i - 1] + in[i] - 128);
-    const unsigned char* even = in;
-    const unsigned char* odd = in + (n + 1) / 2;
-    size_t i = 0;
-    for (; i + 1 < n; i += 2)
-        out[i] = *even++, out[i + 1] = *odd++;
-    if (i < n)
-        out[i] = *even;
+    for (int64_t x = 0; x < width; ++x, out += nch) {
+        float f;
+        if constexpr (kType == 2) {
+            std::memcpy(&f, v + 4 * x, 4);
+        } else {
+            uint16_t bits;
+            std::memcpy(&bits, v + 2 * x, 2);
+            Imath::half h;
+            h.setBits(bits);
+            f = float(h);
+        }
+        *out = f;  // a float store: it cannot alias the loop's counters
+    }
 }
 
 }  // namespace
 
-bool decode_zip(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& spec,
-                float* pixels, int nthreads)
+void unpredict(unsigned char* in, size_t n, unsigned char* out)
+{
+    // (2) undone: in[i] = in[i-1] + in[i] - 128, a running sum of the bytes
+    // less 128 each (modulo 256), with in[0] as it is.  A byte's sum hangs
+    // on the one before, one add per byte in turn; 16 bytes at a time, a
+    // vector's sums take four shifted adds (a prefix sum in log steps) and
+    // only the carry from the vector before waits on it.  The same sums.
+    size_t i = 0;
+    unsigned char carry = 128;  // in[0] is stored as it is: its "less 128" undone
+#if defined(__SSE2__)
+    const __m128i bias = _mm_set1_epi8(char(0x80));
+    __m128i c = _mm_set1_epi8(char(carry));
+    for (; i + 16 <= n; i += 16) {
+        __m128i v = _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i)), bias);
+        v = _mm_add_epi8(v, _mm_slli_si128(v, 1));
+        v = _mm_add_epi8(v, _mm_slli_si128(v, 2));
+        v = _mm_add_epi8(v, _mm_slli_si128(v, 4));
+        v = _mm_add_epi8(v, _mm_slli_si128(v, 8));
+        // The vector's own total, in every byte, for the next carry.
+        __m128i t = _mm_srli_si128(v, 15);
+        t = _mm_unpacklo_epi8(t, t);
+        t = _mm_unpacklo_epi16(t, t);
+        t = _mm_shuffle_epi32(t, 0);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(in + i), _mm_add_epi8(v, c));
+        c = _mm_add_epi8(c, t);
+    }
+    carry = static_cast<unsigned char>(_mm_cvtsi128_si32(c));
+#endif
+    for (; i < n; ++i) {
+        carry = static_cast<unsigned char>(carry + in[i] - 128);
+        in[i] = carry;
+    }
+    // (1) undone: the even-numbered bytes are the first half.
+    const unsigned char* even = in;
+    const unsigned char* odd = in + (n + 1) / 2;
+    size_t k = 0;
+    for (; k + 1 < n; k += 2)
+        out[k] = *even++, out[k + 1] = *odd++;
+    if (k < n)
+        out[k] = *even;
+}
+
+bool decode_scanlines(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& spec,
+                      float* pixels, int nthreads)
 {
     Layout L;
     if (!parse_header(bytes, size, L))
@@ -158,6 +212,7 @@ bool decode_zip(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& 
         c.offset = row_bytes;
         row_bytes += size_t(width) * (c.type == 1 ? 2 : 4);
     }
+    const bool packed_format = L.compression != 0;
     const int lines = kLinesPerChunk[L.compression];
     const uint64_t nchunks = (uint64_t(height) + lines - 1) / lines;
     if (L.offsets_at > size || nchunks > (size - L.offsets_at) / 8)
@@ -166,10 +221,15 @@ bool decode_zip(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& 
     std::atomic<bool> ok{true};
     parallel_chunks(0, int64_t(nchunks), nthreads, [&](int64_t k0, int64_t k1) {
         std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
-            libdeflate_alloc_decompressor(), libdeflate_free_decompressor);
-        const size_t raw_max = row_bytes * size_t(std::min<int64_t>(lines, height));
+            packed_format ? libdeflate_alloc_decompressor() : nullptr, libdeflate_free_decompressor);
+        if (packed_format && !inflater) {
+            ok = false;
+            return;
+        }
+        const size_t raw_max = packed_format ? row_bytes * size_t(std::min<int64_t>(lines, height)) : 0;
         std::vector<unsigned char> inflated(raw_max), data(raw_max);
-        for (int64_t k = k0; k < k1 && ok && inflater; ++k) {
+        const std::vector<Channel> channels = L.channels;  // the loop's own copy
+        for (int64_t k = k0; k < k1 && ok; ++k) {
             uint64_t at;
             std::memcpy(&at, bytes + L.offsets_at + 8 * size_t(k), 8);
             if (at > size || size - at < 8) {
@@ -182,12 +242,14 @@ bool decode_zip(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& 
             const int64_t y0 = L.ymin + k * lines;
             const int64_t n = std::min<int64_t>(lines, L.ymax - y0 + 1);
             const size_t raw = row_bytes * size_t(n);
-            if (y != y0 || packed <= 0 || uint64_t(packed) > size - at - 8 || size_t(packed) > raw) {
+            // Uncompressed, a chunk's data is its line; packed, at most its lines.
+            if (y != y0 || packed <= 0 || uint64_t(packed) > size - at - 8 || size_t(packed) > raw
+                || (!packed_format && size_t(packed) != raw)) {
                 ok = false;
                 return;
             }
             const unsigned char* src = bytes + at + 8;
-            const unsigned char* lines_data = src;  // stored raw: packing did not help
+            const unsigned char* lines_data = src;  // stored raw
             if (size_t(packed) < raw) {
                 size_t got = 0;
                 if (libdeflate_zlib_decompress(inflater.get(), src, size_t(packed), inflated.data(),
@@ -203,26 +265,14 @@ bool decode_zip(const unsigned char* bytes, size_t size, const OIIO::ImageSpec& 
             for (int64_t j = 0; j < n; ++j) {
                 const unsigned char* line = lines_data + size_t(j) * row_bytes;
                 float* out = pixels + size_t(y0 - L.ymin + j) * size_t(width) * nch;
-                for (const Channel& c : L.channels) {
-                    const unsigned char* v = line + c.offset;
-                    float* o = out + c.dst;
-                    if (c.type == 2) {
-                        for (int64_t x = 0; x < width; ++x, v += 4, o += nch)
-                            std::memcpy(o, v, 4);
-                    } else {
-                        for (int64_t x = 0; x < width; ++x, v += 2, o += nch) {
-                            uint16_t bits;
-                            std::memcpy(&bits, v, 2);
-                            Imath::half h;
-                            h.setBits(bits);
-                            *o = float(h);
-                        }
-                    }
+                for (const Channel& c : channels) {
+                    if (c.type == 2)
+                        scatter<2>(line + c.offset, width, nch, out + c.dst);
+                    else
+                        scatter<1>(line + c.offset, width, nch, out + c.dst);
                 }
             }
         }
-        if (!inflater)
-            ok = false;
     });
     return ok;
 }

@@ -18,7 +18,9 @@
 // writes the real table, it is compared with the one sent; every chunk's
 // y and size fields are compared as they pass.  A difference (which the
 // tests show does not happen) fails the write, so the reader sees a cut
-// frame, never a wrong one.
+// frame, never a wrong one.  The chunks go out in writes of up to 1 MiB,
+// and the frame's last byte with them: the tool downstream has the whole
+// frame as soon as OpenEXR has written it.
 #include "exr_pipe.h"
 
 #include <OpenImageIO/fmath.h>
@@ -175,13 +177,38 @@ size_t ExrPipeProxy::write(const void* buf, size_t size)
     }
     if (!check_chunk_fields(data, size, m_pos))
         return 0;
-    if (!write_all(m_fd, data, size, m_error_text)) {
-        m_failed = true;
+    if (!send(data, size))
         return 0;
-    }
     m_pos += int64_t(size);
     m_sent = m_pos;
+    // The frame's last chunk: nothing waits in the buffer.
+    if (m_sent >= int64_t(chunk_offset(m_nlines)) && !flush())
+        return 0;
     return size;
+}
+
+bool ExrPipeProxy::send(const unsigned char* data, size_t size)
+{
+    if (m_out.size() + size > kOutBuffer && !flush())
+        return false;
+    if (size >= kOutBuffer) {  // as large as the buffer: straight out
+        if (!write_all(m_fd, data, size, m_error_text))
+            return fail(m_error_text);
+        return true;
+    }
+    if (m_out.capacity() < kOutBuffer)
+        m_out.reserve(kOutBuffer);
+    m_out.insert(m_out.end(), data, data + size);
+    return true;
+}
+
+bool ExrPipeProxy::flush()
+{
+    if (m_out.empty())
+        return true;
+    const bool ok = write_all(m_fd, m_out.data(), m_out.size(), m_error_text);
+    m_out.clear();
+    return ok || fail(m_error_text);
 }
 
 bool ExrPipeProxy::seek(int64_t offset)

@@ -380,7 +380,11 @@ int FrameParse::read_exr()
     std::sort(order.begin(), order.end());
     expect = sat_add(order.back().first, chunk_header);
 
-    // The chunks in the order they lie, each read through its header.
+    // The chunks in the order they lie, each read through its header.  Up
+    // to the last chunk's header every byte is the frame's (if its table is
+    // right; if not, the frame fails anyway): reading ahead up to there
+    // takes a pipe's data in reads of up to kScratch, not one a chunk.
+    const uint64_t last_header_end = sat_add(order.back().first, chunk_header);
     uint64_t end = table_end;
     for (size_t k = 0; k < order.size(); ++k) {
         const uint64_t off = order[k].first;
@@ -388,7 +392,9 @@ int FrameParse::read_exr()
             return fail(format("damaged OpenEXR file (chunk {} of {} at byte {} overlaps the "
                                "one before, which ends at byte {})",
                                k + 1, chunks, off, end));
-        if (int ok = need(off + chunk_header); ok <= 0) {
+        const uint64_t header_at = off + chunk_header;
+        if (int ok = need(header_at, last_header_end > header_at ? last_header_end - header_at : 0);
+            ok <= 0) {
             if (ok < 0)
                 return -1;
             const uint64_t in = buf.size() < off ? k : k + 1;

@@ -18,6 +18,8 @@
 #include <malloc.h>
 #include <cstdio>
 #include <cstdlib>
+#include <fcntl.h>
+#include <sys/stat.h>
 
 #ifndef HDRFILM_VERSION
 #    define HDRFILM_VERSION "0.0.0"
@@ -26,6 +28,7 @@
 namespace hdrfilm {
 
 namespace {
+constexpr int kPipeBytes = 256 << 10;  // the pipes' size the tools ask for
 // --format's names (the message below spells them out in this order).
 const std::vector<std::string> kStreamFormats = {"exr", "pfm", "hdr", "tiff",
                                                  "png", "jpeg", "pnm", "dpx"};
@@ -310,6 +313,20 @@ void Tool::parse(int argc, const char** argv)
         colorspace_arg("--colorspace", m_colorspace);
 
     std::signal(SIGPIPE, SIG_IGN);  // a closed pipe is reported as EPIPE
+    // A frame between tools is tens of MiB, and Linux's pipe holds 64 KiB:
+    // each end woke the other some 400 times a frame.  256 KiB cuts that
+    // fourfold.  Not more: a user's pipes share a budget
+    // (/proc/sys/fs/pipe-user-pages-soft, 64 MiB by default), past which
+    // Linux gives that user's new pipes two pages each; at 256 KiB, 64
+    // four-pipe chains run at once on one node before that.  Either end may
+    // set it; a refusal leaves the pipe as it was.
+#ifdef F_SETPIPE_SZ
+    for (int fd : {0, 1}) {
+        struct stat st;
+        if (fstat(fd, &st) == 0 && S_ISFIFO(st.st_mode) && fcntl(fd, F_GETPIPE_SZ) < kPipeBytes)
+            (void)fcntl(fd, F_SETPIPE_SZ, kPipeBytes);
+    }
+#endif
     // Each removes the pending temporary, then ends the process as the
     // signal would.  A signal the tool was started with ignored stays
     // ignored: nohup's SIGHUP, and SIGINT of a shell's background job

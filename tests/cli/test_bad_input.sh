@@ -67,6 +67,7 @@ attempt() {
 
 # --- the inputs -------------------------------------------------------------
 oiiotool "$SRC/data/courtyard.exr" --resize 64x32 -d float -o "$T/in.exr"
+oiiotool "$SRC/data/courtyard.exr" --resize 2048x1024 -d float -o "$T/big.exr"  # 1.8 MB as hdrdither's PNG
 oiiotool "$T/in.exr" -o "$T/in.hdr"
 oiiotool "$T/in.exr" --tile 16 16 -o "$T/in-tiled.exr"
 oiiotool "$T/in.exr" -d float -o "$T/in.tif"
@@ -208,9 +209,11 @@ for tool in $tools; do
     fi
     # Standard output to a full device.
     attempt "$tool" "stdout to /dev/full" 1 /dev/full "$tool '$T/in.exr' -o - > /dev/full"
-    # A closed downstream: the tool sees EPIPE (SIGPIPE is ignored).
+    # A closed downstream: the tool sees EPIPE (SIGPIPE is ignored).  The
+    # output is larger than the pipe (the tools ask for 256 KiB), so the tool
+    # is still writing when the reader goes.
     attempt "$tool" "closed downstream" 1 "$O/none" \
-        "$tool '$SRC/data/courtyard.exr' -o - | head -c 100 > /dev/null; exit \${PIPESTATUS[0]}"
+        "$tool '$T/big.exr' -o - | head -c 100 > /dev/null; exit \${PIPESTATUS[0]}"
 done
 
 # A full disk while writing a file: a 64 KiB tmpfs, where one can be mounted

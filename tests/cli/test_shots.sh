@@ -237,13 +237,16 @@ expect_error 1 "^hdrdither: -: 5 bytes after the PNG image's end" "" -- \
 check "one PNG on standard input still reads" bash -c "hdrdither < one.png -o one_back.png"
 
 # --- each frame written as soon as it is done ---------------------------------
-# Frame 1's result is on the output while the input's frame 2 is held back.
+# Frame 1's result is on the output, all of it (the size of a run on frame 1
+# alone), while the input's frame 2 is held back: neither the reader nor the
+# writer's buffer waits for more.
 early() {  # early TOOL [OPTION...]
-    local tool=$1 x=exr; shift
+    local tool=$1 x=exr want; shift
     rm -f "early.$tool" "early.$tool.seen"
+    want=$($tool "$@" < shot/f.0001.exr | wc -c)
     { cat shot/f.0001.exr
-      for _ in $(seq 100); do [ -s "early.$tool" ] && break; sleep 0.1; done
-      [ -s "early.$tool" ] && touch "early.$tool.seen"
+      for _ in $(seq 100); do [ "$(stat -c %s "early.$tool")" = "$want" ] && break; sleep 0.1; done
+      [ "$(stat -c %s "early.$tool")" = "$want" ] && touch "early.$tool.seen"
       cat shot/f.0002.exr; } | $tool "$@" > "early.$tool" && [ -f "early.$tool.seen" ]
 }
 for tool in hdrbloom hdrtonemap hdrgamma hdrfilter; do

@@ -6,9 +6,10 @@
 // 2048x1024 float RGB frame: 157 ms against 77 ms of one core), and ZIP is
 // the compression studios write most.  OpenEXR 3.2 moved to libdeflate for
 // the same reason.  An uncompressed frame is only a reordering of bytes,
-// yet OIIO 2.4's read through OpenEXR's core library takes about twice the
-// time of the loop here on a stream's frame (docs/formats.md, "Reading"),
-// and every tool after the first reads one such frame per frame.  Only the
+// yet OIIO 2.4's read of one from memory, through OpenEXR's core library,
+// takes about 1.7 times the CPU of the loop here (docs/formats.md,
+// "Reading"), and every tool after the first reads one such frame per
+// frame.  Only the
 // common layout is decoded here; anything else is left to OIIO and
 // OpenEXR, and so is every irregular file: this decoder only says "not
 // mine", and the caller reads the file through OIIO, which reports what is

@@ -19,6 +19,7 @@ add_library(hdrfilm SHARED
   channels.cpp
   color.cpp
   curve_table.cpp
+  deflate_literals.cpp
   display.cpp
   exr_decode.cpp
   exr_pipe.cpp

@@ -25,6 +25,10 @@
 // The pixels decode exactly as from OIIO's writer (tests/test_imageio.cpp
 // checks both, and the chunks).
 //
+// A piece to be coded by Huffman coding alone ("huffman", or "auto" on
+// noise) is coded by deflate_literals.h, two to four times as fast as
+// zlib's Z_HUFFMAN_ONLY, in the same format.
+//
 // The strategy "auto" (hdrdither's default for dithered codes) picks zlib's Z_RLE or Z_HUFFMAN_ONLY
 // for each piece: after the "sub" filter a dithered or noisy piece is bytes
 // whose repeats LZ77 seldom finds, where Huffman coding alone is smaller
@@ -41,6 +45,7 @@
 // every piece: 3.0 % less than rle alone, 2.0 % less than Huffman alone.
 #include "png_encode.h"
 
+#include "deflate_literals.h"
 #include "hdrfilm/parallel.h"
 
 #include <OpenImageIO/strutil.h>
@@ -143,6 +148,17 @@ void deflate_piece(const unsigned char* raw, size_t begin, size_t end, bool last
 {
     if (strategy == kAutoStrategy)
         strategy = png_piece_strategy(raw + begin, end - begin);
+    piece.size = end - begin;
+    if (strategy == Z_HUFFMAN_ONLY && level > 0) {
+        // Huffman coding alone, as zlib's Z_HUFFMAN_ONLY codes it (which
+        // ignores the level but 0), two to four times as fast
+        // (deflate_literals.h); the 32 KiB before the piece matter only to
+        // matches, which it does not look for.
+        deflate_literals(raw + begin, piece.size, last, piece.bytes);
+        piece.ok = true;
+        piece.adler = adler32(1L, raw + begin, uInt(piece.size));
+        return;
+    }
     z_stream zs;
     std::memset(&zs, 0, sizeof zs);
     // Raw deflate (negative window bits): the zlib header and trailer are
@@ -154,7 +170,6 @@ void deflate_piece(const unsigned char* raw, size_t begin, size_t end, bool last
         deflateEnd(&zs);
         return;
     }
-    piece.size = end - begin;
     piece.bytes.resize(deflateBound(&zs, uLong(piece.size)) + 16);
     zs.next_in = const_cast<unsigned char*>(raw + begin);
     zs.avail_in = uInt(piece.size);

@@ -1,5 +1,6 @@
 // Image I/O: formats, PFM writer, stream round trips, atomic writes, limits.
 #include "hdrfilm/imageio.h"
+#include "deflate_literals.h"
 #include "exr_decode.h"
 #include "png_encode.h"
 #include "util.h"
@@ -937,6 +938,135 @@ TEST(PngEncode, AutoIsSmallerThanEitherStrategyAlone)
     }
     EXPECT_LT(size["auto"], size["rle"]);
     EXPECT_LT(size["auto"], size["huffman"]);
+}
+
+// huffman_lengths: no code longer than the limit, and a complete code
+// (Kraft's sum 2^-len over the symbols exactly 1), on frequencies that make
+// an unlimited tree deeper than the limit (Fibonacci: depth n - 1), equal
+// ones, a lone symbol (given a partner) and random ones; absent symbols 0.
+TEST(PngEncode, HuffmanLengthsAreLimitedAndComplete)
+{
+    std::mt19937_64 rng(3);
+    std::vector<std::vector<unsigned>> sets;
+    std::vector<unsigned> fib(257, 0);
+    unsigned a = 1, b = 1;
+    for (int i = 0; i < 30; ++i, std::swap(a, b), b += a)
+        fib[size_t(i) * 7] = a;
+    sets.push_back(fib);
+    std::vector<unsigned> fib19(257, 0);  // for the 19-symbol code, limit 7
+    a = 1, b = 1;
+    for (int i = 0; i < 19; ++i, std::swap(a, b), b += a)
+        fib19[size_t(i)] = a;
+    sets.push_back(fib19);
+    sets.push_back(std::vector<unsigned>(257, 5));
+    std::vector<unsigned> lone(257, 0);
+    lone[256] = 1;
+    sets.push_back(lone);
+    std::vector<unsigned> skewed(257, 1);
+    skewed[0] = 4000000000u;
+    sets.push_back(skewed);
+    for (int k = 0; k < 20; ++k) {
+        std::vector<unsigned> r(257);
+        for (auto& f : r)
+            f = rng() % 3 == 0 ? 0 : unsigned(rng() % (1u << (rng() % 31)));
+        sets.push_back(r);
+    }
+    for (size_t k = 0; k < sets.size(); ++k) {
+        for (int limit : {15, 7}) {
+            const int n = limit == 7 ? 19 : 257;
+            std::vector<unsigned char> len(static_cast<size_t>(n), 0);
+            huffman_lengths(sets[k].data(), n, limit, len.data());
+            double kraft = 0;
+            int used = 0, present = 0;
+            for (int i = 0; i < n; ++i) {
+                present += sets[k][static_cast<size_t>(i)] != 0;
+                const int l = len[static_cast<size_t>(i)];
+                EXPECT_LE(l, limit) << "set " << k << " symbol " << i;
+                if (sets[k][static_cast<size_t>(i)] != 0) {
+                    EXPECT_GT(l, 0) << "set " << k << " symbol " << i;
+                }
+                if (l > 0) {
+                    kraft += std::ldexp(1.0, -l);
+                    ++used;
+                }
+            }
+            if (present == 0) {
+                EXPECT_EQ(used, 0) << "set " << k;
+                continue;
+            }
+            EXPECT_GE(used, 2) << "set " << k;
+            EXPECT_EQ(kraft, 1.0) << "set " << k << " limit " << limit;
+        }
+    }
+}
+
+// deflate_literals: pieces coded one by one and joined (a zlib header, the
+// pieces, the Adler-32 of all) inflate with zlib to the input, for empty,
+// one-byte, random, one-valued, skewed and block-sized data cut anywhere;
+// each piece but the last ends with the sync marker 00 00 ff ff.  On the
+// small differences of a dithered frame's rows it is no larger than zlib's
+// own Huffman coding alone (Z_HUFFMAN_ONLY) by more than 0.5 %.
+TEST(PngEncode, LiteralDeflateInflatesToItsInput)
+{
+    std::mt19937_64 rng(11);
+    std::vector<std::vector<unsigned char>> inputs;
+    inputs.push_back({});
+    inputs.push_back({42});
+    std::vector<unsigned char> v(200003);
+    for (auto& c : v)
+        c = (unsigned char)rng();
+    inputs.push_back(v);
+    inputs.push_back(std::vector<unsigned char>(100000, 7));
+    for (auto& c : v)
+        c = (unsigned char)(rng() % 1000 == 0 ? rng() : rng() % 3);
+    inputs.push_back(v);
+    std::vector<unsigned char> blocks(2 * kLiteralBlock);
+    for (auto& c : blocks)
+        c = (unsigned char)(rng() % 17);
+    inputs.push_back(blocks);
+    for (size_t k = 0; k < inputs.size(); ++k) {
+        const std::vector<unsigned char>& in = inputs[k];
+        for (size_t npieces : {size_t(1), size_t(3)}) {
+            std::vector<unsigned char> z = {0x78, 0x01};
+            for (size_t p = 0; p < npieces; ++p) {
+                const size_t b = in.size() * p / npieces, e = in.size() * (p + 1) / npieces;
+                std::vector<unsigned char> piece;
+                deflate_literals(in.data() + b, e - b, p + 1 == npieces, piece);
+                if (p + 1 < npieces) {
+                    ASSERT_GE(piece.size(), 4u);
+                    EXPECT_EQ(std::vector<unsigned char>(piece.end() - 4, piece.end()),
+                              (std::vector<unsigned char>{0, 0, 0xff, 0xff}));
+                }
+                z.insert(z.end(), piece.begin(), piece.end());
+            }
+            const uLong adler = adler32(1L, in.data(), uInt(in.size()));
+            for (int sh = 24; sh >= 0; sh -= 8)
+                z.push_back((unsigned char)(adler >> sh));
+            std::vector<unsigned char> out(in.size() + 1);
+            uLongf n = uLongf(out.size());
+            ASSERT_EQ(uncompress(out.data(), &n, z.data(), uLong(z.size())), Z_OK)
+                << "input " << k << ", " << npieces << " pieces";
+            out.resize(n);
+            EXPECT_EQ(out, in) << "input " << k << ", " << npieces << " pieces";
+        }
+    }
+    std::vector<unsigned char> rows(size_t(6) << 20);
+    std::normal_distribution<double> g(0, 6);
+    for (auto& c : rows)
+        c = (unsigned char)(int(std::lround(g(rng))));
+    std::vector<unsigned char> ours;
+    deflate_literals(rows.data(), rows.size(), true, ours);
+    z_stream zs{};
+    ASSERT_EQ(deflateInit2(&zs, 1, Z_DEFLATED, -15, 8, Z_HUFFMAN_ONLY), Z_OK);
+    std::vector<unsigned char> theirs(deflateBound(&zs, uLong(rows.size())));
+    zs.next_in = rows.data();
+    zs.avail_in = uInt(rows.size());
+    zs.next_out = theirs.data();
+    zs.avail_out = uInt(theirs.size());
+    ASSERT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
+    const size_t zlib_size = zs.total_out;
+    deflateEnd(&zs);
+    EXPECT_LE(double(ours.size()), 1.005 * double(zlib_size)) << ours.size() << " against " << zlib_size;
 }
 
 // The stream written straight into a descriptor (lib/exr_pipe.cpp) is, byte

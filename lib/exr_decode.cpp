@@ -123,7 +123,6 @@ bool parse_header(const unsigned char* b, size_t size, Layout& L)
            && (L.compression == 0 || L.compression == 2 || L.compression == 3);
 }
 
-
 // One line's values of a channel into every nch-th float of `out`.
 template <int kType>
 void scatter(const unsigned char* v, int64_t width, int nch, float* out)
@@ -228,7 +227,6 @@ bool decode_scanlines(const unsigned char* bytes, size_t size, const OIIO::Image
         }
         const size_t raw_max = packed_format ? row_bytes * size_t(std::min<int64_t>(lines, height)) : 0;
         std::vector<unsigned char> inflated(raw_max), data(raw_max);
-        const std::vector<Channel> channels = L.channels;  // the loop's own copy
         for (int64_t k = k0; k < k1 && ok; ++k) {
             uint64_t at;
             std::memcpy(&at, bytes + L.offsets_at + 8 * size_t(k), 8);
@@ -265,7 +263,7 @@ bool decode_scanlines(const unsigned char* bytes, size_t size, const OIIO::Image
             for (int64_t j = 0; j < n; ++j) {
                 const unsigned char* line = lines_data + size_t(j) * row_bytes;
                 float* out = pixels + size_t(y0 - L.ymin + j) * size_t(width) * nch;
-                for (const Channel& c : channels) {
+                for (const Channel& c : L.channels) {
                     if (c.type == 2)
                         scatter<2>(line + c.offset, width, nch, out + c.dst);
                     else

@@ -378,13 +378,13 @@ int FrameParse::read_exr()
         order.emplace_back(off, i);
     }
     std::sort(order.begin(), order.end());
-    expect = sat_add(order.back().first, chunk_header);
+    const uint64_t last_header_end = sat_add(order.back().first, chunk_header);
+    expect = last_header_end;
 
     // The chunks in the order they lie, each read through its header.  Up
     // to the last chunk's header every byte is the frame's (if its table is
     // right; if not, the frame fails anyway): reading ahead up to there
     // takes a pipe's data in reads of up to kScratch, not one a chunk.
-    const uint64_t last_header_end = sat_add(order.back().first, chunk_header);
     uint64_t end = table_end;
     for (size_t k = 0; k < order.size(); ++k) {
         const uint64_t off = order[k].first;
